@@ -1,0 +1,18 @@
+# Source me: puts the .venv (ROS 2 Jazzy from PyPI) and the built workspace on the
+# environment, with DDS kept on this machine unless the caller chose otherwise.
+#   source scripts/env.sh            # venv + install/
+#   source scripts/env.sh --no-install  # venv only (for building)
+_clutch_top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck disable=SC1091
+source "$_clutch_top/.venv/bin/activate"
+export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+export CMAKE_PREFIX_PATH="$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+export LD_LIBRARY_PATH="$VIRTUAL_ENV/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+mkdir -p "$_clutch_top/log"
+if [[ "${1:-}" != "--no-install" && -f "$_clutch_top/install/setup.bash" ]]; then
+  # shellcheck disable=SC1091
+  source "$_clutch_top/install/setup.bash"
+fi
+unset _clutch_top

@@ -1,0 +1,1 @@
+"""Pedal and clamp-load profiles of dry-clutch engagements and the profile player node."""

@@ -1,0 +1,109 @@
+"""Test isolation for clutch-hil.
+
+Every test session gets a ROS_DOMAIN_ID of its own (an flock on a file per domain id, so
+parallel runs on one machine never share a DDS domain), DDS discovery stays on
+localhost, and every process a test starts is killed with its process group.
+"""
+import fcntl
+import os
+import signal
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+_DOMAIN_LOCK_DIR = Path(tempfile.gettempdir())
+_domain_lock_file = None
+
+
+def _claim_domain_id():
+    """Return a ROS_DOMAIN_ID in 1..101 that no other test run on this machine holds."""
+    global _domain_lock_file
+    start = os.getpid() % 100
+    for offset in range(101):
+        domain = 1 + (start + offset) % 101
+        f = open(_DOMAIN_LOCK_DIR / f'clutch-hil-ros-domain-{domain}.lock', 'w')
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.close()
+            continue
+        _domain_lock_file = f   # held (and the domain reserved) until the process exits
+        return domain
+    raise RuntimeError('no free ROS_DOMAIN_ID in 1..101 on this machine')
+
+
+def pytest_configure(config):
+    os.environ['ROS_DOMAIN_ID'] = str(_claim_domain_id())
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+
+
+def executable(package, name):
+    """Path of an installed executable, resolved the way `ros2 run` resolves it."""
+    from ament_index_python.packages import get_package_prefix
+    return Path(get_package_prefix(package)) / 'lib' / package / name
+
+
+class ProcessGroup:
+    """Processes started by one test; each in its own process group, all killed at the end."""
+
+    def __init__(self, log_dir):
+        self.log_dir = Path(log_dir)
+        self.procs = []
+
+    def start(self, package, name, *args, env=None):
+        log = open(self.log_dir / f'{name}-{len(self.procs)}.log', 'w+')
+        proc = subprocess.Popen(
+            [str(executable(package, name)), *map(str, args)],
+            stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            start_new_session=True, env={**os.environ, **(env or {})})
+        proc.log = log
+        self.procs.append(proc)
+        return proc
+
+    @staticmethod
+    def output(proc):
+        proc.log.flush()
+        proc.log.seek(0)
+        return proc.log.read()
+
+    @staticmethod
+    def interrupt(proc, timeout=10.0):
+        """Ctrl-C the process group and wait; return the exit code (None if it hung)."""
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+        try:
+            return proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def close(self):
+        for proc in self.procs:
+            if proc.poll() is None:
+                try:
+                    os.killpg(proc.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + 5.0
+        for proc in self.procs:
+            try:
+                proc.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+            proc.wait()
+            proc.log.close()
+
+
+@pytest.fixture
+def processes(tmp_path):
+    group = ProcessGroup(tmp_path)
+    yield group
+    group.close()

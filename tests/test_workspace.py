@@ -1,0 +1,32 @@
+"""The workspace: every executable the README promises resolves like `ros2 run` does."""
+import os
+import re
+
+from ament_index_python.packages import get_package_prefix, get_resource
+
+from conftest import REPO
+
+PACKAGES = ['clutch_msgs', 'clutch_dynamics', 'clutch_thermal', 'clutch_driver_input',
+            'clutch_bag', 'clutch_bringup']
+
+
+def readme_executables():
+    text = (REPO / 'README.md').read_text()
+    return sorted(set(re.findall(r'ros2 run (\w+) (\w+)', text)))
+
+
+def test_every_package_is_in_the_ament_index():
+    for package in PACKAGES:
+        content, _ = get_resource('packages', package)
+        assert content is not None
+
+
+def test_readme_promises_executables():
+    assert ('clutch_dynamics', 'dynamics_node') in readme_executables()
+
+
+def test_every_promised_executable_resolves_like_ros2_run():
+    for package, name in readme_executables():
+        path = os.path.join(get_package_prefix(package), 'lib', package, name)
+        assert os.path.isfile(path), f'ros2 run {package} {name}: {path} missing'
+        assert os.access(path, os.X_OK), f'ros2 run {package} {name}: {path} not executable'
