@@ -19,7 +19,13 @@ uint8 state
 # Friction torque T_f transmitted from the flywheel to the disc [N m] (Eq. 31, all faces).
 float64 friction_torque
 
-# Slip speed, flywheel minus disc angular velocity [rad/s].
+# Angular velocity of the driving faces (flywheel and pressure plate) [rad/s].
+float64 flywheel_speed
+
+# Angular velocity of the friction disc [rad/s].
+float64 disc_speed
+
+# Slip speed, flywheel_speed minus disc_speed [rad/s].
 float64 slip_speed
 
 # Sliding speed at the mean friction radius [m/s] (the v of Table 1).
