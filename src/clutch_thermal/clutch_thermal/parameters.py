@@ -1,0 +1,165 @@
+"""Parameter set of the clutch thermal network, read from a YAML file named after its source.
+
+The shipped set is ``data/gkinis2019_thermal.yaml`` (Gkinis et al. 2019, Tables A2 and A4,
+plus the documented assumptions that stand in for the paper's unavailable ref. [21]).
+All fields are SI (temperatures in degC), their unit in the name.
+"""
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import yaml
+
+DEFAULT_PARAMETERS = Path(__file__).resolve().parent / 'data' / 'gkinis2019_thermal.yaml'
+
+
+class ThermalParameterError(ValueError):
+    """A parameter file or override that cannot describe a thermal network."""
+
+
+@dataclass(frozen=True)
+class ThermalParameters:
+    """One complete parameter set (one lining). See the YAML file for sources and reasons."""
+
+    lining: str
+    lining_conductivity_W_mK: float
+    lining_specific_heat_J_kgK: float
+    lining_diffusivity_m2_s: float
+    steel_density_kg_m3: float
+    steel_specific_heat_J_kgK: float
+    steel_conductivity_W_mK: float
+    friction_surfaces: int
+    lining_inner_radius_m: float
+    lining_outer_radius_m: float
+    lining_thickness_m: float
+    pressure_plate_inner_radius_m: float
+    pressure_plate_outer_radius_m: float
+    pressure_plate_thickness_m: float
+    flywheel_inner_radius_m: float
+    flywheel_outer_radius_m: float
+    flywheel_thickness_m: float
+    heat_partition_to_lining: Optional[float]
+    contact_conductance_W_m2K: float
+    crankshaft_conductance_W_K: float
+    clutch_cover_conductance_W_K: float
+    natural_convection_W_m2K: float
+    fixed_convection_W_m2K: Optional[float]
+    air_conductivity_W_mK: float
+    air_kinematic_viscosity_m2_s: float
+    air_prandtl: float
+    initial_temperature_C: float
+    ambient_temperature_C: float
+    engine_compartment_temperature_C: float
+
+    @property
+    def lining_density_kg_m3(self):
+        """rho = k / (alpha c) from Table A2 [kg/m^3]."""
+        return self.lining_conductivity_W_mK / (
+            self.lining_diffusivity_m2_s * self.lining_specific_heat_J_kgK)
+
+    def validate(self):
+        """Raise ThermalParameterError naming the first field that is not usable."""
+        if self.friction_surfaces != 2:
+            raise ThermalParameterError(
+                f'friction_surfaces must be 2 (one interface each side of the disc, '
+                f'Eq. 33), got {self.friction_surfaces}')
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if field.name in ('lining', 'friction_surfaces') or value is None:
+                continue
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ThermalParameterError(f'{field.name} must be a finite number, got {value!r}')
+            if not field.name.endswith('_C') and value < 0.0:
+                raise ThermalParameterError(f'{field.name} must be >= 0, got {value}')
+        if self.heat_partition_to_lining is not None and not 0.0 <= self.heat_partition_to_lining <= 1.0:
+            raise ThermalParameterError(
+                f'heat_partition_to_lining must be in [0, 1] or None, got {self.heat_partition_to_lining}')
+        for body in ('lining', 'pressure_plate', 'flywheel'):
+            inner = getattr(self, f'{body}_inner_radius_m')
+            outer = getattr(self, f'{body}_outer_radius_m')
+            if not 0.0 <= inner < outer:
+                raise ThermalParameterError(
+                    f'{body} radii must satisfy 0 <= inner < outer, got {inner} and {outer} m')
+        for name in ('lining_conductivity_W_mK', 'lining_specific_heat_J_kgK',
+                     'lining_diffusivity_m2_s', 'steel_density_kg_m3', 'steel_specific_heat_J_kgK',
+                     'steel_conductivity_W_mK', 'lining_thickness_m', 'pressure_plate_thickness_m',
+                     'flywheel_thickness_m', 'contact_conductance_W_m2K',
+                     'air_kinematic_viscosity_m2_s'):
+            if getattr(self, name) <= 0.0:
+                raise ThermalParameterError(f'{name} must be > 0, got {getattr(self, name)}')
+        return self
+
+
+def _value(entry):
+    """A printed value is a number; an assumption is {value: ..., reason: ...}."""
+    return entry['value'] if isinstance(entry, dict) else entry
+
+
+def load_parameters(path=None, lining='new', **overrides):
+    """Read a parameter file and pick one lining.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        YAML parameter file; the shipped Gkinis (2019) set when None.
+    lining : str
+        Key under ``linings:`` ('new' or 'worn' in the shipped file).
+    **overrides
+        Any ThermalParameters field by name, e.g. ``ambient_temperature_C=30.0``.
+
+    Raises ThermalParameterError with the file and the problem.
+    """
+    path = Path(path) if path else DEFAULT_PARAMETERS
+    try:
+        data = yaml.safe_load(path.read_text())
+        linings = data['linings']
+        if lining not in linings:
+            raise ThermalParameterError(
+                f'{path}: unknown lining {lining!r}; the file has {sorted(linings)}')
+        lin, steel, geo = linings[lining], data['steel'], data['geometry']
+        ass, cond = data['assumptions'], data['conditions']
+        values = dict(
+            lining=lining,
+            lining_conductivity_W_mK=lin['thermal conductivity [W/(m K)]'],
+            lining_specific_heat_J_kgK=lin['specific heat [J/(kg K)]'],
+            lining_diffusivity_m2_s=lin['thermal diffusivity [m^2/s]'],
+            steel_density_kg_m3=steel['density [kg/m^3]'],
+            steel_specific_heat_J_kgK=steel['specific heat [J/(kg K)]'],
+            steel_conductivity_W_mK=steel['thermal conductivity [W/(m K)]'],
+            friction_surfaces=geo['number of friction surfaces [-]'],
+            lining_inner_radius_m=geo['lining inner radius [m]'],
+            lining_outer_radius_m=geo['lining outer radius [m]'],
+            lining_thickness_m=geo['lining thickness [m]'],
+            pressure_plate_inner_radius_m=geo['pressure plate inner radius [m]'],
+            pressure_plate_outer_radius_m=geo['pressure plate outer radius [m]'],
+            pressure_plate_thickness_m=geo['pressure plate thickness [m]'],
+            flywheel_inner_radius_m=geo['flywheel inner radius [m]'],
+            flywheel_outer_radius_m=geo['flywheel outer radius [m]'],
+            flywheel_thickness_m=geo['flywheel thickness [m]'],
+            heat_partition_to_lining=_value(ass['heat partition to lining [-]']),
+            contact_conductance_W_m2K=_value(ass['contact conductance lining-steel [W/(m^2 K)]']),
+            crankshaft_conductance_W_K=_value(ass['crankshaft conductance [W/K]']),
+            clutch_cover_conductance_W_K=_value(ass['clutch cover conductance [W/K]']),
+            natural_convection_W_m2K=_value(ass['natural convection coefficient [W/(m^2 K)]']),
+            fixed_convection_W_m2K=_value(ass['fixed convection coefficient [W/(m^2 K)]']),
+            air_conductivity_W_mK=_value(ass['air thermal conductivity [W/(m K)]']),
+            air_kinematic_viscosity_m2_s=_value(ass['air kinematic viscosity [m^2/s]']),
+            air_prandtl=_value(ass['air Prandtl number [-]']),
+            initial_temperature_C=cond['initial temperature [degC]'],
+            ambient_temperature_C=cond['ambient temperature [degC]'],
+            engine_compartment_temperature_C=cond['engine compartment temperature [degC]'],
+        )
+    except OSError as error:
+        raise ThermalParameterError(f'{path}: cannot read: {error.strerror}') from None
+    except yaml.YAMLError as error:
+        raise ThermalParameterError(f'{path}: not valid YAML: {error}') from None
+    except (KeyError, TypeError) as error:
+        raise ThermalParameterError(f'{path}: missing or malformed entry {error}') from None
+    unknown = sorted(set(overrides) - set(values))
+    if unknown:
+        raise ThermalParameterError(
+            f'unknown thermal parameter(s) {unknown}; valid names: {sorted(values)}')
+    values.update(overrides)
+    return ThermalParameters(**values).validate()
