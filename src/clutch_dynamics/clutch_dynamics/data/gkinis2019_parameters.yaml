@@ -1,0 +1,59 @@
+# Parameters of the powertrain model beyond the topology: clutch, engine, road load,
+# initial state, damping model and integrator. Values of Gkinis, Rahmani & Rahnejat (2019)
+# Table A3 / Section 5 where printed; every other value is an ASSUMPTION with its reason.
+source: Gkinis, Rahmani & Rahnejat (2019), Table A3 and Section 5, with documented assumptions
+
+clutch:
+  inner_radius [m]: 0.0925            # Table A3 r_i
+  outer_radius [m]: 0.135             # Table A3 r_o
+  # ASSUMPTION: Eq. 31 is the torque of one face; a single-plate dry clutch has two
+  # (Eq. 33 uses Z = 2 for the heat). Z = 2 here too, so heat = torque x slip exactly.
+  friction_faces [-]: 2
+  # ASSUMPTION: radius converting slip speed [rad/s] into Table 1's sliding speed [m/s].
+  # Table A1 lists 10.1 m/s flywheel speed at the 960 rpm (100.5 rad/s) idle: 0.1 m,
+  # the inner radius of the friction material of Table A4.
+  sliding_speed_radius [m]: 0.1
+  # Input validation: clamp loads above this are clamped to it (DESIGN.md: external
+  # input is untrusted). 20 % above the 10 kN full load of Table A1.
+  max_clamp_load [N]: 12000.0
+
+engine:
+  # ASSUMPTION: the paper prints no engine torque. Mean torque of a light-truck diesel
+  # near idle during take-off; harmonic amplitude of the firing order (omega_p = 2
+  # omega_e, Eq. 30) as a fraction of the mean typical of a 4-cylinder four-stroke at
+  # low speed (ref. [25]).
+  mean_torque [N m]: 150.0
+  harmonic_amplitudes [N m]: [60.0]   # T_p1 (n = 1 of Eq. 30: the 2nd engine order)
+  harmonic_phases [rad]: [0.0]        # phi_p
+  firing_frequency_per_revolution [-]: 2.0   # omega_p = 2 omega_e (4-stroke, 4 cylinders)
+
+road_load:
+  wheel_radius [m]: 0.34              # R_w
+  vehicle_mass [kg]: 2500.0           # m_v
+  rolling_resistance_coefficient [-]: 0.015   # mu_r
+  air_density [kg/m^3]: 1.2922        # d_a
+  frontal_area [m^2]: 2.8             # A_v
+  drag_coefficient [-]: 0.37          # C_d
+  grade [rad]: 0.0                    # delta (Eq. 27); the grade force m g sin(delta) is added
+  gravity [m/s^2]: 9.81
+  # ASSUMPTION: rolling resistance F_r sign(V) is regularised as F_r tanh(V / v_s) so the
+  # standing vehicle does not chatter (NOTES-performance): below v_s it acts like a stiff
+  # viscous damper. 1 mm/s.
+  standstill_speed [m/s]: 0.001
+
+initial_state:
+  # Section 5: engine at idle, 100 rad/s (960 rpm) at clutch actuation; everything on the
+  # driving side of the clutch turns with it, everything behind the clutch is at rest
+  # (vehicle take-off), all shafts unstressed.
+  engine_speed [rad/s]: 100.0
+
+damping:
+  # printed: the c of Table A3. proportional: c = beta k (Eq. 22) with beta = 2 zeta /
+  # omega_n (Eq. 23) of the chosen elastic mode of the slipping system (1 = lowest
+  # non-zero natural frequency); zeta = 0.03 (Section 2.1).
+  model: printed
+  damping_ratio [-]: 0.03
+  mode [-]: 1
+
+integrator:
+  step [s]: 1.0e-5                    # inner RK4 step (Section 5 uses RK4)

@@ -1,0 +1,366 @@
+"""Compiled core of the driveline model: right-hand side, RK4 and the stick-slip events.
+
+Everything here is numba-compiled (cache=True) and works on flat arrays prepared by
+simulator.py; no Python objects. The state is always the full set of n coordinates
+(angle q [rad], speed v [rad/s]) plus four cumulative energies [J]; while LOCKED the
+clutch's driven coordinate gets exactly the driving one's acceleration, so the two
+speeds stay bit-identical and the angle offset accumulated while slipping is kept.
+
+Equations (Gkinis et al. 2019): generalised forces of the shafts from the energy
+(Eqs. 1-9 slipping, 13-20 locked), engine torque T_e = T_m + sum T_pn sin(n w_p t + phi)
+with w_p t = 2 theta_e (Eqs. 29-30, the firing phase follows the crank angle), road load
+T_0 = R_w (F_r + F_d) + grade (Eqs. 26-28) split evenly over the road-load inertias, and
+the clutch torque T_f = Z r_eff F_n mu(v, T) (Eq. 31).
+
+Stick-slip (after Modelica.Mechanics.Rotational's friction state machine):
+  SLIPPING_* -> LOCKED   when the slip speed crosses zero (located inside the step by
+                         regula falsi on the step length) and the torque needed to stay
+                         locked is within the static capacity; otherwise it continues
+                         slipping the other way (a reversal).
+  LOCKED -> SLIPPING_*   when the locked torque exceeds the static capacity (located
+                         likewise); the kinetic torque then starts at the static value
+                         (mu(0) is the static coefficient), so the torque is continuous.
+  any -> OPEN            when the clamp load is zero; OPEN -> slipping/locked when it is not.
+A slip mode only accepts a zero crossing after its slip was strictly non-zero in its own
+direction (`armed`), so a mode entered at zero slip cannot switch back at once (no chatter).
+"""
+import numpy as np
+from numba import njit
+
+OPEN, SLIP_FWD, LOCKED, SLIP_BWD = 0, 1, 2, 3
+
+# indices of the cumulative energies in `work` [J]
+W_ENGINE, W_DAMPING, W_FRICTION, W_ROAD = 0, 1, 2, 3
+
+# indices of `out` written by rhs()
+O_FRICTION_TORQUE, O_ENGINE_TORQUE, O_ROAD_TORQUE, O_MU = 0, 1, 2, 3
+O_P_ENGINE, O_P_DAMPING, O_P_FRICTION, O_P_ROAD = 4, 5, 6, 7
+N_OUT = 8
+
+# indices of the integer model array `ip` (model tuple element 0)
+I_N, I_ENGINE, I_DRIVING, I_DRIVEN = 0, 1, 2, 3
+# indices of the float model array `fp` (model tuple element 1)
+F_TORQUE_PER_MU_N, F_SLIDING_RADIUS, F_MEAN_TORQUE, F_FIRING, F_WHEEL_RADIUS = 0, 1, 2, 3, 4
+F_ROLLING_FORCE, F_GRADE_FORCE, F_DRAG_FACTOR, F_STANDSTILL, F_ENGINE_RATIO = 5, 6, 7, 8, 9
+
+EVENT_ITERATIONS = 60
+
+
+@njit(cache=True, inline='always')
+def lining_mu(v, temperature, temps, speeds, mu):
+    """mu [-] bilinear on the (temperature [degC], sliding speed [m/s]) grid, edge-held."""
+    nt = temps.size
+    if temperature <= temps[0]:
+        i, wt = 0, 0.0
+    elif temperature >= temps[nt - 1]:
+        i, wt = nt - 1, 0.0
+    else:
+        i = np.searchsorted(temps, temperature) - 1
+        wt = (temperature - temps[i]) / (temps[i + 1] - temps[i])
+    ns = speeds.size
+    if v >= speeds[ns - 1]:
+        j, ws = ns - 2, 1.0
+    else:
+        j = np.searchsorted(speeds, v, side='right') - 1
+        ws = (v - speeds[j]) / (speeds[j + 1] - speeds[j])
+    lo = mu[i, j] + ws * (mu[i, j + 1] - mu[i, j])
+    if wt == 0.0:
+        return lo
+    hi = mu[i + 1, j] + ws * (mu[i + 1, j + 1] - mu[i + 1, j])
+    return lo + wt * (hi - lo)
+
+
+
+@njit(cache=True, inline='always')
+def rhs(q, v, mode, clamp_load, temperature, model, a, out):
+    """Accelerations a [rad/s^2] of all coordinates in `mode`; torques and powers in out.
+
+    model = (ip, fp, mass, shaft_idx, shaft_par, wheel_idx, wheel_r, harm, temps, speeds, mu)
+    as built by simulator.compile_model().
+    """
+    ip, fp, mass, shaft_idx, shaft_par, wheel_idx, wheel_r, harm, temps, speeds, mu = model
+    n = ip[I_N]
+    for i in range(n):
+        a[i] = 0.0
+    # engine torque, Eqs. 29-30 (a[] holds generalised forces until the end)
+    ie = ip[I_ENGINE]
+    re = fp[F_ENGINE_RATIO]
+    crank = re * q[ie]
+    te = fp[F_MEAN_TORQUE]
+    for k in range(harm.shape[0]):
+        te += harm[k, 0] * np.sin((k + 1) * fp[F_FIRING] * crank + harm[k, 1])
+    a[ie] += re * te
+    p_engine = te * re * v[ie]
+    # shafts: generalised forces from V and D (topology.py)
+    p_damp = 0.0
+    for s in range(shaft_idx.shape[0]):
+        ia = shaft_idx[s, 0]
+        ib = shaft_idx[s, 1]
+        ra = shaft_par[s, 0]
+        rb = shaft_par[s, 1]
+        rel_v = ra * v[ia] - rb * v[ib]
+        torque = shaft_par[s, 2] * (ra * q[ia] - rb * q[ib]) + shaft_par[s, 3] * rel_v
+        a[ia] -= ra * torque
+        a[ib] += rb * torque
+        p_damp += shaft_par[s, 3] * rel_v * rel_v
+    # road load, Eqs. 26-28: T_0 = R_w (F_r + F_d + F_grade), T_0 / n_wheels per wheel
+    nw = wheel_idx.size
+    t_road = 0.0
+    p_road = 0.0
+    if nw > 0:
+        mean_w = 0.0
+        for k in range(nw):
+            mean_w += wheel_r[k] * v[wheel_idx[k]]
+        mean_w /= nw
+        speed = fp[F_WHEEL_RADIUS] * mean_w
+        force = (fp[F_ROLLING_FORCE] * np.tanh(speed / fp[F_STANDSTILL])
+                 + fp[F_DRAG_FACTOR] * speed * abs(speed) + fp[F_GRADE_FORCE])
+        t_road = fp[F_WHEEL_RADIUS] * force
+        for k in range(nw):
+            a[wheel_idx[k]] -= wheel_r[k] * t_road / nw
+            p_road += t_road / nw * wheel_r[k] * v[wheel_idx[k]]
+    # clutch, Eq. 31
+    i1 = ip[I_DRIVING]
+    i2 = ip[I_DRIVEN]
+    slip = v[i1] - v[i2]
+    tf = 0.0
+    mu_used = 0.0
+    common = 0.0
+    if mode == LOCKED:
+        common = (a[i1] + a[i2]) / (mass[i1] + mass[i2])
+        tf = mass[i2] * common - a[i2]          # torque the driving half puts on the disc
+        mu_used = lining_mu(0.0, temperature, temps, speeds, mu)
+    elif mode != OPEN:
+        mu_used = lining_mu(abs(slip) * fp[F_SLIDING_RADIUS], temperature, temps, speeds, mu)
+        tf = fp[F_TORQUE_PER_MU_N] * clamp_load * mu_used
+        if mode == SLIP_BWD:
+            tf = -tf
+        a[i1] -= tf
+        a[i2] += tf
+    for i in range(n):
+        a[i] /= mass[i]
+    if mode == LOCKED:
+        a[i1] = common          # identical, so the two speeds stay bit-identical
+        a[i2] = common
+    out[O_FRICTION_TORQUE] = tf
+    out[O_ENGINE_TORQUE] = te
+    out[O_ROAD_TORQUE] = t_road
+    out[O_MU] = mu_used
+    out[O_P_ENGINE] = p_engine
+    out[O_P_DAMPING] = p_damp
+    out[O_P_FRICTION] = tf * slip if mode != LOCKED else 0.0
+    out[O_P_ROAD] = p_road
+
+
+@njit(cache=True)
+def rk4_step(q, v, w, h, mode, clamp_load, temperature, model, work, q_new, v_new, w_new):
+    """One classical RK4 step of length h [s] from (q, v, w) into (q_new, v_new, w_new).
+
+    w holds the cumulative energies [J], integrated with the same stages (quadrature
+    states), so the energy books carry RK4's order. work = Workspace arrays (scratch, kw, out).
+    """
+    scratch, kw, out = work
+    n = q.size
+    kq2, kq3 = scratch[0], scratch[1]
+    ka1, ka2, ka3, ka4 = scratch[2], scratch[3], scratch[4], scratch[5]
+    qs, vs = scratch[6], scratch[7]
+    rhs(q, v, mode, clamp_load, temperature, model, ka1, out)
+    for j in range(4):
+        kw[0, j] = out[O_P_ENGINE + j]
+    for i in range(n):
+        qs[i] = q[i] + 0.5 * h * v[i]
+        vs[i] = v[i] + 0.5 * h * ka1[i]
+    for i in range(n):
+        kq2[i] = vs[i]
+    rhs(qs, vs, mode, clamp_load, temperature, model, ka2, out)
+    for j in range(4):
+        kw[1, j] = out[O_P_ENGINE + j]
+    for i in range(n):
+        qs[i] = q[i] + 0.5 * h * kq2[i]
+        vs[i] = v[i] + 0.5 * h * ka2[i]
+    for i in range(n):
+        kq3[i] = vs[i]
+    rhs(qs, vs, mode, clamp_load, temperature, model, ka3, out)
+    for j in range(4):
+        kw[2, j] = out[O_P_ENGINE + j]
+    for i in range(n):
+        qs[i] = q[i] + h * kq3[i]
+        vs[i] = v[i] + h * ka3[i]
+    rhs(qs, vs, mode, clamp_load, temperature, model, ka4, out)
+    for j in range(4):
+        kw[3, j] = out[O_P_ENGINE + j]
+    for i in range(n):
+        q_new[i] = q[i] + h / 6.0 * (v[i] + 2.0 * kq2[i] + 2.0 * kq3[i] + vs[i])
+        v_new[i] = v[i] + h / 6.0 * (ka1[i] + 2.0 * ka2[i] + 2.0 * ka3[i] + ka4[i])
+    for j in range(4):
+        w_new[j] = w[j] + h / 6.0 * (kw[0, j] + 2.0 * kw[1, j] + 2.0 * kw[2, j] + kw[3, j])
+
+
+@njit(cache=True)
+def locked_torque(q, v, clamp_load, temperature, model, work):
+    """Torque [N m] the clutch must transmit to keep its halves locked at (q, v)."""
+    scratch, kw, out = work
+    rhs(q, v, LOCKED, clamp_load, temperature, model, scratch[8], out)
+    return out[O_FRICTION_TORQUE]
+
+
+@njit(cache=True)
+def static_capacity(clamp_load, temperature, model):
+    """Largest torque the clutch holds without slipping [N m]: Z r_eff mu(0, T) F_n."""
+    fp, temps, speeds, mu = model[1], model[8], model[9], model[10]
+    return fp[F_TORQUE_PER_MU_N] * clamp_load * lining_mu(0.0, temperature, temps, speeds, mu)
+
+
+@njit(cache=True)
+def _event_margin(kind, sign, q, v, clamp_load, temperature, model, work):
+    """> 0 before the event, <= 0 at or past it.
+
+    kind 0 (slipping): sign * slip speed; kind 1 (locked): capacity - |locked torque|.
+    """
+    ip = model[0]
+    if kind == 0:
+        return sign * (v[ip[I_DRIVING]] - v[ip[I_DRIVEN]])
+    return (static_capacity(clamp_load, temperature, model)
+            - abs(locked_torque(q, v, clamp_load, temperature, model, work)))
+
+
+@njit(cache=True)
+def _locate_event(kind, sign, f0, f1, q, v, w, dt, mode, clamp_load, temperature, model, work,
+                  qt, vt, wt):
+    """Earliest step length tau in (0, dt] with margin <= 0 (Illinois regula falsi).
+
+    On return (qt, vt, wt) is the state after a step of tau; returns (tau, RK4 steps used).
+    """
+    lo, hi, f_lo, f_hi = 0.0, dt, f0, f1
+    side = 0
+    steps = 0
+    for _ in range(EVENT_ITERATIONS):
+        tau = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        if not (lo < tau < hi):
+            tau = 0.5 * (lo + hi)
+        rk4_step(q, v, w, tau, mode, clamp_load, temperature, model, work, qt, vt, wt)
+        steps += 1
+        f = _event_margin(kind, sign, qt, vt, clamp_load, temperature, model, work)
+        if f > 0.0:
+            lo, f_lo = tau, f
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
+        else:
+            hi, f_hi = tau, f
+            if side == 1:
+                f_lo *= 0.5
+            side = 1
+        if hi - lo <= 1e-14 * dt:
+            break
+    if tau != hi:
+        rk4_step(q, v, w, hi, mode, clamp_load, temperature, model, work, qt, vt, wt)
+        steps += 1
+    return hi, steps
+
+
+@njit(cache=True)
+def _mode_at_zero_slip(q, v, clamp_load, temperature, model, work):
+    """At zero slip: LOCKED if the static capacity holds, else slip the way the torque pushes."""
+    need = locked_torque(q, v, clamp_load, temperature, model, work)
+    if abs(need) <= static_capacity(clamp_load, temperature, model):
+        return LOCKED
+    return SLIP_FWD if need > 0.0 else SLIP_BWD
+
+
+@njit(cache=True)
+def _merge_halves(v, w, model):
+    """Set both clutch halves to their momentum-weighted speed; the (round-off sized)
+    kinetic energy this removes is booked as friction work, keeping the balance closed."""
+    ip, mass = model[0], model[2]
+    i1 = ip[I_DRIVING]
+    i2 = ip[I_DRIVEN]
+    common = (mass[i1] * v[i1] + mass[i2] * v[i2]) / (mass[i1] + mass[i2])
+    d = v[i1] - v[i2]
+    w[W_FRICTION] += 0.5 * mass[i1] * mass[i2] / (mass[i1] + mass[i2]) * d * d
+    v[i1] = common
+    v[i2] = common
+
+
+@njit(cache=True)
+def make_workspace(n):
+    """Scratch arrays for rk4_step and the event location (allocated once per simulator)."""
+    return (np.empty((9, n)), np.empty((4, 4)), np.empty(N_OUT))
+
+
+@njit(cache=True)
+def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, buf, wbuf):
+    """Integrate from t0 to t_end [s] with the inputs held; RK4 steps of at most h [s].
+
+    q, v, w are updated in place; state = [mode, armed, lock events, unlock events,
+    RK4 steps]. buf: shape (4, n) and wbuf: shape (2, 4) scratch for trial states.
+    """
+    ip = model[0]
+    i1 = ip[I_DRIVING]
+    i2 = ip[I_DRIVEN]
+    q1, v1, qt, vt = buf[0], buf[1], buf[2], buf[3]
+    w1, wt = wbuf[0], wbuf[1]
+    # mode changes forced by the (new) clamp load at the start of the interval
+    mode = state[0]
+    if clamp_load <= 0.0:
+        mode = OPEN
+        state[1] = 0
+    elif mode == OPEN:
+        slip = v[i1] - v[i2]
+        if slip != 0.0:
+            mode = SLIP_FWD if slip > 0.0 else SLIP_BWD
+            state[1] = 1
+        else:
+            mode = _mode_at_zero_slip(q, v, clamp_load, temperature, model, work)
+            state[1] = 0
+    elif mode == LOCKED:
+        if _event_margin(1, 1.0, q, v, clamp_load, temperature, model, work) <= 0.0:
+            mode = SLIP_FWD if locked_torque(q, v, clamp_load, temperature, model, work) > 0.0 \
+                else SLIP_BWD
+            state[1] = 0
+            state[3] += 1
+
+    t = t0
+    while t_end - t > 1e-12 * h:
+        dt = min(h, t_end - t)
+        rk4_step(q, v, w, dt, mode, clamp_load, temperature, model, work, q1, v1, w1)
+        state[4] += 1
+        kind = -1
+        sign = 1.0
+        if mode == SLIP_FWD or mode == SLIP_BWD:
+            sign = 1.0 if mode == SLIP_FWD else -1.0
+            f0 = sign * (v[i1] - v[i2])
+            if f0 > 0.0:
+                state[1] = 1
+            f1 = sign * (v1[i1] - v1[i2])
+            if state[1] == 1 and f1 <= 0.0:
+                kind = 0
+        elif mode == LOCKED:
+            f1 = _event_margin(1, 1.0, q1, v1, clamp_load, temperature, model, work)
+            if f1 <= 0.0:
+                f0 = _event_margin(1, 1.0, q, v, clamp_load, temperature, model, work)
+                kind = 1
+        if kind < 0:
+            q[:] = q1
+            v[:] = v1
+            w[:] = w1
+            t += dt
+            continue
+        tau, used = _locate_event(kind, sign, f0, f1, q, v, w, dt, mode, clamp_load,
+                                  temperature, model, work, qt, vt, wt)
+        state[4] += used
+        q[:] = qt
+        v[:] = vt
+        w[:] = wt
+        t += tau
+        state[1] = 0
+        if kind == 0:
+            _merge_halves(v, w, model)
+            mode = _mode_at_zero_slip(q, v, clamp_load, temperature, model, work)
+            if mode == LOCKED:
+                state[2] += 1
+        else:
+            mode = SLIP_FWD if locked_torque(q, v, clamp_load, temperature, model, work) > 0.0 \
+                else SLIP_BWD
+            state[3] += 1
+    state[0] = mode

@@ -1,0 +1,227 @@
+"""The driveline simulator: a stepper object over the compiled kernel (no rclpy).
+
+    sim = DrivelineSimulator.from_config(lining='new')
+    sample = sim.advance(0.001, clamp_load_N=400.0, lining_temperature_C=20.0)
+
+`advance` integrates with the inputs held (zero-order hold) from `sim.t` to t_end with
+fixed RK4 steps of `step_s` (the last one shortened to land on t_end) and stick-slip
+events located inside the step. The shape a ROS timer wants: t, state, advance().
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernel
+from .friction import FrictionMode, effective_radius, load_lining
+from .parameters import DEFAULT_TOPOLOGY, data_path, load_parameters
+from .topology import assemble, load_topology
+from .modes import proportional_shaft_damping
+
+
+@dataclass(frozen=True)
+class DynamicsSample:
+    """Driveline and clutch state at time t; maps 1:1 onto DrivelineState and ClutchContact.
+
+    names, angle [rad], omega [rad/s], alpha [rad/s^2]: per generalised coordinate.
+    """
+
+    t: float
+    names: tuple
+    angle: np.ndarray
+    omega: np.ndarray
+    alpha: np.ndarray
+    engine_torque: float          # T_e [N m]
+    resistive_torque: float       # T_0 [N m]
+    vehicle_speed: float          # [m/s]
+    mode: FrictionMode
+    friction_torque: float        # [N m], on the disc
+    flywheel_speed: float         # driving half [rad/s]
+    disc_speed: float             # driven half [rad/s]
+    slip_speed: float             # [rad/s]
+    sliding_speed: float          # [m/s]
+    friction_coefficient: float   # [-]
+    clamp_load: float             # [N]
+    lining_temperature: float     # [degC]
+    friction_power: float         # [W]
+    friction_work: float          # [J]
+    engine_work: float            # [J] cumulative
+    damping_loss: float           # [J] cumulative
+    road_load_work: float         # [J] cumulative
+    kinetic_energy: float         # [J]
+    potential_energy: float       # [J]
+    lining: str
+
+
+def compile_model(topology, params, lining):
+    """Flat arrays of one driveline for the kernel (see kernel.rhs)."""
+    names = topology.coordinates
+    index = {name: i for i, name in enumerate(names)}
+    coord = topology.coordinate_of
+    full = assemble(topology)
+    if params.damping_model == 'proportional':
+        shaft_c = proportional_shaft_damping(topology, params.damping_ratio, params.damping_mode)
+    else:
+        shaft_c = [s.damping for s in topology.shafts]
+    shaft_idx = np.zeros((len(topology.shafts), 2), dtype=np.int64)
+    shaft_par = np.zeros((len(topology.shafts), 4))
+    for j, s in enumerate(topology.shafts):
+        (ca, ra), (cb, rb) = coord[s.a], coord[s.b]
+        shaft_idx[j] = index[ca], index[cb]
+        shaft_par[j] = ra, rb, s.stiffness, shaft_c[j]
+    wheels = [coord[w] for w in topology.road_load_on]
+    wheel_idx = np.array([index[c] for c, _ in wheels], dtype=np.int64)
+    wheel_r = np.array([r for _, r in wheels], dtype=float)
+    engine_coord, engine_ratio = coord[topology.engine_torque_on]
+    p = params
+    fp = np.zeros(10)
+    fp[kernel.F_TORQUE_PER_MU_N] = p.friction_faces * effective_radius(
+        p.clutch_inner_radius_m, p.clutch_outer_radius_m)
+    fp[kernel.F_SLIDING_RADIUS] = p.sliding_speed_radius_m
+    fp[kernel.F_MEAN_TORQUE] = p.engine_mean_torque_Nm
+    fp[kernel.F_FIRING] = p.firing_frequency_per_revolution
+    fp[kernel.F_WHEEL_RADIUS] = p.wheel_radius_m
+    fp[kernel.F_ROLLING_FORCE] = (p.rolling_resistance_coefficient * p.vehicle_mass_kg
+                                  * p.gravity_m_s2 * np.cos(p.grade_rad))          # Eq. 27
+    fp[kernel.F_GRADE_FORCE] = p.vehicle_mass_kg * p.gravity_m_s2 * np.sin(p.grade_rad)
+    fp[kernel.F_DRAG_FACTOR] = 0.5 * p.air_density_kg_m3 * p.drag_coefficient * p.frontal_area_m2  # Eq. 28
+    fp[kernel.F_STANDSTILL] = p.standstill_speed_m_s
+    fp[kernel.F_ENGINE_RATIO] = engine_ratio
+    ip = np.zeros(4, dtype=np.int64)
+    ip[kernel.I_N] = len(names)
+    ip[kernel.I_ENGINE] = index[engine_coord]
+    ip[kernel.I_DRIVING] = index[topology.clutch_driving]
+    ip[kernel.I_DRIVEN] = index[topology.clutch_driven]
+    harm = np.column_stack([p.engine_harmonic_amplitudes_Nm,
+                            p.engine_harmonic_phases_rad]).reshape(-1, 2).astype(float)
+    model = (ip, fp, np.ascontiguousarray(np.diag(full.mass)), shaft_idx, shaft_par,
+             wheel_idx, wheel_r, harm, lining.temperatures, lining.speeds, lining.mu)
+    return model, full
+
+
+def initial_speeds(topology, engine_speed):
+    """Coordinates on the driving side of the clutch turn with the engine, the rest rest.
+
+    Speeds follow the gear ratios, so every shaft starts unstressed and unstrained.
+    """
+    coord = topology.coordinate_of
+    names = topology.coordinates
+    omega = dict.fromkeys(names, 0.0)
+    engine_c, engine_r = coord[topology.engine_torque_on]
+    omega[engine_c] = engine_speed / engine_r
+    reached, todo = {engine_c}, [engine_c]
+    while todo:
+        c = todo.pop()
+        for s in topology.shafts:
+            (ca, ra), (cb, rb) = coord[s.a], coord[s.b]
+            for here, r_here, there, r_there in ((ca, ra, cb, rb), (cb, rb, ca, ra)):
+                if here == c and there not in reached:
+                    omega[there] = omega[c] * r_here / r_there
+                    reached.add(there)
+                    todo.append(there)
+    if topology.clutch_driven in reached:
+        raise ValueError('the clutch does not separate the engine side from the driven side '
+                         '(a shaft bypasses it)')
+    return np.array([omega[c] for c in names])
+
+
+class DrivelineSimulator:
+    """Stick-slip driveline of a topology, advanced in time with held inputs."""
+
+    def __init__(self, topology, params, lining):
+        self.topology = topology
+        self.params = params
+        self.lining = lining
+        self.model, self.matrices = compile_model(topology, params, lining)
+        self.names = tuple(topology.coordinates)
+        n = len(self.names)
+        self.step_s = params.step_s
+        self.t = 0.0
+        self.q = np.zeros(n)
+        self.v = initial_speeds(topology, params.initial_engine_speed_rad_s)
+        self.w = np.zeros(4)
+        # [mode, armed, lock events, unlock events, RK4 steps]
+        self.state = np.array([int(FrictionMode.OPEN), 0, 0, 0, 0], dtype=np.int64)
+        self.clamp_load = 0.0
+        self.lining_temperature = 20.0
+        self._work = kernel.make_workspace(n)
+        self._buf = np.empty((4, n))
+        self._wbuf = np.empty((2, 4))
+        self._a = np.empty(n)
+        self._out = np.empty(kernel.N_OUT)
+        self._driving = self.names.index(topology.clutch_driving)
+        self._driven = self.names.index(topology.clutch_driven)
+        self._wheels = [self.names.index(topology.coordinate_of[w][0]) for w in topology.road_load_on]
+        self._wheel_r = [topology.coordinate_of[w][1] for w in topology.road_load_on]
+
+    @classmethod
+    def from_config(cls, topology=None, parameters=None, lining='new', **overrides):
+        """Build from files: topology YAML (default: the paper's powertrain), parameter
+        YAML (default: the paper's) with overrides by field name, lining 'new' / 'worn' /
+        CSV path."""
+        topo = load_topology(topology if topology is not None else data_path(DEFAULT_TOPOLOGY))
+        params = load_parameters(parameters, **overrides)
+        return cls(topo, params, load_lining(lining))
+
+    @property
+    def mode(self):
+        return FrictionMode(int(self.state[0]))
+
+    @property
+    def lock_events(self):
+        return int(self.state[2])
+
+    @property
+    def unlock_events(self):
+        return int(self.state[3])
+
+    @property
+    def rk4_steps(self):
+        return int(self.state[4])
+
+    def advance(self, t_end, clamp_load_N, lining_temperature_C):
+        """Integrate to t_end [s] holding clamp load [N] and lining temperature [degC]."""
+        if not t_end >= self.t:
+            raise ValueError(f'advance: t_end = {t_end} s is before the current time {self.t} s')
+        if not (np.isfinite(clamp_load_N) and clamp_load_N >= 0.0):
+            raise ValueError(f'advance: clamp load must be finite and >= 0 N, got {clamp_load_N}')
+        if not np.isfinite(lining_temperature_C):
+            raise ValueError(f'advance: lining temperature must be finite, got {lining_temperature_C}')
+        self.clamp_load = float(clamp_load_N)
+        self.lining_temperature = float(lining_temperature_C)
+        kernel.advance(self.q, self.v, self.w, self.state, self.t, float(t_end), self.step_s,
+                       self.clamp_load, self.lining_temperature, self.model, self._work,
+                       self._buf, self._wbuf)
+        self.t = float(t_end)
+        return self.sample()
+
+    def sample(self):
+        """The current state as a DynamicsSample (accelerations and torques evaluated now)."""
+        mode = int(self.state[0])
+        kernel.rhs(self.q, self.v, mode, self.clamp_load, self.lining_temperature,
+                   self.model, self._a, self._out)
+        out = self._out
+        fw, disc = self.v[self._driving], self.v[self._driven]
+        slip = fw - disc
+        mass = self.model[2]
+        kinetic = 0.5 * float(np.sum(mass * self.v ** 2))
+        potential = 0.5 * float(self.q @ self.matrices.stiffness @ self.q)
+        if self._wheels:
+            wheel = np.mean([r * self.v[i] for i, r in zip(self._wheels, self._wheel_r)])
+            vehicle_speed = float(wheel * self.params.wheel_radius_m)
+        else:
+            vehicle_speed = 0.0
+        return DynamicsSample(
+            t=self.t, names=self.names, angle=self.q.copy(), omega=self.v.copy(),
+            alpha=self._a.copy(), engine_torque=float(out[kernel.O_ENGINE_TORQUE]),
+            resistive_torque=float(out[kernel.O_ROAD_TORQUE]), vehicle_speed=vehicle_speed,
+            mode=FrictionMode(mode), friction_torque=float(out[kernel.O_FRICTION_TORQUE]),
+            flywheel_speed=float(fw), disc_speed=float(disc), slip_speed=float(slip),
+            sliding_speed=float(abs(slip) * self.params.sliding_speed_radius_m),
+            friction_coefficient=float(out[kernel.O_MU]), clamp_load=self.clamp_load,
+            lining_temperature=self.lining_temperature,
+            friction_power=float(out[kernel.O_P_FRICTION]),
+            friction_work=float(self.w[kernel.W_FRICTION]),
+            engine_work=float(self.w[kernel.W_ENGINE]),
+            damping_loss=float(self.w[kernel.W_DAMPING]),
+            road_load_work=float(self.w[kernel.W_ROAD]),
+            kinetic_energy=kinetic, potential_energy=potential, lining=self.lining.name)
