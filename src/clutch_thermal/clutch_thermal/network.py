@@ -111,17 +111,16 @@ class ThermalNetwork:
         self.conductance_disc_pressure_plate_W_K = face_conductance(p.pressure_plate_thickness_m)
 
         # Exposed areas [m^2]
-        self._disc_rims = ((p.lining_inner_radius_m, _rim_area(p.lining_inner_radius_m, p.lining_thickness_m)),
-                           (p.lining_outer_radius_m, _rim_area(p.lining_outer_radius_m, p.lining_thickness_m)))
+        self._disc_inner_rim_m2 = _rim_area(p.lining_inner_radius_m, p.lining_thickness_m)
+        self._disc_outer_rim_m2 = _rim_area(p.lining_outer_radius_m, p.lining_thickness_m)
         self._flywheel_engine_face_m2 = _annulus_area(p.flywheel_inner_radius_m, p.flywheel_outer_radius_m)
         self._flywheel_uncovered_face_m2 = (
             _annulus_area(p.flywheel_inner_radius_m, min(p.lining_inner_radius_m, p.flywheel_outer_radius_m))
             + _annulus_area(min(p.lining_outer_radius_m, p.flywheel_outer_radius_m), p.flywheel_outer_radius_m))
         self._flywheel_rim_m2 = _rim_area(p.flywheel_outer_radius_m, p.flywheel_thickness_m)
         self._pp_face_m2 = _annulus_area(p.pressure_plate_inner_radius_m, p.pressure_plate_outer_radius_m)
-        self._pp_rims = (
-            (p.pressure_plate_inner_radius_m, _rim_area(p.pressure_plate_inner_radius_m, p.pressure_plate_thickness_m)),
-            (p.pressure_plate_outer_radius_m, _rim_area(p.pressure_plate_outer_radius_m, p.pressure_plate_thickness_m)))
+        self._pp_inner_rim_m2 = _rim_area(p.pressure_plate_inner_radius_m, p.pressure_plate_thickness_m)
+        self._pp_outer_rim_m2 = _rim_area(p.pressure_plate_outer_radius_m, p.pressure_plate_thickness_m)
 
         self._t = 0.0
         self._work_J = 0.0
@@ -157,17 +156,20 @@ class ThermalNetwork:
         self._work_J = float(friction_work_J)
 
     def convection_conductances(self, flywheel_speed_rad_s, disc_speed_rad_s):
-        """(disc->air, flywheel->air, flywheel->engine compartment, pressure plate->air) h A [W/K]."""
-        p = self.params
-        h_disc = sum(rotating_cylinder_coefficient(disc_speed_rad_s, r, p) * a for r, a in self._disc_rims)
-        h_face_fw = rotating_disc_coefficient(flywheel_speed_rad_s, p.flywheel_outer_radius_m, p)
+        """(disc->air, flywheel->air, flywheel->engine compartment, pressure plate->air) h A [W/K].
+
+        Disc rims turn with the disc; flywheel and pressure plate with the flywheel.
+        """
+        p, w_f, w_d = self.params, flywheel_speed_rad_s, disc_speed_rad_s
+        h_disc = (rotating_cylinder_coefficient(w_d, p.lining_inner_radius_m, p) * self._disc_inner_rim_m2
+                  + rotating_cylinder_coefficient(w_d, p.lining_outer_radius_m, p) * self._disc_outer_rim_m2)
+        h_face_fw = rotating_disc_coefficient(w_f, p.flywheel_outer_radius_m, p)
         h_fw_air = (h_face_fw * self._flywheel_uncovered_face_m2
-                    + rotating_cylinder_coefficient(flywheel_speed_rad_s, p.flywheel_outer_radius_m, p)
-                    * self._flywheel_rim_m2)
+                    + rotating_cylinder_coefficient(w_f, p.flywheel_outer_radius_m, p) * self._flywheel_rim_m2)
         h_fw_engine = h_face_fw * self._flywheel_engine_face_m2
-        h_pp = (rotating_disc_coefficient(flywheel_speed_rad_s, p.pressure_plate_outer_radius_m, p)
-                * self._pp_face_m2
-                + sum(rotating_cylinder_coefficient(flywheel_speed_rad_s, r, p) * a for r, a in self._pp_rims))
+        h_pp = (rotating_disc_coefficient(w_f, p.pressure_plate_outer_radius_m, p) * self._pp_face_m2
+                + rotating_cylinder_coefficient(w_f, p.pressure_plate_inner_radius_m, p) * self._pp_inner_rim_m2
+                + rotating_cylinder_coefficient(w_f, p.pressure_plate_outer_radius_m, p) * self._pp_outer_rim_m2)
         return h_disc, h_fw_air, h_fw_engine, h_pp
 
     def advance(self, t_end, friction_work_J, flywheel_speed_rad_s, disc_speed_rad_s):
