@@ -1,0 +1,45 @@
+"""Checks of sample columns shared by profiles and pedal curves; each failure names the line."""
+import numpy as np
+
+from clutch_driver_input.errors import ProfileError
+from clutch_driver_input.limits import MAX_CLAMP_LOAD_N
+
+
+def first_violation(bad):
+    """Index of the first True in a boolean array, or None."""
+    indices = np.flatnonzero(bad)
+    return int(indices[0]) if indices.size else None
+
+
+def check_times(path, times_s, lines):
+    """Times must be >= 0 and must not decrease; two equal times make a step (the later
+    sample holds from that time on), three or more equal times are an error."""
+    i = first_violation(times_s < 0.0)
+    if i is not None:
+        raise ProfileError(path, lines[i], f'time {times_s[i]:g} s is negative; profile time starts at 0 s')
+    i = first_violation(np.diff(times_s) < 0.0)
+    if i is not None:
+        raise ProfileError(path, lines[i + 1], f'time {times_s[i + 1]:g} s is earlier than '
+                           f'{times_s[i]:g} s on line {lines[i]}; time must not decrease')
+    i = first_violation((times_s[2:] == times_s[1:-1]) & (times_s[1:-1] == times_s[:-2]))
+    if i is not None:
+        raise ProfileError(path, lines[i + 2], f'three samples at time {times_s[i]:g} s; '
+                           'a step takes exactly two samples at one time')
+
+
+def check_clamp_load(path, clamp_load_N, lines):
+    i = first_violation(clamp_load_N < 0.0)
+    if i is not None:
+        raise ProfileError(path, lines[i], f'negative clamp load {clamp_load_N[i]:g} N; '
+                           'clamp load must be >= 0 N (0 N = clutch open)')
+    i = first_violation(clamp_load_N > MAX_CLAMP_LOAD_N)
+    if i is not None:
+        raise ProfileError(path, lines[i], f'clamp load {clamp_load_N[i]:g} N is above the '
+                           f'sanity limit of {MAX_CLAMP_LOAD_N:g} N (is the unit right?)')
+
+
+def check_pedal_position(path, pedal_position, lines):
+    i = first_violation((pedal_position < 0.0) | (pedal_position > 1.0))
+    if i is not None:
+        raise ProfileError(path, lines[i], f'pedal position {pedal_position[i]:g} is outside '
+                           '[0, 1] (0 = released, 1 = fully depressed)')

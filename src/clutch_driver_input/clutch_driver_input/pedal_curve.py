@@ -1,0 +1,62 @@
+"""Pedal position -> clamp load of a diaphragm-spring clutch, read from a table.
+
+A pedal curve is a CSV table ``pedal_position [1],clamp_load [N]``: pedal positions
+strictly increasing from 0 (released, full clamp load) to 1 (fully depressed, clutch
+open), clamp loads >= 0 and not increasing with pedal travel. Between rows the clamp load
+is interpolated linearly. Shipped curves live in ``clutch_driver_input/data/pedal_curves/``;
+each file's header says where its numbers come from.
+"""
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from clutch_driver_input.checks import check_clamp_load, check_pedal_position, first_violation
+from clutch_driver_input.errors import ProfileError
+from clutch_driver_input.limits import MAX_CSV_BYTES, MAX_SAMPLES
+from clutch_driver_input.table import read_csv_table, read_text
+
+PEDAL_CURVE_COLUMNS = (('pedal_position', '1'), ('clamp_load', 'N'))
+PEDAL_CURVE_DIR = Path(__file__).resolve().parent / 'data' / 'pedal_curves'
+DEFAULT_PEDAL_CURVE = 'diaphragm_spring_10kN'
+
+
+@dataclass(frozen=True)
+class PedalCurve:
+    """``pedal_position`` and ``clamp_load_N``: ndarrays of shape (n,), n >= 2."""
+
+    path: str
+    pedal_position: np.ndarray
+    clamp_load_N: np.ndarray
+
+    def clamp_load_at(self, pedal_position):
+        """Clamp load [N] at pedal positions (array or scalar in [0, 1]), linear between rows."""
+        return np.interp(pedal_position, self.pedal_position, self.clamp_load_N)
+
+
+def shipped_pedal_curve(name):
+    """Path of the shipped pedal curve ``name`` (file ``data/pedal_curves/<name>.csv``)."""
+    path = PEDAL_CURVE_DIR / f'{name}.csv'
+    if not path.is_file():
+        names = sorted(p.stem for p in PEDAL_CURVE_DIR.glob('*.csv'))
+        raise ValueError(f"no shipped pedal curve '{name}'; shipped: {', '.join(names)}")
+    return path
+
+
+def load_pedal_curve(path):
+    """Read and check a pedal-curve CSV; ProfileError names file, line and problem."""
+    table = read_csv_table(path, read_text(path, MAX_CSV_BYTES), [PEDAL_CURVE_COLUMNS], MAX_SAMPLES)
+    pedal, load, lines = table.values['pedal_position'], table.values['clamp_load'], table.lines
+    check_pedal_position(path, pedal, lines)
+    check_clamp_load(path, load, lines)
+    if pedal.size < 2 or pedal[0] != 0.0 or pedal[-1] != 1.0:
+        raise ProfileError(path, lines[-1], 'a pedal curve must run from pedal position 0 to 1 '
+                           f'(found {pedal[0]:g} to {pedal[-1]:g})')
+    i = first_violation(np.diff(pedal) <= 0.0)
+    if i is not None:
+        raise ProfileError(path, lines[i + 1], 'pedal positions must strictly increase')
+    i = first_violation(np.diff(load) > 0.0)
+    if i is not None:
+        raise ProfileError(path, lines[i + 1], 'clamp load must not rise with pedal travel '
+                           '(depressing the pedal unloads the diaphragm spring)')
+    return PedalCurve(path=str(path), pedal_position=pedal, clamp_load_N=load)

@@ -1,0 +1,128 @@
+"""Clutch engagement profiles: clamp load [N] or pedal position [1] over time [s].
+
+A profile file is either
+- a CSV table with a unit header, ``time [s],clamp_load [N]`` or
+  ``time [s],pedal_position [1]`` (linear interpolation, default pedal curve), or
+- a YAML description (see ``profile_yaml``) with inline samples or a CSV beside it,
+  interpolation ``linear`` or ``previous``, a pedal curve, and an optional ``repeat`` of
+  consecutive engagements (engage, hold, release, dwell; see ``repeat``).
+
+Played value at profile time t [s] (t = 0 when playback starts) is a pure function of
+the profile and t: between samples linear (or zero-order hold), before the first sample the
+first value, after the last sample (t > ``duration``) the last value, at a step (two
+samples at one time) the later value. A pedal profile's clamp load is its pedal position
+mapped through the pedal curve; a clamp-load profile's pedal position is NaN (unknown).
+
+Every problem with a file is one ``ProfileError`` (file, line, problem); a Profile is only
+returned whole. Size limits are in ``limits``.
+"""
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from clutch_driver_input.errors import ProfileError
+from clutch_driver_input.interpolation import interpolate
+from clutch_driver_input.pedal_curve import (
+    DEFAULT_PEDAL_CURVE, PedalCurve, load_pedal_curve, shipped_pedal_curve)
+from clutch_driver_input.profile_yaml import read_yaml_profile
+from clutch_driver_input.repeat import expand
+from clutch_driver_input.samples import CLAMP_LOAD, PEDAL_POSITION, read_csv_samples
+
+__all__ = ['Profile', 'ProfileError', 'load_profile', 'shipped', 'shipped_names', 'find_profile']
+
+DATA_DIR = Path(__file__).resolve().parent / 'data'
+PROFILE_SUFFIXES = ('.csv', '.yaml', '.yml')
+
+
+@dataclass(frozen=True, eq=False)
+class Profile:
+    """A checked, immutable profile.
+
+    times_s : ndarray, shape (n,) [s], non-decreasing, >= 0
+    values : ndarray, shape (n,), clamp load [N] or pedal position [1] (see ``signal``)
+    """
+
+    path: str
+    signal: str                 # 'clamp_load' or 'pedal_position'
+    times_s: np.ndarray
+    values: np.ndarray
+    interpolation: str = 'linear'
+    pedal_curve: PedalCurve = None   # used when signal == 'pedal_position'
+    description: str = ''
+
+    def __post_init__(self):
+        for array in (self.times_s, self.values):
+            array.flags.writeable = False
+
+    @property
+    def duration(self):
+        """Time of the last sample [s]; after it the last value holds."""
+        return float(self.times_s[-1])
+
+    def _signal_at(self, t_s):
+        return interpolate(self.times_s, self.values, t_s, self.interpolation)
+
+    def clamp_load_at(self, t_s):
+        """Clamp load [N] at profile times ``t_s`` (ndarray of any shape, finite) [s]."""
+        if self.signal == CLAMP_LOAD:
+            return self._signal_at(t_s)
+        return self.pedal_curve.clamp_load_at(self._signal_at(t_s))
+
+    def pedal_position_at(self, t_s):
+        """Pedal position [1] at profile times ``t_s`` [s]; NaN for a clamp-load profile."""
+        if self.signal == PEDAL_POSITION:
+            return self._signal_at(t_s)
+        return np.full(np.shape(t_s), np.nan)
+
+    def clamp_load(self, t_s):
+        """Clamp load [N] at profile time ``t_s`` [s] (float)."""
+        return float(self.clamp_load_at(float(t_s)))
+
+    def pedal_position(self, t_s):
+        """Pedal position [1] at profile time ``t_s`` [s] (float, NaN when unknown)."""
+        return float(self.pedal_position_at(float(t_s)))
+
+
+def load_profile(path):
+    """Read a profile file (.csv, .yaml, .yml); ProfileError names file, line and problem."""
+    suffix = Path(path).suffix.lower()
+    if suffix == '.csv':
+        samples, interpolation, curve_path, description = read_csv_samples(path), 'linear', None, ''
+    elif suffix in ('.yaml', '.yml'):
+        spec = read_yaml_profile(path)
+        samples = expand(spec.samples, spec.repeat) if spec.repeat else spec.samples
+        interpolation, curve_path, description = spec.interpolation, spec.pedal_curve_path, spec.description
+    else:
+        raise ProfileError(path, None, f"unknown profile format '{suffix}'; expected "
+                           f'{", ".join(PROFILE_SUFFIXES)}')
+    curve = None
+    if samples.signal == PEDAL_POSITION:
+        curve = load_pedal_curve(curve_path or shipped_pedal_curve(DEFAULT_PEDAL_CURVE))
+    return Profile(path=str(path), signal=samples.signal, times_s=samples.times_s, values=samples.values,
+                   interpolation=interpolation, pedal_curve=curve, description=description)
+
+
+def shipped_names():
+    """Names of the profiles shipped in ``clutch_driver_input/data/``."""
+    return sorted(p.stem for p in DATA_DIR.iterdir() if p.suffix in PROFILE_SUFFIXES)
+
+
+def shipped(name):
+    """Path of the shipped profile ``name`` (e.g. 'gkinis2019_fig2'); ValueError if unknown."""
+    for suffix in PROFILE_SUFFIXES:
+        path = DATA_DIR / f'{name}{suffix}'
+        if path.is_file():
+            return path
+    raise ValueError(f"no shipped profile '{name}'; shipped: {', '.join(shipped_names())}")
+
+
+def find_profile(name_or_path):
+    """Path of a profile given as an existing file or as the name of a shipped profile."""
+    if Path(name_or_path).is_file():
+        return Path(name_or_path)
+    try:
+        return shipped(name_or_path)
+    except ValueError:
+        raise ProfileError(name_or_path, None, 'no such file, and no shipped profile of that name '
+                           f'(shipped: {", ".join(shipped_names())})') from None
