@@ -3,9 +3,8 @@ real-time factor of the thermal model alone over a long consecutive-engagement s
 
     source scripts/env.sh && python benchmarks/bench_thermal.py [--engagements N]
 
-The series is the synthetic take-off of clutch_thermal.scenarios when present, otherwise a
-linear slip decay is built here; speeds change every period (worst case for the
-speed-dependent convection).
+The series: 10 s cycles of an 8 kJ take-off (linear slip decay over 0.5 s) then locked
+running; speeds change every period (worst case for the speed-dependent convection).
 """
 import argparse
 import time
