@@ -18,11 +18,15 @@ clutch:
   max_clamp_load [N]: 12000.0
 
 engine:
-  # ASSUMPTION: the paper prints no engine torque. Mean torque of a light-truck diesel
-  # near idle during take-off; harmonic amplitude of the firing order (omega_p = 2
-  # omega_e, Eq. 30) as a fraction of the mean typical of a 4-cylinder four-stroke at
-  # low speed (ref. [25]).
-  mean_torque [N m]: 150.0
+  # ASSUMPTION: the paper prints no engine torque. 250 N m: a light-truck engine given
+  # throttle for take-off (about 2/3 of such an engine's peak torque). It sets how long
+  # the clutch slips under high clamp load: with the Fig. 2 reconstruction the new lining
+  # locks at 0.33 s (0.29 s at 100 N m, 0.40 s at 350 N m), and the longer the slip at
+  # high clamp load, the more the unstable 12.9 Hz slip mode of the new lining grows
+  # (README, "Judder"). Harmonic amplitude of the firing order (omega_p = 2 omega_e,
+  # Eq. 30): a quarter of the mean, typical of a 4-cylinder four-stroke at low speed
+  # (ref. [25]); at 2 x 16 Hz it lies above the judder band and barely matters.
+  mean_torque [N m]: 250.0
   harmonic_amplitudes [N m]: [60.0]   # T_p1 (n = 1 of Eq. 30: the 2nd engine order)
   harmonic_phases [rad]: [0.0]        # phi_p
   firing_frequency_per_revolution [-]: 2.0   # omega_p = 2 omega_e (4-stroke, 4 cylinders)

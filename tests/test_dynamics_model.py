@@ -1,0 +1,299 @@
+"""Physics of the driveline model: matrices, modes, friction, stick-slip, energy, accuracy."""
+import numpy as np
+import pytest
+
+from clutch_dynamics import kernel
+from clutch_dynamics.friction import FrictionMode, LiningError, csv_lining, load_lining
+from clutch_dynamics.metrics import first_lock_time, judder_index, stick_slip_transitions
+from clutch_dynamics.modes import elastic_frequencies_hz, locked_modes, slipping_modes
+from clutch_dynamics.parameters import ParameterError, data_path, load_parameters
+from clutch_dynamics.reference import ReferenceSolver
+from clutch_dynamics.simulator import DrivelineSimulator
+from clutch_dynamics.topology import (TopologyError, assemble, assemble_locked,
+                                      load_topology, parse_topology)
+
+PERIOD = 1e-3
+TABLE_A1_LOADS = np.array([400, 900, 2250, 3750, 5000, 7000, 10000.0])   # [N]
+
+
+def table_a1_clamp_load(t):
+    """Table A1's clamp loads spread evenly over 0.5 s, then held (Fig. 2 reconstruction)."""
+    return float(np.interp(t, np.linspace(0.0, 0.5, 7), TABLE_A1_LOADS))
+
+
+def run(sim, duration, clamp=table_a1_clamp_load, temperature=20.0):
+    """Coupled-step loop of docs/architecture.md with a fixed temperature; samples per period."""
+    samples = []
+    for k in range(int(round(duration / PERIOD))):
+        samples.append(sim.advance((k + 1) * PERIOD, clamp(k * PERIOD), temperature))
+    return samples
+
+
+@pytest.fixture(scope='module')
+def paper():
+    return load_topology(data_path('gkinis2019_powertrain.yaml'))
+
+
+@pytest.fixture(scope='module')
+def engagements():
+    """2 s of the default scenario with both linings (0.5 s engagement, then locked drive)."""
+    out = {}
+    for lining in ('new', 'worn'):
+        sim = DrivelineSimulator.from_config(lining=lining)
+        out[lining] = (sim, run(sim, 2.0))
+    return out
+
+
+# -- matrices and modes -------------------------------------------------------------
+
+def test_matrices_are_symmetric_and_match_the_corrected_appendix(paper):
+    m = assemble(paper)
+    assert m.names == ['engine', 'flywheel', 'clutch_disc', 'gearbox', 'differential',
+                       'left_half_shaft', 'left_wheel', 'right_half_shaft', 'right_wheel']
+    for a in (m.mass, m.stiffness, m.damping):
+        np.testing.assert_array_equal(a, a.T)
+    n1, n2, k2, k3 = 3.5, 4.25, 15000.0, 20000.0
+    # A3 rows 3-4 (0-based 2-3) with the sign of row 4, column 3 corrected
+    assert m.stiffness[2, 3] == m.stiffness[3, 2] == -n1 * k2
+    assert m.stiffness[3, 3] == pytest.approx(n1 ** 2 * k2 + k3)
+    assert m.stiffness[3, 4] == -n2 * k3
+    assert m.mass[3, 3] == pytest.approx(0.0015 * n1 ** 2 + 0.0028)     # I4 n1^2 + I5
+    locked = assemble_locked(paper)
+    assert locked.stiffness.shape == (8, 8)
+    assert locked.stiffness[1, 1] == pytest.approx(20000.0 + k2)        # A6: k1 + k2
+    assert locked.mass[1, 1] == pytest.approx(0.3 + 0.045)              # I_2/3
+    assert locked.stiffness[1, 2] == locked.stiffness[2, 1] == -n1 * k2
+
+
+def test_natural_frequencies_of_both_configurations(paper):
+    slipping = elastic_frequencies_hz(slipping_modes(paper))
+    locked = elastic_frequencies_hz(locked_modes(paper))
+    np.testing.assert_allclose(slipping, [4.13, 12.89, 46.9, 85.4, 115.5, 457.6, 563.1], atol=0.06)
+    np.testing.assert_allclose(locked, [4.11, 4.37, 44.4, 83.8, 115.5, 452.1, 561.3], atol=0.06)
+    assert slipping_modes(paper).frequencies_hz.size - slipping.size == 2   # two rigid modes
+
+
+def test_printed_damping_is_stiffness_proportional_except_c2(paper):
+    beta = [s.damping / s.stiffness for s in paper.shafts]
+    assert [round(b, 6) for b in beta] == [0.0025, 0.001733, 0.0025, 0.0025, 0.0025, 0.0025, 0.0025]
+
+
+def test_proportional_damping_option_gives_c_equal_beta_k():
+    sim = DrivelineSimulator.from_config(damping_model='proportional', damping_ratio=0.03,
+                                         damping_mode=1)
+    k, c = sim.model[4][:, 2], sim.model[4][:, 3]
+    beta = 2 * 0.03 / (2 * np.pi * 4.13)
+    np.testing.assert_allclose(c / k, beta, rtol=2e-3)
+
+
+# -- topology validation ------------------------------------------------------------
+
+def rig(**changes):
+    data = {'inertias': {'flywheel': 0.3, 'clutch_disc': 0.045}, 'shafts': [], 'gears': [],
+            'clutch': {'driving': 'flywheel', 'driven': 'clutch_disc'},
+            'engine_torque_on': 'flywheel', 'road_load_on': []}
+    data.update(changes)
+    return data
+
+
+@pytest.mark.parametrize('changes, message', [
+    ({'inertias': {'flywheel': 0.3, 'clutch_disc': 0.0}}, "inertia 'clutch_disc' must be > 0"),
+    ({'clutch': {'driving': 'flywheel', 'driven': 'gearbox'}}, "missing inertia 'gearbox'"),
+    ({'inertias': {'flywheel': 0.3, 'clutch_disc': 0.045, 'wheel': 1.0}}, 'not connected: wheel'),
+    ({'inertias': {'flywheel': 'heavy', 'clutch_disc': 0.045}}, 'must be a number'),
+    ({'shafts': [{'between': ['flywheel', 'flywheel'], 'stiffness [N m/rad]': 1,
+                  'damping [N m s/rad]': 0}]}, 'connects'),
+])
+def test_invalid_topologies_get_a_clear_error(changes, message):
+    with pytest.raises(TopologyError, match=message):
+        parse_topology(rig(**changes))
+
+
+def test_other_layouts_assemble():
+    four = load_topology(data_path('gkinis2017_4dof.yaml'))
+    assert four.coordinates == ['flywheel', 'clutch_disc', 'gearbox', 'vehicle']
+    assert len(elastic_frequencies_hz(slipping_modes(four))) == 2
+
+
+def test_parameter_file_units_are_checked(tmp_path):
+    text = data_path('gkinis2019_parameters.yaml').read_text()
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(text.replace('inner_radius [m]', 'inner_radius [mm]'))
+    with pytest.raises(ParameterError, match='wrong unit'):
+        load_parameters(bad)
+    with pytest.raises(ParameterError, match='unknown parameter'):
+        load_parameters(engine_torque=3)
+
+
+# -- friction -----------------------------------------------------------------------
+
+def test_table1_friction_lines_and_temperature_interpolation():
+    new, worn = load_lining('new'), load_lining('worn')
+    assert new(0.0, 20.0) == pytest.approx(0.48)
+    assert new(5.0, 20.0) == pytest.approx(0.48 - 0.0210 * 5)
+    assert worn(5.0, 60.0) == pytest.approx(0.31 - 0.00761 * 5)
+    # halfway between the 40 and 60 degC lines
+    assert new(2.0, 50.0) == pytest.approx(0.5 * ((0.49 - 0.0191 * 2) + (0.48 - 0.0178 * 2)))
+    assert new(2.0, 150.0) == pytest.approx(0.47 - 0.0167 * 2)          # held beyond 90 degC
+    assert new.static(20.0) == pytest.approx(0.48)
+
+
+def test_user_lining_csv(tmp_path):
+    path = tmp_path / 'lining.csv'
+    path.write_text('temperature [degC],sliding_speed [m/s],friction_coefficient [-]\n'
+                    '20,0,0.4\n20,10,0.3\n80,0,0.35\n80,10,0.3\n')
+    lining = csv_lining(path)
+    assert lining(5.0, 50.0) == pytest.approx(0.5 * (0.35 + 0.325))
+    path.write_text('temperature [degC],sliding_speed [m/s],friction_coefficient [-]\n20,0,0.4\n20,x,1\n')
+    with pytest.raises(LiningError, match='line 3'):
+        csv_lining(path)
+
+
+# -- stick-slip ---------------------------------------------------------------------
+
+def constant_mu_rig(tmp_path, mu=0.4):
+    path = tmp_path / 'constant.csv'
+    path.write_text('temperature [degC],sliding_speed [m/s],friction_coefficient [-]\n'
+                    f'20,0,{mu}\n20,30,{mu}\n')
+    return DrivelineSimulator.from_config(
+        topology=data_path('two_inertia_rig.yaml'), lining=str(path),
+        engine_mean_torque_Nm=0.0, engine_harmonic_amplitudes_Nm=[],
+        engine_harmonic_phases_rad=[], initial_engine_speed_rad_s=100.0)
+
+
+def test_two_inertia_rig_locks_at_the_closed_form_time(tmp_path):
+    sim = constant_mu_rig(tmp_path)
+    clamp, mu = 2000.0, 0.4
+    tf = sim.model[1][kernel.F_TORQUE_PER_MU_N] * mu * clamp
+    i1, i2 = 0.3, 0.045
+    t_lock = 100.0 * i1 * i2 / ((i1 + i2) * tf)
+    t = 0.0
+    while sim.mode != FrictionMode.LOCKED:
+        t = sim.advance(t + PERIOD, clamp, 20.0).t
+    # the event is located inside the step: lock time to ~1e-12 s, not to the period
+    t_event = t - PERIOD
+    sim2 = constant_mu_rig(tmp_path)
+    sim2.advance(t_event, clamp, 20.0)
+    assert sim2.mode != FrictionMode.LOCKED
+    assert t_event < t_lock <= t
+    sample = sim.sample()
+    common = 100.0 * i1 / (i1 + i2)                      # momentum is conserved
+    assert sample.flywheel_speed == sample.disc_speed == pytest.approx(common, rel=1e-12)
+    # friction work = the kinetic energy lost by the slip, closed form
+    assert sample.friction_work == pytest.approx(0.5 * i1 * 100.0 ** 2 - 0.5 * (i1 + i2) * common ** 2,
+                                                 rel=1e-10)
+    # finer: bracket the lock time between consecutive 1 us periods
+    sim3 = constant_mu_rig(tmp_path)
+    sim3.advance(t_lock - 1e-9, clamp, 20.0)
+    assert sim3.mode == FrictionMode.SLIPPING_FORWARD
+    sim3.advance(t_lock + 1e-9, clamp, 20.0)
+    assert sim3.mode == FrictionMode.LOCKED
+
+
+def test_rig_unlocks_when_the_torque_exceeds_the_capacity_and_relocks(tmp_path):
+    sim = constant_mu_rig(tmp_path)
+    t = 0.0
+    for _ in range(200):
+        t = sim.advance(t + PERIOD, 2000.0, 20.0).t
+    assert sim.mode == FrictionMode.LOCKED
+    # an engine torque beyond the static capacity breaks the lock; a torque below it holds
+    cap = sim.model[1][kernel.F_TORQUE_PER_MU_N] * 0.4 * 2000.0
+    sim.model[1][kernel.F_MEAN_TORQUE] = 0.9 * cap * (0.3 + 0.045) / 0.045
+    sim.advance(t + PERIOD, 2000.0, 20.0)
+    assert sim.mode == FrictionMode.LOCKED
+    sim.model[1][kernel.F_MEAN_TORQUE] = 1.1 * cap * (0.3 + 0.045) / 0.045
+    s = sim.advance(t + 2 * PERIOD, 2000.0, 20.0)
+    assert s.mode == FrictionMode.SLIPPING_FORWARD and s.slip_speed > 0
+    assert sim.unlock_events == 1
+    # the friction torque is continuous across the switch: kinetic = static at zero slip
+    assert s.friction_torque == pytest.approx(cap, rel=1e-6)
+
+
+def test_open_clutch_transmits_nothing(tmp_path):
+    sim = constant_mu_rig(tmp_path)
+    s = sim.advance(0.01, 0.0, 20.0)
+    assert s.mode == FrictionMode.OPEN
+    assert s.friction_torque == 0.0 and s.friction_work == 0.0
+    assert s.disc_speed == 0.0
+
+
+# -- the paper's engagement ---------------------------------------------------------
+
+def test_default_scenario_locks_up_and_stays_locked(engagements):
+    for lining, (sim, samples) in engagements.items():
+        modes = np.array([int(s.mode) for s in samples])
+        t = np.array([s.t for s in samples])
+        t_lock = first_lock_time(t, modes)
+        assert 0.2 < t_lock < 0.5, lining
+        assert np.all(modes[t >= t_lock] == int(FrictionMode.LOCKED)), lining
+        assert sim.lock_events == 1 and sim.unlock_events == 0, lining
+
+
+def test_flywheel_and_disc_speeds_are_identical_while_locked(engagements):
+    for _, samples in engagements.values():
+        locked = [s for s in samples if s.mode == FrictionMode.LOCKED]
+        assert len(locked) > 1000
+        for s in locked:
+            assert s.flywheel_speed == s.disc_speed          # bit-identical, not approx
+            assert s.friction_power == 0.0
+
+
+def test_energy_balance_closes_to_round_off(engagements):
+    """engine work = kinetic + potential + damping loss + friction work + road-load work."""
+    for lining, (sim, samples) in engagements.items():
+        e0 = 0.5 * 1.3 * 100.0 ** 2           # engine and flywheel at 100 rad/s, rest at rest
+        for s in samples[::50] + samples[-1:]:
+            books = (s.kinetic_energy - e0) + s.potential_energy + s.damping_loss \
+                + s.friction_work + s.road_load_work
+            assert s.engine_work - books == pytest.approx(0.0, abs=1e-11 * s.engine_work + 1e-9), lining
+        assert samples[-1].friction_work > 1000.0
+
+
+def test_new_lining_judders_more_than_the_worn_one(engagements):
+    index = {}
+    for lining, (_, samples) in engagements.items():
+        t = np.array([s.t for s in samples])
+        acc = np.array([s.alpha[2] for s in samples])
+        modes = np.array([int(s.mode) for s in samples])
+        index[lining] = judder_index(t, acc, modes)
+        assert stick_slip_transitions(modes) == 1      # one lock-up, no stick-slip (README)
+    assert index['new'] > 2.0 * index['worn'], index
+
+
+def test_linearised_slip_mode_is_unstable_for_the_new_lining_only():
+    """Negative mu-v slope beats the damping of the 12.9 Hz mode (DESIGN.md, physics notes)."""
+    from scipy.optimize import approx_fprime
+    growth = {}
+    for lining in ('new', 'worn'):
+        sim = DrivelineSimulator.from_config(lining=lining, engine_harmonic_amplitudes_Nm=[0.0])
+        n = len(sim.names)
+        sim.v[:] = 0.0
+        sim.v[:3] = [80.0, 80.0, 40.0]      # slipping forward at 40 rad/s
+        sim.state[0] = kernel.SLIP_FWD
+        a, out = np.empty(n), np.empty(kernel.N_OUT)
+
+        def f(y):
+            kernel.rhs(y[:n].copy(), y[n:].copy(), kernel.SLIP_FWD, 5000.0, 20.0, sim.model, a, out)
+            return np.concatenate([y[n:], a])
+        y0 = np.concatenate([sim.q, sim.v])
+        jac = np.array([approx_fprime(y0, lambda y, i=i: f(y)[i], 1e-6) for i in range(2 * n)])
+        eig = np.linalg.eigvals(jac)
+        near = eig[np.abs(np.abs(eig.imag) / (2 * np.pi) - 12.9) < 2.0]
+        growth[lining] = near.real.max()
+    assert growth['new'] > 0.0 > growth['worn'], growth
+
+
+def test_rk4_matches_a_tight_tolerance_reference():
+    """Max disc-speed error of RK4 at 10 us over the engagement against DOP853 (rtol 1e-11)."""
+    sim = DrivelineSimulator.from_config(lining='new')
+    ref = ReferenceSolver(DrivelineSimulator.from_config(lining='new'))
+    n = len(sim.names)
+    disc = sim.names.index('clutch_disc')
+    worst = 0.0
+    for k in range(450):
+        clamp = table_a1_clamp_load(k * PERIOD)
+        s = sim.advance((k + 1) * PERIOD, clamp, 20.0)
+        y = ref.advance((k + 1) * PERIOD, clamp, 20.0)
+        worst = max(worst, abs(s.disc_speed - y[n + disc]))
+        assert int(s.mode) == ref.mode
+    assert worst < 1e-6, worst                     # measured: see README, Accuracy
