@@ -1,0 +1,205 @@
+"""Validation of the untrusted clamp-load input of the dynamics node (no rclpy).
+
+DESIGN.md, "External input is untrusted": any process may publish ``clamp_load``. Every
+command offered to `ClampLoadGuard.offer` gets exactly one reaction, counted under a
+`Reaction` name and described in a one-line message:
+
+==================  =========================================================  ===========
+reaction            when                                                       effect
+==================  =========================================================  ===========
+accepted            all checks pass                                            queued
+clamped             clamp load above max_clamp_load_N                          queued at max
+wrong_source        source_id != accepted_source_id (unless that is '')        ignored
+stale               stamp < newest accepted stamp (out of order), or           rejected
+                    stamp < now - stale_timeout_s
+future              stamp > now + future_tolerance_s                           rejected
+non_finite          clamp load NaN or +-inf                                    rejected
+negative            clamp load < 0 N                                           rejected
+==================  =========================================================  ===========
+
+Rejected and ignored commands change nothing: the last good command stays in force (zero-
+order hold). Negative loads are rejected rather than clamped to 0 N, because a sign error
+of a broken sender must not open a locked clutch in one step. Checks run in the order of
+the table (source first, then stamp, then value), so a command has one reaction only.
+
+Accepted commands take effect at their stamp: `command_at(t)` is the clamp load of the
+newest accepted command stamped <= t (0 N, clutch open, before the first one). Equal
+stamps: the later command replaces the earlier one.
+
+Silence: when no command has been accepted for longer than input_timeout_s (measured on
+the ``now`` axis of `offer`, i.e. simulation time at arrival), the output ramps from the
+held value to safe_clamp_load_N at safe_ramp_rate_N_s (never a step); default 0 N opens
+the clutch. The next accepted command ends the ramp and applies at its stamp (a controller
+that comes back is in charge again). With input_timeout_s = inf there is no ramp (lockstep:
+simulated time does not advance without input).
+
+All times are integer nanoseconds, loads in N; nothing here raises on message content and
+`command_at` never returns a non-finite value.
+"""
+from collections import deque
+from dataclasses import dataclass
+import math
+
+NS_PER_S = 1_000_000_000
+
+
+class Reaction:
+    """Names of the reactions (counter keys)."""
+
+    ACCEPTED = 'accepted'
+    CLAMPED = 'clamped'
+    WRONG_SOURCE = 'wrong_source'
+    STALE = 'stale'
+    FUTURE = 'future'
+    NON_FINITE = 'non_finite'
+    NEGATIVE = 'negative'
+    ALL = (ACCEPTED, CLAMPED, WRONG_SOURCE, STALE, FUTURE, NON_FINITE, NEGATIVE)
+    #: reactions that take the command (possibly modified) into use
+    TAKEN = (ACCEPTED, CLAMPED)
+
+
+@dataclass(frozen=True)
+class GuardSettings:
+    """Limits of the clamp-load guard; see the module docstring for their effect."""
+
+    max_clamp_load_N: float
+    accepted_source_id: str = 'profile_player'
+    stale_timeout_s: float = 1.0
+    future_tolerance_s: float = 1.0
+    input_timeout_s: float = 0.1
+    safe_clamp_load_N: float = 0.0
+    safe_ramp_rate_N_s: float = 20000.0
+
+    def problem(self):
+        """A one-line description of what is wrong with these settings, or ''."""
+        finite_positive = ('max_clamp_load_N', 'stale_timeout_s', 'future_tolerance_s',
+                           'safe_ramp_rate_N_s')
+        for name in finite_positive:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                return f'{name} must be finite and > 0, got {value!r}'
+        if not self.input_timeout_s > 0:     # inf allowed: no silence ramp
+            return f'input_timeout_s must be > 0, got {self.input_timeout_s!r}'
+        if not 0.0 <= self.safe_clamp_load_N <= self.max_clamp_load_N:
+            return (f'safe_clamp_load_N must be within [0, max_clamp_load_N = '
+                    f'{self.max_clamp_load_N!r}] N, got {self.safe_clamp_load_N!r}')
+        return ''
+
+
+class ClampLoadGuard:
+    """Validates clamp-load commands and holds the accepted ones (see module docstring)."""
+
+    def __init__(self, settings):
+        problem = settings.problem()
+        if problem:
+            raise ValueError(problem)
+        self.settings = settings
+        self.counts = dict.fromkeys(Reaction.ALL, 0)
+        self.last_message = ''
+        self.newest_stamp_ns = None      # stamp of the newest accepted command
+        self.last_accept_ns = None       # `now` of the newest acceptance (silence timer)
+        self._pending = deque()          # accepted (stamp_ns, load_N), stamps non-decreasing
+        self._held_N = 0.0               # command in force before the pending ones
+        self._output_N = 0.0             # last value returned by command_at
+        self._output_t_ns = None
+        self._taken = 0                  # commands that have taken effect (left _pending)
+        self._ramp_taken = None          # _taken when the ramp last ran; None: no ramp
+
+    def configure(self, settings):
+        """Replace the limits at run time (e.g. hand over control: new accepted_source_id)."""
+        problem = settings.problem()
+        if problem:
+            raise ValueError(problem)
+        self.settings = settings
+
+    def offer(self, now_ns, stamp_ns, clamp_load_N, source_id):
+        """Validate one command received at `now_ns`; return its Reaction name."""
+        s = self.settings
+        reaction, message = self._check(now_ns, stamp_ns, clamp_load_N, source_id)
+        if reaction in Reaction.TAKEN:
+            load = min(float(clamp_load_N), s.max_clamp_load_N)
+            if self._pending and self._pending[-1][0] == stamp_ns:
+                self._pending.pop()
+            self._pending.append((stamp_ns, load))
+            self.newest_stamp_ns = stamp_ns
+            self.last_accept_ns = now_ns
+        self.counts[reaction] += 1
+        if message:
+            self.last_message = message
+        return reaction
+
+    def _check(self, now_ns, stamp_ns, load, source_id):
+        s = self.settings
+        stamp_s = stamp_ns / NS_PER_S
+        if s.accepted_source_id and source_id != s.accepted_source_id:
+            return Reaction.WRONG_SOURCE, (f'clamp_load from source {source_id!r} ignored: '
+                                           f'accepted_source_id is {s.accepted_source_id!r}')
+        if self.newest_stamp_ns is not None and stamp_ns < self.newest_stamp_ns:
+            return Reaction.STALE, (f'clamp_load stamped {stamp_s!r} s rejected: older than '
+                                    f'the last accepted {self.newest_stamp_ns / NS_PER_S!r} s')
+        if stamp_ns < now_ns - s.stale_timeout_s * NS_PER_S:
+            return Reaction.STALE, (f'clamp_load stamped {stamp_s!r} s rejected: more than '
+                                    f'stale_timeout_s = {s.stale_timeout_s!r} s old')
+        if stamp_ns > now_ns + s.future_tolerance_s * NS_PER_S:
+            return Reaction.FUTURE, (f'clamp_load stamped {stamp_s!r} s rejected: more than '
+                                     f'future_tolerance_s = {s.future_tolerance_s!r} s ahead')
+        if not math.isfinite(load):
+            return Reaction.NON_FINITE, f'clamp_load {load!r} N stamped {stamp_s!r} s rejected'
+        if load < 0.0:
+            return Reaction.NEGATIVE, f'negative clamp_load {load!r} N stamped {stamp_s!r} s rejected'
+        if load > s.max_clamp_load_N:
+            return Reaction.CLAMPED, (f'clamp_load {load!r} N stamped {stamp_s!r} s clamped to '
+                                      f'max_clamp_load_N = {s.max_clamp_load_N!r} N')
+        return Reaction.ACCEPTED, ''
+
+    def holds_input_for(self, t_ns):
+        """True when an accepted command stamped >= t_ns exists (lockstep may advance)."""
+        return self.newest_stamp_ns is not None and self.newest_stamp_ns >= t_ns
+
+    def held_at(self, t_ns):
+        """Clamp load [N] of the newest accepted command stamped <= t_ns (0 N before any).
+
+        Calls must come with non-decreasing t_ns: commands that are superseded are dropped.
+        """
+        pending = self._pending
+        while pending and pending[0][0] <= t_ns:
+            self._held_N = pending.popleft()[1]
+            self._taken += 1
+        return self._held_N
+
+    def timed_out(self, now_ns):
+        """True when no command has been accepted for more than input_timeout_s."""
+        timeout_ns = self.settings.input_timeout_s * NS_PER_S
+        start = self.last_accept_ns if self.last_accept_ns is not None else 0
+        return now_ns - start > timeout_ns
+
+    def command_at(self, t_ns):
+        """Clamp load [N] to apply from t_ns on: held_at(t_ns), or, after a silence longer than
+        input_timeout_s, the held value ramped towards safe_clamp_load_N (rate-limited).
+
+        Calls must come with non-decreasing t_ns.
+        """
+        held = self.held_at(t_ns)
+        s = self.settings
+        ramping = self._output_t_ns is not None and (
+            self.timed_out(t_ns) or self._ramp_taken == self._taken)
+        if ramping:      # silent, or a command accepted after the silence not yet in force
+            max_change = s.safe_ramp_rate_N_s * (t_ns - self._output_t_ns) / NS_PER_S
+            change = s.safe_clamp_load_N - self._output_N
+            output = self._output_N + max(-max_change, min(max_change, change))
+            self._ramp_taken = self._taken
+        else:
+            output = held
+            self._ramp_taken = None
+        self._output_N, self._output_t_ns = output, t_ns
+        return output
+
+    @property
+    def ramping(self):
+        """True while the output follows the silence ramp instead of the commands."""
+        return self._ramp_taken is not None
+
+    @property
+    def rejected(self):
+        """Commands not taken into use, by reaction name."""
+        return {k: v for k, v in self.counts.items() if k not in Reaction.TAKEN}
