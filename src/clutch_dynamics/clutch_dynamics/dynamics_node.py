@@ -1,0 +1,516 @@
+"""dynamics_node: the stick-slip driveline of Gkinis et al. (2019) as a ROS 2 node.
+
+Subscribes ``clamp_load`` (clutch_msgs/ClampLoad, validated by clutch_dynamics.input_guard)
+and ``clutch_temperatures`` (clutch_msgs/ClutchTemperatures, disc_temperature -> mu(T));
+publishes ``driveline_state`` (DrivelineState), ``clutch_contact`` (ClutchContact) every
+period, ``/clock`` (simulated time, from 0; the node owns it in both modes) and
+``/diagnostics`` (1 Hz wall clock).
+
+time_mode realtime: a wall-clock timer; each tick advances the model by one period with the
+latest accepted clamp load held; periods that fall behind the wall clock are caught up (at
+most 1 + max_catch_up_periods per tick) and counted as overruns.
+time_mode lockstep (docs/architecture.md): publish /clock = t_k, wait for a clamp_load
+stamped >= t_k (use the newest stamped <= t_k) and, with thermal_coupling, the
+clutch_temperatures stamped t_k; then advance and publish the sample stamped t_k+1.
+Deterministic: equal to DrivelineSimulator.advance called in a plain loop.
+"""
+import argparse
+import math
+import signal
+import sys
+import time
+
+import rclpy
+from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, DrivelineState
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from clutch_dynamics.dynamics_ros import (LOCKSTEP_QOS, NS_PER_S, clutch_contact_msg,
+                                          driveline_state_msg, stamp_ns, time_msg)
+from clutch_dynamics.input_guard import ClampLoadGuard, GuardSettings, Reaction
+from clutch_dynamics.parameters import load_parameters
+from clutch_dynamics.realtime_stats import PeriodTiming
+from clutch_dynamics.simulator import DrivelineSimulator
+
+TIME_MODES = ('realtime', 'lockstep')
+#: physics overrides exposed as ROS parameters (DrivelineParameters fields); their defaults
+#: are the values of parameters_file
+PHYSICS_PARAMETERS = {
+    'engine_mean_torque_Nm': ('Mean engine torque T_m [N m] (Eq. 29)', -2000.0, 2000.0),
+    'initial_engine_speed_rad_s': ('Engine speed at clutch actuation [rad/s]', 0.0, 1000.0),
+    'max_clamp_load_N': ('Largest clamp load [N]; larger commands are clamped to it', 1.0, 1e6),
+    'vehicle_mass_kg': ('Vehicle mass m_v [kg] (Eq. 26)', 1.0, 1e5),
+    'grade_rad': ('Road grade delta [rad] (Eq. 27)', -0.5, 0.5),
+    'step_s': ('Inner RK4 step [s]; at most the period (stable below about 96 us)', 1e-7, 1.0),
+}
+GUARD_PARAMETERS = ('accepted_source_id', 'stale_timeout_s', 'future_tolerance_s',
+                    'input_timeout_s', 'safe_clamp_load_N', 'safe_ramp_rate_N_s')
+
+
+class DynamicsNodeConfigError(Exception):
+    """Parameters the node cannot start with (the message is for the user)."""
+
+
+def _float_range(description, low, high, read_only=True):
+    return ParameterDescriptor(description=description, read_only=read_only, floating_point_range=[
+        FloatingPointRange(from_value=low, to_value=high, step=0.0)])
+
+
+class DynamicsNode(Node):
+    """Thin adapter: clamp_load / clutch_temperatures -> DrivelineSimulator -> samples."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__('dynamics_node', **node_kwargs)
+        self.declare_all_parameters()
+        p = {name: param.value for name, param in self._parameters.items()}
+        self.time_mode = p['time_mode']
+        if self.time_mode not in TIME_MODES:
+            raise DynamicsNodeConfigError(f'time_mode must be one of {TIME_MODES}, got {self.time_mode!r}')
+        self.period_ns = round(NS_PER_S / p['publish_rate_hz'])
+        if abs(self.period_ns * p['publish_rate_hz'] - NS_PER_S) > 1e-3:
+            raise DynamicsNodeConfigError(
+                f"publish_rate_hz = {p['publish_rate_hz']} gives no whole number of nanoseconds per period")
+        if p['step_s'] > self.period_ns / NS_PER_S:
+            raise DynamicsNodeConfigError(f"step_s = {p['step_s']} s is longer than the period "
+                                          f'{self.period_ns / NS_PER_S} s')
+        self.duration_ns = round(p['duration_s'] * NS_PER_S)
+        self.thermal_coupling = p['thermal_coupling'] and self.time_mode == 'lockstep'
+        self.default_temperature_C = p['default_lining_temperature_C']
+        try:
+            self.simulator = DrivelineSimulator.from_config(
+                p['topology_file'] or None, p['parameters_file'] or None, p['lining'],
+                damping_model=p['damping_model'], **{name: p[name] for name in PHYSICS_PARAMETERS})
+            self.guard = ClampLoadGuard(self.guard_settings(p))
+        except ValueError as error:       # ParameterError, TopologyError, LiningError, guard
+            raise DynamicsNodeConfigError(str(error)) from None
+        self.get_logger().info('compiling the driveline kernel (numba; cached on disk after '
+                               'the first run, which can take 10 s or more) ...')
+        self.compile_kernel()
+        self.add_on_set_parameters_callback(self.parameters_callback)
+
+        self.k = 0                          # periods done; simulated time t_k = k * period_ns
+        self.sample = self.simulator.sample()
+        self.done = False
+        self.exit_code = 0
+        self.error_message = ''
+        self.last_source = ''
+        self.temperature_counts = dict.fromkeys(('received', 'rejected', 'stale'), 0)
+        self.temperatures_by_stamp = {}     # lockstep: stamp_ns -> disc temperature [degC]
+        self.last_temperature = None        # realtime: (disc temperature [degC], wall ns)
+        self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
+        self.timing = PeriodTiming(self.period_ns)
+        self.start_wall_ns = None
+        self.wait_since_ns = None           # lockstep: wall time the current wait began
+
+        self.state_publisher = self.create_publisher(DrivelineState, 'driveline_state', LOCKSTEP_QOS)
+        self.contact_publisher = self.create_publisher(ClutchContact, 'clutch_contact', LOCKSTEP_QOS)
+        self.clock_publisher = (self.create_publisher(ClockMsg, '/clock', LOCKSTEP_QOS)
+                                if p['publish_clock'] else None)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.clamp_load_subscription = self.create_subscription(
+            ClampLoad, 'clamp_load', self.clamp_load_callback, LOCKSTEP_QOS)
+        self.temperatures_subscription = self.create_subscription(
+            ClutchTemperatures, 'clutch_temperatures', self.clutch_temperatures_callback, LOCKSTEP_QOS)
+        self.diagnostics_timer = self.create_timer(1.0, self.diagnostics_timer_callback,
+                                                   clock=self.steady_clock)
+        if self.time_mode == 'realtime':
+            self.start_realtime()
+        else:
+            self.peer_deadline_ns = time.monotonic_ns() + round(p['peer_timeout_s'] * NS_PER_S)
+            self.peers_timer = self.create_timer(0.05, self.peers_timer_callback,
+                                                 clock=self.steady_clock)
+        self.get_logger().info(
+            f"ready: {self.time_mode}, lining {p['lining']!r}, {len(self.simulator.names)} "
+            f"coordinates, period {self.period_ns / 1e6} ms, RK4 step {p['step_s']} s, "
+            f"thermal coupling {'on' if self.thermal_coupling else 'off'}, accepting clamp_load "
+            f"from {self.guard.settings.accepted_source_id or 'any source'!r}")
+
+    # ---- parameters -------------------------------------------------------------------
+    def declare_all_parameters(self):
+        ro = dict(read_only=True)
+        self.declare_parameter('lining', 'new', ParameterDescriptor(
+            description="Lining: 'new' / 'worn' (Table 1) or the path of a CSV table "
+                        '(temperature_C,sliding_speed_m_s,mu)', **ro))
+        self.declare_parameter('topology_file', '', ParameterDescriptor(
+            description="Driveline topology YAML; '' = the paper's powertrain", **ro))
+        self.declare_parameter('parameters_file', '', ParameterDescriptor(
+            description="Driveline parameter YAML; '' = the paper's (gkinis2019_parameters.yaml)", **ro))
+        self.declare_parameter('time_mode', 'realtime', ParameterDescriptor(
+            description='realtime: step on the wall clock (HIL); lockstep: advance a period '
+                        'only when its input has arrived (deterministic)', **ro))
+        self.declare_parameter('publish_rate_hz', 1000.0, _float_range(
+            'Periods per second of simulated time [Hz]; the period is the time grid', 1.0, 100000.0))
+        self.declare_parameter('duration_s', 0.0, _float_range(
+            'Simulated time to run [s], then publish the final state and exit 0; 0 = until stopped',
+            0.0, 1e9))
+        self.declare_parameter('thermal_coupling', True, ParameterDescriptor(
+            description='lockstep: wait for the clutch_temperatures stamped t_k of every period '
+                        '(off: the lining stays at default_lining_temperature_C); realtime: unused', **ro))
+        self.declare_parameter('publish_clock', True, ParameterDescriptor(
+            description='Publish /clock (simulated time from 0, once per period)', **ro))
+        self.declare_parameter('default_lining_temperature_C', 20.0, _float_range(
+            'Lining temperature for mu(T) [degC] until clutch_temperatures arrive, or after '
+            'temperature_timeout_s of silence', -60.0, 400.0))
+        self.declare_parameter('temperature_timeout_s', 0.5, _float_range(
+            'realtime: use the default lining temperature after this silence [s] of '
+            'clutch_temperatures', 1e-3, 3600.0, read_only=False))
+        self.declare_parameter('max_catch_up_periods', 10, ParameterDescriptor(
+            description='realtime: extra periods computed per tick when behind the wall clock',
+            read_only=False, integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)]))
+        self.declare_parameter('peer_timeout_s', 30.0, _float_range(
+            'lockstep: how long to wait for the clamp_load publisher (and the thermal node) [s]',
+            0.1, 3600.0))
+        self.declare_parameter('accepted_source_id', 'profile_player', ParameterDescriptor(
+            description="ClampLoad.source_id taken; others are ignored and reported; '' = any. "
+                        'Change at run time to hand control over'))
+        self.declare_parameter('stale_timeout_s', 1.0, _float_range(
+            'clamp_load stamped more than this before simulated time is rejected [s]',
+            1e-6, 1e6, read_only=False))
+        self.declare_parameter('future_tolerance_s', 1.0, _float_range(
+            'clamp_load stamped more than this after simulated time is rejected [s] (>= the '
+            "player's look-ahead)", 1e-6, 1e6, read_only=False))
+        self.declare_parameter('input_timeout_s', 0.1, _float_range(
+            'realtime: after this silence [s] of clamp_load, ramp to safe_clamp_load_N',
+            1e-3, 1e6, read_only=False))
+        self.declare_parameter('safe_clamp_load_N', 0.0, _float_range(
+            'Clamp load [N] ramped to on silence (0 = open the clutch)', 0.0, 1e6, read_only=False))
+        self.declare_parameter('safe_ramp_rate_N_s', 20000.0, _float_range(
+            'Rate of the silence ramp [N/s]', 1e-3, 1e9, read_only=False))
+        try:
+            physics = load_parameters(self.get_parameter('parameters_file').value or None)
+        except ValueError as error:
+            raise DynamicsNodeConfigError(str(error)) from None
+        for name, (description, low, high) in PHYSICS_PARAMETERS.items():
+            self.declare_parameter(name, float(getattr(physics, name)), _float_range(
+                f"{description}; default from parameters_file", low, high))
+        self.declare_parameter('damping_model', physics.damping_model, ParameterDescriptor(
+            description="'printed' (Table A3 c) or 'proportional' (c = beta k, Eqs. 21-23); "
+                        'default from parameters_file', read_only=True))
+
+    def guard_settings(self, values):
+        return GuardSettings(
+            max_clamp_load_N=values['max_clamp_load_N'],
+            accepted_source_id=values['accepted_source_id'],
+            stale_timeout_s=values['stale_timeout_s'],
+            future_tolerance_s=values['future_tolerance_s'],
+            # lockstep: simulated time stops while input is missing, so no silence ramp
+            input_timeout_s=values['input_timeout_s'] if self.time_mode == 'realtime' else math.inf,
+            safe_clamp_load_N=values['safe_clamp_load_N'],
+            safe_ramp_rate_N_s=values['safe_ramp_rate_N_s'])
+
+    def parameters_callback(self, parameters):
+        values = {name: param.value for name, param in self._parameters.items()}
+        values.update({param.name: param.value for param in parameters})
+        if any(param.name in GUARD_PARAMETERS for param in parameters):
+            settings = self.guard_settings(values)
+            problem = settings.problem()
+            if problem:
+                return SetParametersResult(successful=False, reason=problem)
+            self.guard.configure(settings)
+            self.get_logger().info(f'input guard: {settings}')
+        return SetParametersResult(successful=True)
+
+    def compile_kernel(self):
+        """Run one period on a throwaway copy so numba compiles before timing starts."""
+        scratch = DrivelineSimulator(self.simulator.topology, self.simulator.params,
+                                     self.simulator.lining)
+        scratch.advance(self.period_ns / NS_PER_S, 1000.0, self.default_temperature_C)
+
+    # ---- inputs -------------------------------------------------------------------------
+    def now_ns(self):
+        """Simulated time t_k [ns] of the period about to be computed."""
+        return self.k * self.period_ns
+
+    def clamp_load_callback(self, msg):
+        reaction = self.guard.offer(self.now_ns(), stamp_ns(msg.header), msg.clamp_load, msg.source_id)
+        if reaction in Reaction.TAKEN:
+            self.last_source = msg.source_id
+        else:
+            self.get_logger().warn(self.guard.last_message, throttle_duration_sec=1.0)
+        if self.time_mode == 'lockstep':
+            self.advance_lockstep()
+
+    def clutch_temperatures_callback(self, msg):
+        self.temperature_counts['received'] += 1
+        temperature = msg.disc_temperature
+        if not math.isfinite(temperature):
+            self.temperature_counts['rejected'] += 1
+            self.get_logger().warn(f'clutch_temperatures disc_temperature {temperature!r} rejected',
+                                   throttle_duration_sec=1.0)
+            if not self.thermal_coupling:
+                return
+            temperature = self.lockstep_temperature_fallback()   # do not stall lockstep
+        if self.thermal_coupling:
+            stamp = stamp_ns(msg.header)
+            if stamp < self.now_ns():
+                self.temperature_counts['stale'] += 1
+                return
+            self.temperatures_by_stamp[stamp] = temperature
+            self.advance_lockstep()
+        else:
+            self.last_temperature = (temperature, time.monotonic_ns())
+
+    def lockstep_temperature_fallback(self):
+        return self.sample.lining_temperature if self.k > 0 else self.default_temperature_C
+
+    def realtime_temperature(self):
+        """(lining temperature [degC], where it comes from) for the next realtime period."""
+        if self.last_temperature is None:
+            return self.default_temperature_C, 'default (no clutch_temperatures yet)'
+        temperature, received_ns = self.last_temperature
+        timeout_s = self.get_parameter('temperature_timeout_s').value
+        if time.monotonic_ns() - received_ns > timeout_s * NS_PER_S:
+            return self.default_temperature_C, f'default (clutch_temperatures silent > {timeout_s} s)'
+        return temperature, 'clutch_temperatures'
+
+    # ---- stepping -----------------------------------------------------------------------
+    def publish_sample(self, sample, stamp):
+        self.state_publisher.publish(driveline_state_msg(sample, stamp))
+        self.contact_publisher.publish(clutch_contact_msg(sample, stamp))
+        if self.clock_publisher is not None:
+            self.clock_publisher.publish(ClockMsg(clock=time_msg(stamp)))
+
+    def step(self, clamp_load_N, lining_temperature_C):
+        """Advance one period, publish the sample stamped t_k+1; stop on divergence or at the end."""
+        t_end_ns = (self.k + 1) * self.period_ns
+        sample = self.simulator.advance(t_end_ns / NS_PER_S, clamp_load_N, lining_temperature_C)
+        if not sample_is_finite(sample):
+            self.stop(1, f'divergence: the model state became non-finite in the period ending at '
+                         f'{t_end_ns / NS_PER_S!r} s (clamp load {clamp_load_N!r} N, step_s '
+                         f'{self.simulator.step_s!r} s); integration stopped, last finite state '
+                         f'at {self.sample.t!r} s')
+            return
+        self.k += 1
+        self.sample = sample
+        self.publish_sample(sample, t_end_ns)
+        if self.duration_ns and t_end_ns >= self.duration_ns:
+            self.stop(0, '')
+
+    def stop(self, exit_code, error_message):
+        self.done, self.exit_code, self.error_message = True, exit_code, error_message
+        if error_message:
+            self.get_logger().error(error_message)
+        else:
+            self.get_logger().info(f'duration reached at t = {self.sample.t!r} s')
+        self.diagnostics_timer_callback()
+
+    def start_realtime(self):
+        self.publish_sample(self.sample, 0)
+        self.start_wall_ns = time.monotonic_ns()
+        self.step_timer = self.create_timer(self.period_ns / NS_PER_S, self.step_timer_callback,
+                                            clock=self.steady_clock)
+
+    def step_timer_callback(self):
+        """realtime: compute the periods due by now (one, or a bounded catch-up)."""
+        if self.done:
+            return
+        now = time.monotonic_ns()
+        due = (now - self.start_wall_ns) // self.period_ns - self.k
+        self.timing.tick(now, due)
+        catch_up = self.get_parameter('max_catch_up_periods').value
+        for _ in range(min(due, 1 + catch_up)):
+            temperature, self.temperature_source = self.realtime_temperature()
+            self.step(self.guard.command_at(self.now_ns()), temperature)
+            if self.done or stop_requested:
+                return
+            self.timing.published(time.monotonic_ns() - self.start_wall_ns - self.now_ns())
+
+    def peers_timer_callback(self):
+        """lockstep: start once the input publishers (and the thermal node) are matched."""
+        missing = []
+        if self.clamp_load_subscription.get_publisher_count() < 1:
+            missing.append('a clamp_load publisher (profile_player or your controller)')
+        if self.thermal_coupling:
+            if self.temperatures_subscription.get_publisher_count() < 1:
+                missing.append('a clutch_temperatures publisher (thermal_node; or set '
+                               'thermal_coupling:=false)')
+            if self.contact_publisher.get_subscription_count() < 1:
+                missing.append('a clutch_contact subscriber (thermal_node)')
+        if not missing:
+            self.destroy_timer(self.peers_timer)
+            self.peers_timer = None
+            self.get_logger().info('lockstep: peers matched, publishing the initial state at t = 0')
+            self.publish_sample(self.sample, 0)
+            self.wait_since_ns = time.monotonic_ns()
+            self.advance_lockstep()
+        elif time.monotonic_ns() > self.peer_deadline_ns:
+            self.stop(1, f"lockstep: no {' and no '.join(missing)} after peer_timeout_s = "
+                         f"{self.get_parameter('peer_timeout_s').value} s")
+
+    def lockstep_waiting_for(self):
+        """What period k still needs ('' when it can be computed)."""
+        t_k = self.now_ns()
+        if not self.guard.holds_input_for(t_k):
+            return f'clamp_load stamped >= {t_k / NS_PER_S!r} s'
+        if self.thermal_coupling and t_k not in self.temperatures_by_stamp:
+            return f'clutch_temperatures stamped {t_k / NS_PER_S!r} s'
+        return ''
+
+    def advance_lockstep(self):
+        """Compute every period whose inputs are held (the coupled step of docs/architecture.md)."""
+        if self.wait_since_ns is None:          # peers not matched yet: inputs are queued
+            return
+        while not self.done and not stop_requested and not self.lockstep_waiting_for():
+            t_k = self.now_ns()
+            temperature = (self.temperatures_by_stamp.pop(t_k) if self.thermal_coupling
+                           else self.default_temperature_C)
+            self.step(self.guard.held_at(t_k), temperature)
+            self.wait_since_ns = time.monotonic_ns()
+
+    # ---- diagnostics --------------------------------------------------------------------
+    def temperature_source_text(self):
+        if self.time_mode == 'realtime':
+            return getattr(self, 'temperature_source', 'default (no clutch_temperatures yet)')
+        if self.thermal_coupling:
+            return 'clutch_temperatures stamped t_k (lockstep coupling)'
+        return 'default (thermal_coupling off)'
+
+    def diagnostics_timer_callback(self):
+        status = DiagnosticStatus(name='dynamics_node: driveline', hardware_id='clutch_dynamics')
+        guard = self.guard
+        counts = guard.counts
+        rejected = sum(guard.rejected.values())
+        figures = self.timing.window() if self.time_mode == 'realtime' else {}
+        waiting = ''
+        if self.time_mode == 'lockstep' and not self.done:
+            waiting = ('peers (see log)' if self.wait_since_ns is None
+                       else self.lockstep_waiting_for())
+        status.level, status.message = DiagnosticStatus.OK, 'running'
+        if self.error_message:
+            status.level, status.message = DiagnosticStatus.ERROR, self.error_message
+        elif self.done:
+            status.message = f'finished at t = {self.sample.t!r} s'
+        elif guard.ramping:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'no clamp_load for more than input_timeout_s: ramping to '
+                              f'{guard.settings.safe_clamp_load_N} N')
+        elif rejected or counts[Reaction.CLAMPED]:
+            status.level = DiagnosticStatus.WARN
+            status.message = f'clamp_load input problems: {guard.last_message}'
+        elif self.time_mode == 'realtime' and self.timing.late_periods:
+            status.level = DiagnosticStatus.WARN
+            status.message = f'{self.timing.late_periods} late periods, {self.timing.overruns} overruns'
+        elif waiting:
+            status.message = f'lockstep: waiting for {waiting}'
+        if self.temperature_source_text().startswith('default') and self.time_mode == 'realtime' \
+                and status.level == DiagnosticStatus.OK:
+            status.message = f'running; lining temperature: {self.temperature_source_text()}'
+        sample = self.sample
+        values = {
+            'time_mode': self.time_mode, 't [s]': repr(sample.t), 'periods': str(self.k),
+            'period [ms]': str(self.period_ns / 1e6), 'friction mode': sample.mode.name,
+            'clamp load in use [N]': repr(sample.clamp_load),
+            'lining temperature [degC]': repr(sample.lining_temperature),
+            'temperature source': self.temperature_source_text(),
+            'accepted source': guard.settings.accepted_source_id or '(any)',
+            'current source': self.last_source,
+            'silence ramp active': str(guard.ramping),
+            'last input problem': guard.last_message,
+            'engine speed [rad/s]': repr(float(sample.omega[0])),
+            'vehicle speed [m/s]': repr(sample.vehicle_speed),
+        }
+        values.update({f'clamp_load {name}': str(n) for name, n in counts.items()})
+        values.update({f'clutch_temperatures {name}': str(n)
+                       for name, n in self.temperature_counts.items()})
+        if self.time_mode == 'realtime':
+            values.update({'overruns': str(self.timing.overruns),
+                           'late periods': str(self.timing.late_periods),
+                           'max lag [periods]': str(self.timing.max_lag_periods),
+                           'lag now [periods]': str(max(0, (time.monotonic_ns() - self.start_wall_ns)
+                                                        // self.period_ns - self.k))})
+            values.update({name: f'{value:.3f}' for name, value in figures.items()})
+        else:
+            values['waiting for'] = waiting
+        status.values = [KeyValue(key=key, value=value) for key, value in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = time_msg(self.now_ns())
+        self.diagnostics_publisher.publish(array)
+
+    def flush(self, timeout_s=2.0):
+        """Wait until subscribers have acknowledged what was published (exit after duration)."""
+        for publisher in (self.state_publisher, self.contact_publisher, self.clock_publisher,
+                          self.diagnostics_publisher):
+            if publisher is not None:
+                publisher.wait_for_all_acked(Duration(nanoseconds=round(timeout_s * NS_PER_S)))
+
+
+def sample_is_finite(sample):
+    """True when every number of a DynamicsSample is finite (the divergence guard)."""
+    total = (float(sample.angle.sum()) + float(sample.omega.sum()) + float(sample.alpha.sum())
+             + sample.engine_torque + sample.resistive_torque + sample.friction_torque
+             + sample.friction_coefficient + sample.friction_power + sample.friction_work)
+    return math.isfinite(total)
+
+
+stop_requested = False
+
+
+def request_stop(signum, frame):
+    """SIGINT / SIGTERM: finish the period in progress, then leave the spin loop."""
+    global stop_requested
+    stop_requested = True
+
+
+def parse_arguments(argv):
+    """--help for a tool that is otherwise configured with ROS parameters."""
+    parser = argparse.ArgumentParser(
+        prog='dynamics_node', formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=__doc__,
+        epilog='Parameters (--ros-args -p name:=value, or --params-file FILE; example file:\n'
+               '  share/clutch_dynamics/config/dynamics.yaml): lining (new|worn|CSV),\n'
+               '  topology_file, parameters_file, time_mode (realtime|lockstep), publish_rate_hz\n'
+               '  (1000), duration_s (0 = until stopped), thermal_coupling (true),\n'
+               '  publish_clock (true), default_lining_temperature_C (20), temperature_timeout_s\n'
+               '  (0.5), max_catch_up_periods (10), peer_timeout_s (30), accepted_source_id\n'
+               "  (profile_player; '' = any), stale_timeout_s (1), future_tolerance_s (1),\n"
+               '  input_timeout_s (0.1), safe_clamp_load_N (0), safe_ramp_rate_N_s (20000),\n'
+               '  engine_mean_torque_Nm, initial_engine_speed_rad_s, max_clamp_load_N,\n'
+               '  vehicle_mass_kg, grade_rad, step_s, damping_model (defaults: parameters_file).\n'
+               'Exit codes: 0 done or Ctrl-C, 1 divergence or lockstep peers missing,\n'
+               '  2 invalid parameters.\n'
+               'Example: dynamics_node --ros-args -p lining:=worn -p time_mode:=lockstep')
+    return parser.parse_args(argv)
+
+
+def main(args=None):
+    argv = sys.argv if args is None else args
+    try:
+        parse_arguments(rclpy.utilities.remove_ros_args(argv)[1:])
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as error:       # e.g. an unreadable --params-file
+        print(f'dynamics_node: error: {str(error).splitlines()[0]}', file=sys.stderr)
+        return 2
+    signal.signal(signal.SIGINT, request_stop)
+    signal.signal(signal.SIGTERM, request_stop)
+    node = None
+    try:
+        node = DynamicsNode()
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while not node.done and not stop_requested:
+            executor.spin_once(timeout_sec=0.1)
+        if node.done:
+            node.flush()
+        return node.exit_code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    except (DynamicsNodeConfigError, ParameterException) as error:
+        print(f'dynamics_node: error: {error}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())
