@@ -283,9 +283,10 @@ def test_linearised_slip_mode_is_unstable_for_the_new_lining_only():
     assert growth['new'] > 0.0 > growth['worn'], growth
 
 
-def test_rk4_matches_a_tight_tolerance_reference():
-    """Max disc-speed error of RK4 at 10 us over the engagement against DOP853 (rtol 1e-11)."""
-    sim = DrivelineSimulator.from_config(lining='new')
+@pytest.mark.parametrize('method, step', [('rk4', 1e-5), ('dop853', 1e-4)])
+def test_fixed_step_methods_match_a_tight_tolerance_reference(method, step):
+    """Max disc-speed error over the engagement against adaptive DOP853 (rtol 1e-11)."""
+    sim = DrivelineSimulator.from_config(lining='new', integration_method=method, step_s=step)
     ref = ReferenceSolver(DrivelineSimulator.from_config(lining='new'))
     n = len(sim.names)
     disc = sim.names.index('clutch_disc')
@@ -296,4 +297,16 @@ def test_rk4_matches_a_tight_tolerance_reference():
         y = ref.advance((k + 1) * PERIOD, clamp, 20.0)
         worst = max(worst, abs(s.disc_speed - y[n + disc]))
         assert int(s.mode) == ref.mode
-    assert worst < 1e-6, worst                     # measured: see README, Accuracy
+    assert worst < 1e-8, worst          # measured 2.6e-10 (rk4) and 1.1e-10 (dop853)
+
+
+def test_batch_run_is_bit_identical_to_period_by_period_advance():
+    t_ends = np.arange(1, 401) * 1_000_000 / 1e9
+    loads = np.array([table_a1_clamp_load(k * PERIOD) for k in range(400)])
+    temps = np.linspace(20.0, 30.0, 400)
+    batch = DrivelineSimulator.from_config(lining='new')
+    records = batch.run(t_ends, loads, temps)
+    single = DrivelineSimulator.from_config(lining='new')
+    for k in range(400):
+        single.advance(t_ends[k], loads[k], temps[k])
+        np.testing.assert_array_equal(single.record(), records[k])

@@ -1,7 +1,10 @@
-"""Compiled core of the driveline model: right-hand side, RK4 and the stick-slip events.
+"""Compiled core of the driveline model: right-hand side, Runge-Kutta step, stick-slip events.
 
 Everything here is numba-compiled (cache=True) and works on flat arrays prepared by
-simulator.py; no Python objects. The state is always the full set of n coordinates
+simulator.py; no Python objects. The functions are compiled without numba's runtime
+(_nrt=False): they never allocate (the caller owns every array), and without it numba's
+reference counting of the eleven model arrays on every right-hand-side call costs more
+than the physics (measured: 0.56 instead of 1.46 us per RK4 step). The state is always the full set of n coordinates
 (angle q [rad], speed v [rad/s]) plus four cumulative energies [J]; while LOCKED the
 clutch's driven coordinate gets exactly the driving one's acceleration, so the two
 speeds stay bit-identical and the angle offset accumulated while slipping is kept.
@@ -46,7 +49,13 @@ F_ROLLING_FORCE, F_GRADE_FORCE, F_DRAG_FACTOR, F_STANDSTILL, F_ENGINE_RATIO = 5,
 EVENT_ITERATIONS = 60
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True, _nrt=False, inline='always')
+def _copy(dst, src):
+    for i in range(src.size):
+        dst[i] = src[i]
+
+
+@njit(cache=True, _nrt=False, inline='always')
 def lining_mu(v, temperature, temps, speeds, mu):
     """mu [-] bilinear on the (temperature [degC], sliding speed [m/s]) grid, edge-held."""
     nt = temps.size
@@ -71,7 +80,7 @@ def lining_mu(v, temperature, temps, speeds, mu):
 
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True, _nrt=False, inline='always')
 def rhs(q, v, mode, clamp_load, temperature, model, a, out):
     """Accelerations a [rad/s^2] of all coordinates in `mode`; torques and powers in out.
 
@@ -152,66 +161,64 @@ def rhs(q, v, mode, clamp_load, temperature, model, a, out):
     out[O_P_ROAD] = p_road
 
 
-@njit(cache=True)
-def rk4_step(q, v, w, h, mode, clamp_load, temperature, model, work, q_new, v_new, w_new):
-    """One classical RK4 step of length h [s] from (q, v, w) into (q_new, v_new, w_new).
+@njit(cache=True, _nrt=False)
+def rk_step(q, v, w, h, mode, clamp_load, temperature, model, work, q_new, v_new, w_new):
+    """One explicit Runge-Kutta step of length h [s] from (q, v, w) into (q_new, v_new, w_new).
 
-    w holds the cumulative energies [J], integrated with the same stages (quadrature
-    states), so the energy books carry RK4's order. work = Workspace arrays (scratch, kw, out).
+    The method is the Butcher tableau (a, b) in work (methods.py): classical RK4 or the
+    8th-order Dormand-Prince stages. w holds the cumulative energies [J], integrated with
+    the same stages (quadrature states), so the energy books carry the method's order.
     """
-    scratch, kw, out = work
+    a_tab, b_tab, kq, ka, kw, vec, out = work
     n = q.size
-    kq2, kq3 = scratch[0], scratch[1]
-    ka1, ka2, ka3, ka4 = scratch[2], scratch[3], scratch[4], scratch[5]
-    qs, vs = scratch[6], scratch[7]
-    rhs(q, v, mode, clamp_load, temperature, model, ka1, out)
+    stages = b_tab.size
+    qs, vs = vec[0], vec[1]
+    for i in range(stages):
+        for k in range(n):
+            dq = 0.0
+            dv = 0.0
+            for j in range(i):
+                c = a_tab[i, j]
+                if c != 0.0:
+                    dq += c * kq[j, k]
+                    dv += c * ka[j, k]
+            qs[k] = q[k] + h * dq
+            vs[k] = v[k] + h * dv
+            kq[i, k] = vs[k]
+        rhs(qs, vs, mode, clamp_load, temperature, model, ka[i], out)
+        for j in range(4):
+            kw[i, j] = out[O_P_ENGINE + j]
+    for k in range(n):
+        dq = 0.0
+        dv = 0.0
+        for i in range(stages):
+            dq += b_tab[i] * kq[i, k]
+            dv += b_tab[i] * ka[i, k]
+        q_new[k] = q[k] + h * dq
+        v_new[k] = v[k] + h * dv
     for j in range(4):
-        kw[0, j] = out[O_P_ENGINE + j]
-    for i in range(n):
-        qs[i] = q[i] + 0.5 * h * v[i]
-        vs[i] = v[i] + 0.5 * h * ka1[i]
-    for i in range(n):
-        kq2[i] = vs[i]
-    rhs(qs, vs, mode, clamp_load, temperature, model, ka2, out)
-    for j in range(4):
-        kw[1, j] = out[O_P_ENGINE + j]
-    for i in range(n):
-        qs[i] = q[i] + 0.5 * h * kq2[i]
-        vs[i] = v[i] + 0.5 * h * ka2[i]
-    for i in range(n):
-        kq3[i] = vs[i]
-    rhs(qs, vs, mode, clamp_load, temperature, model, ka3, out)
-    for j in range(4):
-        kw[2, j] = out[O_P_ENGINE + j]
-    for i in range(n):
-        qs[i] = q[i] + h * kq3[i]
-        vs[i] = v[i] + h * ka3[i]
-    rhs(qs, vs, mode, clamp_load, temperature, model, ka4, out)
-    for j in range(4):
-        kw[3, j] = out[O_P_ENGINE + j]
-    for i in range(n):
-        q_new[i] = q[i] + h / 6.0 * (v[i] + 2.0 * kq2[i] + 2.0 * kq3[i] + vs[i])
-        v_new[i] = v[i] + h / 6.0 * (ka1[i] + 2.0 * ka2[i] + 2.0 * ka3[i] + ka4[i])
-    for j in range(4):
-        w_new[j] = w[j] + h / 6.0 * (kw[0, j] + 2.0 * kw[1, j] + 2.0 * kw[2, j] + kw[3, j])
+        dw = 0.0
+        for i in range(stages):
+            dw += b_tab[i] * kw[i, j]
+        w_new[j] = w[j] + h * dw
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def locked_torque(q, v, clamp_load, temperature, model, work):
     """Torque [N m] the clutch must transmit to keep its halves locked at (q, v)."""
-    scratch, kw, out = work
-    rhs(q, v, LOCKED, clamp_load, temperature, model, scratch[8], out)
+    out = work[6]
+    rhs(q, v, LOCKED, clamp_load, temperature, model, work[5][2], out)
     return out[O_FRICTION_TORQUE]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def static_capacity(clamp_load, temperature, model):
     """Largest torque the clutch holds without slipping [N m]: Z r_eff mu(0, T) F_n."""
     fp, temps, speeds, mu = model[1], model[8], model[9], model[10]
     return fp[F_TORQUE_PER_MU_N] * clamp_load * lining_mu(0.0, temperature, temps, speeds, mu)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _event_margin(kind, sign, q, v, clamp_load, temperature, model, work):
     """> 0 before the event, <= 0 at or past it.
 
@@ -224,12 +231,12 @@ def _event_margin(kind, sign, q, v, clamp_load, temperature, model, work):
             - abs(locked_torque(q, v, clamp_load, temperature, model, work)))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _locate_event(kind, sign, f0, f1, q, v, w, dt, mode, clamp_load, temperature, model, work,
                   qt, vt, wt):
     """Earliest step length tau in (0, dt] with margin <= 0 (Illinois regula falsi).
 
-    On return (qt, vt, wt) is the state after a step of tau; returns (tau, RK4 steps used).
+    On return (qt, vt, wt) is the state after a step of tau; returns (tau, steps used).
     """
     lo, hi, f_lo, f_hi = 0.0, dt, f0, f1
     side = 0
@@ -238,7 +245,7 @@ def _locate_event(kind, sign, f0, f1, q, v, w, dt, mode, clamp_load, temperature
         tau = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
         if not (lo < tau < hi):
             tau = 0.5 * (lo + hi)
-        rk4_step(q, v, w, tau, mode, clamp_load, temperature, model, work, qt, vt, wt)
+        rk_step(q, v, w, tau, mode, clamp_load, temperature, model, work, qt, vt, wt)
         steps += 1
         f = _event_margin(kind, sign, qt, vt, clamp_load, temperature, model, work)
         if f > 0.0:
@@ -254,12 +261,12 @@ def _locate_event(kind, sign, f0, f1, q, v, w, dt, mode, clamp_load, temperature
         if hi - lo <= 1e-14 * dt:
             break
     if tau != hi:
-        rk4_step(q, v, w, hi, mode, clamp_load, temperature, model, work, qt, vt, wt)
+        rk_step(q, v, w, hi, mode, clamp_load, temperature, model, work, qt, vt, wt)
         steps += 1
     return hi, steps
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _mode_at_zero_slip(q, v, clamp_load, temperature, model, work):
     """At zero slip: LOCKED if the static capacity holds, else slip the way the torque pushes."""
     need = locked_torque(q, v, clamp_load, temperature, model, work)
@@ -268,7 +275,7 @@ def _mode_at_zero_slip(q, v, clamp_load, temperature, model, work):
     return SLIP_FWD if need > 0.0 else SLIP_BWD
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _merge_halves(v, w, model):
     """Set both clutch halves to their momentum-weighted speed; the (round-off sized)
     kinetic energy this removes is booked as friction work, keeping the balance closed."""
@@ -282,18 +289,21 @@ def _merge_halves(v, w, model):
     v[i2] = common
 
 
-@njit(cache=True)
-def make_workspace(n):
-    """Scratch arrays for rk4_step and the event location (allocated once per simulator)."""
-    return (np.empty((9, n)), np.empty((4, 4)), np.empty(N_OUT))
+def make_workspace(n, tableau):
+    """Tableau and scratch arrays for rk_step and the event location (once per simulator)."""
+    a_tab, b_tab = tableau
+    stages = b_tab.size
+    return (np.ascontiguousarray(a_tab, dtype=float), np.ascontiguousarray(b_tab, dtype=float),
+            np.zeros((stages, n)), np.zeros((stages, n)), np.zeros((stages, 4)),
+            np.zeros((3, n)), np.zeros(N_OUT))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, buf, wbuf):
-    """Integrate from t0 to t_end [s] with the inputs held; RK4 steps of at most h [s].
+    """Integrate from t0 to t_end [s] with the inputs held; Runge-Kutta steps of at most h [s].
 
     q, v, w are updated in place; state = [mode, armed, lock events, unlock events,
-    RK4 steps]. buf: shape (4, n) and wbuf: shape (2, 4) scratch for trial states.
+    RK steps]. buf: shape (4, n) and wbuf: shape (2, 4) scratch for trial states.
     """
     ip = model[0]
     i1 = ip[I_DRIVING]
@@ -323,7 +333,7 @@ def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, 
     t = t0
     while t_end - t > 1e-12 * h:
         dt = min(h, t_end - t)
-        rk4_step(q, v, w, dt, mode, clamp_load, temperature, model, work, q1, v1, w1)
+        rk_step(q, v, w, dt, mode, clamp_load, temperature, model, work, q1, v1, w1)
         state[4] += 1
         kind = -1
         sign = 1.0
@@ -341,17 +351,17 @@ def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, 
                 f0 = _event_margin(1, 1.0, q, v, clamp_load, temperature, model, work)
                 kind = 1
         if kind < 0:
-            q[:] = q1
-            v[:] = v1
-            w[:] = w1
+            _copy(q, q1)
+            _copy(v, v1)
+            _copy(w, w1)
             t += dt
             continue
         tau, used = _locate_event(kind, sign, f0, f1, q, v, w, dt, mode, clamp_load,
                                   temperature, model, work, qt, vt, wt)
         state[4] += used
-        q[:] = qt
-        v[:] = vt
-        w[:] = wt
+        _copy(q, qt)
+        _copy(v, vt)
+        _copy(w, wt)
         t += tau
         state[1] = 0
         if kind == 0:
@@ -364,3 +374,70 @@ def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, 
                 else SLIP_BWD
             state[3] += 1
     state[0] = mode
+
+
+# layout of one record row (record_row); per-coordinate blocks follow the scalars
+R_T, R_MODE, R_CLAMP, R_TEMPERATURE, R_ENGINE_TORQUE, R_ROAD_TORQUE = 0, 1, 2, 3, 4, 5
+R_FRICTION_TORQUE, R_MU, R_FRICTION_POWER, R_W_ENGINE, R_W_DAMPING, R_W_FRICTION = 6, 7, 8, 9, 10, 11
+R_W_ROAD, R_KINETIC, R_POTENTIAL, R_VEHICLE_SPEED = 12, 13, 14, 15
+R_SCALARS = 16
+
+
+def record_width(n):
+    """Length of a record row for n coordinates: scalars, then angle, omega, alpha."""
+    return R_SCALARS + 3 * n
+
+
+@njit(cache=True, _nrt=False)
+def record_row(t, q, v, w, state, clamp_load, temperature, model, work, row):
+    """Write the observable state at time t into row (layout R_*; shape record_width(n))."""
+    ip, fp, mass, shaft_idx, shaft_par, wheel_idx, wheel_r = model[:7]
+    n = q.size
+    out = work[6]
+    a = work[5][2]
+    rhs(q, v, state[0], clamp_load, temperature, model, a, out)
+    kinetic = 0.0
+    for i in range(n):
+        kinetic += 0.5 * mass[i] * v[i] * v[i]
+        row[R_SCALARS + i] = q[i]
+        row[R_SCALARS + n + i] = v[i]
+        row[R_SCALARS + 2 * n + i] = a[i]
+    potential = 0.0
+    for s in range(shaft_idx.shape[0]):
+        d = shaft_par[s, 0] * q[shaft_idx[s, 0]] - shaft_par[s, 1] * q[shaft_idx[s, 1]]
+        potential += 0.5 * shaft_par[s, 2] * d * d
+    speed = 0.0
+    nw = wheel_idx.size
+    for k in range(nw):
+        speed += wheel_r[k] * v[wheel_idx[k]] / nw
+    row[R_T] = t
+    row[R_MODE] = state[0]
+    row[R_CLAMP] = clamp_load
+    row[R_TEMPERATURE] = temperature
+    row[R_ENGINE_TORQUE] = out[O_ENGINE_TORQUE]
+    row[R_ROAD_TORQUE] = out[O_ROAD_TORQUE]
+    row[R_FRICTION_TORQUE] = out[O_FRICTION_TORQUE]
+    row[R_MU] = out[O_MU]
+    row[R_FRICTION_POWER] = out[O_P_FRICTION]
+    row[R_W_ENGINE] = w[W_ENGINE]
+    row[R_W_DAMPING] = w[W_DAMPING]
+    row[R_W_FRICTION] = w[W_FRICTION]
+    row[R_W_ROAD] = w[W_ROAD]
+    row[R_KINETIC] = kinetic
+    row[R_POTENTIAL] = potential
+    row[R_VEHICLE_SPEED] = speed * fp[F_WHEEL_RADIUS]
+
+
+@njit(cache=True, _nrt=False)
+def run_periods(q, v, w, state, t0, t_ends, h, clamp_loads, temperatures, model, work, buf,
+                wbuf, records):
+    """Advance period after period from t0 to each t_ends[k] [s] with clamp_loads[k] and
+    temperatures[k] held; records[k] = record_row at t_ends[k]. The same arithmetic as
+    calling advance() and record_row() once per period."""
+    t_start = t0
+    for k in range(t_ends.size):
+        advance(q, v, w, state, t_start, t_ends[k], h, clamp_loads[k], temperatures[k], model,
+                work, buf, wbuf)
+        record_row(t_ends[k], q, v, w, state, clamp_loads[k], temperatures[k], model, work,
+                   records[k])
+        t_start = t_ends[k]

@@ -47,6 +47,7 @@ class DrivelineParameters:
     damping_ratio: float
     damping_mode: int
     # integrator
+    integration_method: str
     step_s: float
 
 
@@ -74,6 +75,7 @@ _FILE_KEYS = {
     ('damping', 'model'): 'damping_model',
     ('damping', 'damping_ratio [-]'): 'damping_ratio',
     ('damping', 'mode [-]'): 'damping_mode',
+    ('integrator', 'method'): 'integration_method',
     ('integrator', 'step [s]'): 'step_s',
 }
 _TUPLES = {'engine_harmonic_amplitudes_Nm', 'engine_harmonic_phases_rad'}
@@ -83,6 +85,7 @@ _POSITIVE = {'clutch_inner_radius_m', 'clutch_outer_radius_m', 'friction_faces',
 _NON_NEGATIVE = {'rolling_resistance_coefficient', 'air_density_kg_m3', 'frontal_area_m2',
                  'drag_coefficient', 'damping_ratio', 'initial_engine_speed_rad_s'}
 DAMPING_MODELS = ('printed', 'proportional')
+INTEGRATION_METHODS = ('rk4', 'dop853')      # methods.py
 
 DEFAULT_PARAMETERS = 'gkinis2019_parameters.yaml'
 DEFAULT_TOPOLOGY = 'gkinis2019_powertrain.yaml'
@@ -101,6 +104,11 @@ def _convert(name, value):
     if name == 'damping_model':
         if value not in DAMPING_MODELS:
             raise ParameterError(f'damping model must be one of {DAMPING_MODELS}, got {value!r}')
+        return value
+    if name == 'integration_method':
+        if value not in INTEGRATION_METHODS:
+            raise ParameterError(f'integration method must be one of {INTEGRATION_METHODS}, '
+                                 f'got {value!r}')
         return value
     if isinstance(value, bool):
         raise ParameterError(f'{name}: expected a number, got {value!r}')

@@ -11,6 +11,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import kernel
+from .methods import tableau
 
 
 class ReferenceSolver:
@@ -23,7 +24,7 @@ class ReferenceSolver:
         self.t = simulator.t
         self.y = np.concatenate([simulator.q, simulator.v, simulator.w])
         self.mode = int(simulator.state[0])
-        self._work = kernel.make_workspace(self.n)
+        self._work = kernel.make_workspace(self.n, tableau(simulator.params.integration_method))
         self._a = np.empty(self.n)
         self._out = np.empty(kernel.N_OUT)
         ip = self.model[0]

@@ -4,7 +4,7 @@
     sample = sim.advance(0.001, clamp_load_N=400.0, lining_temperature_C=20.0)
 
 `advance` integrates with the inputs held (zero-order hold) from `sim.t` to t_end with
-fixed RK4 steps of `step_s` (the last one shortened to land on t_end) and stick-slip
+fixed Runge-Kutta steps (methods.py) of `step_s` (the last one shortened to land on t_end) and stick-slip
 events located inside the step. The shape a ROS timer wants: t, state, advance().
 """
 from dataclasses import dataclass
@@ -15,6 +15,7 @@ from . import kernel
 from .friction import FrictionMode, effective_radius, load_lining
 from .parameters import DEFAULT_TOPOLOGY, data_path, load_parameters
 from .topology import assemble, load_topology
+from .methods import tableau
 from .modes import proportional_shaft_damping
 
 
@@ -139,19 +140,15 @@ class DrivelineSimulator:
         self.q = np.zeros(n)
         self.v = initial_speeds(topology, params.initial_engine_speed_rad_s)
         self.w = np.zeros(4)
-        # [mode, armed, lock events, unlock events, RK4 steps]
+        # [mode, armed, lock events, unlock events, Runge-Kutta steps]
         self.state = np.array([int(FrictionMode.OPEN), 0, 0, 0, 0], dtype=np.int64)
         self.clamp_load = 0.0
         self.lining_temperature = 20.0
-        self._work = kernel.make_workspace(n)
+        self._work = kernel.make_workspace(n, tableau(params.integration_method))
         self._buf = np.empty((4, n))
         self._wbuf = np.empty((2, 4))
-        self._a = np.empty(n)
-        self._out = np.empty(kernel.N_OUT)
         self._driving = self.names.index(topology.clutch_driving)
         self._driven = self.names.index(topology.clutch_driven)
-        self._wheels = [self.names.index(topology.coordinate_of[w][0]) for w in topology.road_load_on]
-        self._wheel_r = [topology.coordinate_of[w][1] for w in topology.road_load_on]
 
     @classmethod
     def from_config(cls, topology=None, parameters=None, lining='new', **overrides):
@@ -175,17 +172,21 @@ class DrivelineSimulator:
         return int(self.state[3])
 
     @property
-    def rk4_steps(self):
+    def rk_steps(self):
         return int(self.state[4])
 
-    def advance(self, t_end, clamp_load_N, lining_temperature_C):
-        """Integrate to t_end [s] holding clamp load [N] and lining temperature [degC]."""
+    def _check_inputs(self, t_end, clamp_load_N, lining_temperature_C):
         if not t_end >= self.t:
             raise ValueError(f'advance: t_end = {t_end} s is before the current time {self.t} s')
         if not (np.isfinite(clamp_load_N) and clamp_load_N >= 0.0):
             raise ValueError(f'advance: clamp load must be finite and >= 0 N, got {clamp_load_N}')
         if not np.isfinite(lining_temperature_C):
             raise ValueError(f'advance: lining temperature must be finite, got {lining_temperature_C}')
+
+    def advance(self, t_end, clamp_load_N, lining_temperature_C):
+        """Integrate to t_end [s] holding clamp load [N] and lining temperature [degC];
+        returns the DynamicsSample at t_end."""
+        self._check_inputs(t_end, clamp_load_N, lining_temperature_C)
         self.clamp_load = float(clamp_load_N)
         self.lining_temperature = float(lining_temperature_C)
         kernel.advance(self.q, self.v, self.w, self.state, self.t, float(t_end), self.step_s,
@@ -194,34 +195,62 @@ class DrivelineSimulator:
         self.t = float(t_end)
         return self.sample()
 
+    def run(self, t_ends, clamp_loads_N, lining_temperatures_C):
+        """Advance period after period (one compiled call): to t_ends[k] [s] with
+        clamp_loads_N[k] [N] and lining_temperatures_C[k] [degC] held. Returns the record
+        array, shape (len(t_ends), kernel.record_width(n)), row k the state at t_ends[k]
+        (read it with sample_from_record). Same numbers as advance() once per period."""
+        t_ends = np.ascontiguousarray(t_ends, dtype=float)
+        loads = np.ascontiguousarray(clamp_loads_N, dtype=float)
+        temps = np.ascontiguousarray(lining_temperatures_C, dtype=float)
+        if not (t_ends.shape == loads.shape == temps.shape and t_ends.ndim == 1):
+            raise ValueError('run: t_ends, clamp loads and temperatures must be 1-D of equal length')
+        if t_ends.size == 0:
+            return np.empty((0, kernel.record_width(len(self.names))))
+        self._check_inputs(t_ends[0], 0.0, 0.0)
+        if np.any(np.diff(t_ends) < 0) or not np.all(np.isfinite(loads) & (loads >= 0)) \
+                or not np.all(np.isfinite(temps)):
+            raise ValueError('run: times must increase, loads be finite and >= 0 N, '
+                             'temperatures finite')
+        records = np.empty((t_ends.size, kernel.record_width(len(self.names))))
+        kernel.run_periods(self.q, self.v, self.w, self.state, self.t, t_ends, self.step_s,
+                           loads, temps, self.model, self._work, self._buf, self._wbuf, records)
+        self.t = float(t_ends[-1])
+        self.clamp_load = float(loads[-1])
+        self.lining_temperature = float(temps[-1])
+        return records
+
+    def record(self):
+        """The current state as one record row (kernel.record_row layout)."""
+        row = np.empty(kernel.record_width(len(self.names)))
+        kernel.record_row(self.t, self.q, self.v, self.w, self.state, self.clamp_load,
+                          self.lining_temperature, self.model, self._work, row)
+        return row
+
     def sample(self):
         """The current state as a DynamicsSample (accelerations and torques evaluated now)."""
-        mode = int(self.state[0])
-        kernel.rhs(self.q, self.v, mode, self.clamp_load, self.lining_temperature,
-                   self.model, self._a, self._out)
-        out = self._out
-        fw, disc = self.v[self._driving], self.v[self._driven]
+        return self.sample_from_record(self.record())
+
+    def sample_from_record(self, row):
+        """A DynamicsSample from a record row of this simulator (record() or run())."""
+        n = len(self.names)
+        r = kernel
+        q = row[r.R_SCALARS:r.R_SCALARS + n]
+        v = row[r.R_SCALARS + n:r.R_SCALARS + 2 * n]
+        fw, disc = float(v[self._driving]), float(v[self._driven])
         slip = fw - disc
-        mass = self.model[2]
-        kinetic = 0.5 * float(np.sum(mass * self.v ** 2))
-        potential = 0.5 * float(self.q @ self.matrices.stiffness @ self.q)
-        if self._wheels:
-            wheel = np.mean([r * self.v[i] for i, r in zip(self._wheels, self._wheel_r)])
-            vehicle_speed = float(wheel * self.params.wheel_radius_m)
-        else:
-            vehicle_speed = 0.0
         return DynamicsSample(
-            t=self.t, names=self.names, angle=self.q.copy(), omega=self.v.copy(),
-            alpha=self._a.copy(), engine_torque=float(out[kernel.O_ENGINE_TORQUE]),
-            resistive_torque=float(out[kernel.O_ROAD_TORQUE]), vehicle_speed=vehicle_speed,
-            mode=FrictionMode(mode), friction_torque=float(out[kernel.O_FRICTION_TORQUE]),
-            flywheel_speed=float(fw), disc_speed=float(disc), slip_speed=float(slip),
-            sliding_speed=float(abs(slip) * self.params.sliding_speed_radius_m),
-            friction_coefficient=float(out[kernel.O_MU]), clamp_load=self.clamp_load,
-            lining_temperature=self.lining_temperature,
-            friction_power=float(out[kernel.O_P_FRICTION]),
-            friction_work=float(self.w[kernel.W_FRICTION]),
-            engine_work=float(self.w[kernel.W_ENGINE]),
-            damping_loss=float(self.w[kernel.W_DAMPING]),
-            road_load_work=float(self.w[kernel.W_ROAD]),
-            kinetic_energy=kinetic, potential_energy=potential, lining=self.lining.name)
+            t=float(row[r.R_T]), names=self.names, angle=q.copy(), omega=v.copy(),
+            alpha=row[r.R_SCALARS + 2 * n:r.R_SCALARS + 3 * n].copy(),
+            engine_torque=float(row[r.R_ENGINE_TORQUE]),
+            resistive_torque=float(row[r.R_ROAD_TORQUE]),
+            vehicle_speed=float(row[r.R_VEHICLE_SPEED]), mode=FrictionMode(int(row[r.R_MODE])),
+            friction_torque=float(row[r.R_FRICTION_TORQUE]), flywheel_speed=fw, disc_speed=disc,
+            slip_speed=slip, sliding_speed=abs(slip) * self.params.sliding_speed_radius_m,
+            friction_coefficient=float(row[r.R_MU]), clamp_load=float(row[r.R_CLAMP]),
+            lining_temperature=float(row[r.R_TEMPERATURE]),
+            friction_power=float(row[r.R_FRICTION_POWER]),
+            friction_work=float(row[r.R_W_FRICTION]), engine_work=float(row[r.R_W_ENGINE]),
+            damping_loss=float(row[r.R_W_DAMPING]), road_load_work=float(row[r.R_W_ROAD]),
+            kinetic_energy=float(row[r.R_KINETIC]), potential_energy=float(row[r.R_POTENTIAL]),
+            lining=self.lining.name)

@@ -60,4 +60,8 @@ damping:
   mode [-]: 1
 
 integrator:
-  step [s]: 1.0e-5                    # inner RK4 step (Section 5 uses RK4)
+  # dop853: 8th-order Runge-Kutta at a fixed 100 us step, 55x real time and more accurate
+  # (1e-10 rad/s) than the paper's RK4 (Section 5) at 10 us (1e-9 rad/s, 17x real time);
+  # rk4 stays available (method: rk4, step 1.0e-5). README, "Performance".
+  method: dop853
+  step [s]: 1.0e-4                    # inner step
