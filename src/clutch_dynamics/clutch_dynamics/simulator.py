@@ -136,19 +136,25 @@ class DrivelineSimulator:
         self.names = tuple(topology.coordinates)
         n = len(self.names)
         self.step_s = params.step_s
-        self.t = 0.0
-        self.q = np.zeros(n)
-        self.v = initial_speeds(topology, params.initial_engine_speed_rad_s)
-        self.w = np.zeros(4)
-        # [mode, armed, lock events, unlock events, Runge-Kutta steps]
-        self.state = np.array([int(FrictionMode.OPEN), 0, 0, 0, 0], dtype=np.int64)
-        self.clamp_load = 0.0
-        self.lining_temperature = 20.0
+        self.restart(0.0)
         self._work = kernel.make_workspace(n, tableau(params.integration_method))
         self._buf = np.empty((4, n))
         self._wbuf = np.empty((2, 4))
         self._driving = self.names.index(topology.clutch_driving)
         self._driven = self.names.index(topology.clutch_driven)
+
+    def restart(self, t0_s):
+        """Back to the initial state (Section 5: engine side at idle speed, the rest at rest,
+        shafts unstressed, clutch open, energy books at zero) at time t0_s [s]."""
+        n = len(self.names)
+        self.t = float(t0_s)
+        self.q = np.zeros(n)
+        self.v = initial_speeds(self.topology, self.params.initial_engine_speed_rad_s)
+        self.w = np.zeros(4)
+        # [mode, armed, lock events, unlock events, Runge-Kutta steps]
+        self.state = np.array([int(FrictionMode.OPEN), 0, 0, 0, 0], dtype=np.int64)
+        self.clamp_load = 0.0
+        self.lining_temperature = 20.0
 
     @classmethod
     def from_config(cls, topology=None, parameters=None, lining='new', **overrides):
@@ -186,6 +192,13 @@ class DrivelineSimulator:
     def advance(self, t_end, clamp_load_N, lining_temperature_C):
         """Integrate to t_end [s] holding clamp load [N] and lining temperature [degC];
         returns the DynamicsSample at t_end."""
+        row = np.empty(kernel.record_width(len(self.names)))
+        self.advance_record(t_end, clamp_load_N, lining_temperature_C, row)
+        return self.sample_from_record(row)
+
+    def advance_record(self, t_end, clamp_load_N, lining_temperature_C, row):
+        """advance(), writing the state at t_end into row (record layout) instead of
+        returning a DynamicsSample: the fast path of the coupled simulation."""
         self._check_inputs(t_end, clamp_load_N, lining_temperature_C)
         self.clamp_load = float(clamp_load_N)
         self.lining_temperature = float(lining_temperature_C)
@@ -193,7 +206,8 @@ class DrivelineSimulator:
                        self.clamp_load, self.lining_temperature, self.model, self._work,
                        self._buf, self._wbuf)
         self.t = float(t_end)
-        return self.sample()
+        kernel.record_row(self.t, self.q, self.v, self.w, self.state, self.clamp_load,
+                          self.lining_temperature, self.model, self._work, row)
 
     def run(self, t_ends, clamp_loads_N, lining_temperatures_C):
         """Advance period after period (one compiled call): to t_ends[k] [s] with
