@@ -1,0 +1,266 @@
+"""The recorder node: what it writes is a rosbag2 Jazzy MCAP bag that independent readers
+(rosbags, mcap-ros2-support) decode to exactly what was published."""
+import math
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+import rclpy
+import yaml
+from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, DrivelineState
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+NAMES = ['engine', 'flywheel', 'clutch_disc', 'gearbox', 'differential', 'left_half_shaft',
+         'left_wheel', 'right_half_shaft', 'right_wheel']
+COUNT = 20
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def stamp(msg, i):
+    msg.header.stamp.sec = 100 + i
+    msg.header.stamp.nanosec = 1000 * i
+    msg.header.frame_id = f'frame{i}'
+    return msg
+
+
+def make_messages(i):
+    """Known field values per topic for message i (what the bag must give back)."""
+    return {
+        '/driveline_state': stamp(DrivelineState(
+            inertia_names=NAMES, angle=[0.5 * i + k for k in range(9)],
+            angular_velocity=[100.0 - i - k for k in range(9)],
+            angular_acceleration=[-3.25 * k * i for k in range(9)],
+            engine_torque=150.0 + i, resistive_torque=12.5, vehicle_speed=0.1 * i), i),
+        '/clutch_contact': stamp(ClutchContact(
+            state=i % 4, friction_torque=80.0 + i, flywheel_speed=200.0, disc_speed=190.0 - i,
+            slip_speed=10.0 + i, sliding_speed=1.25, friction_coefficient=0.35,
+            clamp_load=3000.0, lining_temperature=20.0 + 0.01 * i, friction_power=800.0,
+            friction_work=5.5 * i, lining='new'), i),
+        '/clamp_load': stamp(ClampLoad(
+            clamp_load=1234.5 + i, pedal_position=math.nan if i % 2 else 0.25,
+            source_id='test_publisher'), i),
+        '/clutch_temperatures': stamp(ClutchTemperatures(
+            disc_temperature=20.0 + i, flywheel_temperature=21.0 + i,
+            pressure_plate_temperature=22.0 + i, heat_generated=10.0 * i,
+            heat_stored=9.0 * i, heat_convected=0.75 * i, heat_conducted_out=0.25 * i,
+            lining='worn'), i),
+        '/chatter': String(data=f'hello {i} ünïcode'),
+    }
+
+
+TYPES = {'/driveline_state': DrivelineState, '/clutch_contact': ClutchContact,
+         '/clamp_load': ClampLoad, '/clutch_temperatures': ClutchTemperatures,
+         '/chatter': String}
+
+
+def assert_same(expected, actual, path=''):
+    """Field by field: every field of the published message equals the decoded one."""
+    for name in expected.get_fields_and_field_types():
+        want = getattr(expected, name)
+        got = getattr(actual, name)
+        where = f'{path}.{name}'
+        if hasattr(want, 'get_fields_and_field_types'):
+            assert_same(want, got, where)
+        elif isinstance(want, float):
+            assert (math.isnan(want) and math.isnan(got)) or want == got, where
+        elif isinstance(want, str):
+            assert want == got, where
+        else:
+            assert list(want) == list(got) if hasattr(want, '__len__') else want == got, where
+
+
+@pytest.fixture(scope='module')
+def node():
+    rclpy.init()
+    node = rclpy.create_node('bag_test_publisher')
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def wait_for(predicate, timeout_s=15.0, what='condition'):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f'timed out waiting for {what}')
+
+
+def start_recorder(processes, bag, *params):
+    args = ['--ros-args', '-p', f'output:={bag}', '-p', 'discovery_period_s:=0.1']
+    for param in params:
+        args += ['-p', param]
+    return processes.start('clutch_bag', 'recorder', *args)
+
+
+def publish_all(node, topics, count=COUNT):
+    """Create publishers, wait until the recorder subscribed, publish ``count`` of each."""
+    publishers = {t: node.create_publisher(TYPES[t], t, QOS) for t in topics}
+    for topic, publisher in publishers.items():
+        wait_for(lambda: publisher.get_subscription_count() > 0, what=f'recorder on {topic}')
+    published = {t: [] for t in topics}
+    for i in range(count):
+        messages = make_messages(i)
+        for topic, publisher in publishers.items():
+            publisher.publish(messages[topic])
+            published[topic].append(messages[topic])
+        time.sleep(0.002)
+    return publishers, published
+
+
+def stop(processes, recorder):
+    time.sleep(1.0)    # let the last messages arrive
+    assert processes.interrupt(recorder) == 0
+    return processes.output(recorder)
+
+
+@pytest.fixture(scope='module')
+def recorded(node, tmp_path_factory):
+    """One recording of the four clutch topics and a std_msgs topic, plus a late topic."""
+    from conftest import ProcessGroup
+    tmp = tmp_path_factory.mktemp('recorded')
+    group = ProcessGroup(tmp)
+    bag = tmp / 'bag'
+    recorder = start_recorder(group, bag)
+    try:
+        publishers, published = publish_all(node, list(TYPES))
+        time.sleep(0.5)                                    # recorder running for a while
+        late = node.create_publisher(String, 'late_topic', QOS)
+        wait_for(lambda: late.get_subscription_count() > 0, what='recorder on late topic')
+        late.publish(String(data='late'))
+        output = stop(group, recorder)
+    finally:
+        group.close()
+    for publisher in [*publishers.values(), late]:
+        node.destroy_publisher(publisher)
+    return bag, published, output
+
+
+def test_recorder_reports_no_loss_at_exit(recorded):
+    _, _, output = recorded
+    assert 'lost 0' in output, output
+
+
+def test_metadata_yaml_is_rosbag2_jazzy_v9(recorded):
+    bag, published, _ = recorded
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['version'] == 9
+    assert info['storage_identifier'] == 'mcap'
+    assert info['ros_distro'] == 'jazzy'
+    assert info['relative_file_paths'] == ['bag_0.mcap']
+    assert (bag / 'bag_0.mcap').is_file()
+    assert info['files'][0]['path'] == 'bag_0.mcap'
+    topics = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
+    for topic, messages in published.items():
+        meta = topics[topic]['topic_metadata']
+        assert topics[topic]['message_count'] == len(messages)
+        assert meta['serialization_format'] == 'cdr'
+        assert meta['type_description_hash'].startswith('RIHS01_')
+        assert meta['offered_qos_profiles'][0]['reliability'] == 'reliable'
+    assert topics['/late_topic']['message_count'] == 1
+    assert info['message_count'] == sum(t['message_count'] for t in topics.values())
+    assert info['files'][0]['message_count'] == info['message_count']
+
+
+def test_mcap_channels_schemas_and_rosbag2_record(recorded):
+    from mcap.reader import make_reader
+    bag, _, _ = recorded
+    with open(bag / 'bag_0.mcap', 'rb') as f:
+        reader = make_reader(f)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert header.profile == 'ros2'
+    channels = {c.topic: c for c in summary.channels.values()}
+    schema = summary.schemas[channels['/driveline_state'].schema_id]
+    assert schema.encoding == 'ros2msg' and schema.name == 'clutch_msgs/msg/DrivelineState'
+    text = schema.data.decode()
+    assert text.startswith('# State of the torsional driveline model')
+    separator = '\n' + '=' * 80 + '\n'
+    assert f'{separator}MSG: std_msgs/Header\n' in text
+    assert f'{separator}MSG: builtin_interfaces/Time\n' in text
+    assert text.index('MSG: std_msgs/Header') < text.index('MSG: builtin_interfaces/Time')
+    for channel in channels.values():
+        assert channel.message_encoding == 'cdr'
+        assert channel.metadata['topic_type_hash'].startswith('RIHS01_')
+        assert yaml.safe_load(channel.metadata['offered_qos_profiles'])[0]['durability']
+    info = yaml.safe_load(metadata['rosbag2']['serialized_metadata'])
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+
+
+def test_rosbags_anyreader_decodes_what_was_published(recorded):
+    from rosbags.highlevel import AnyReader
+    bag, published, _ = recorded
+    got = {t: [] for t in published}
+    with AnyReader([bag]) as reader:
+        for connection, _, raw in reader.messages():
+            if connection.topic in got:
+                got[connection.topic].append(reader.deserialize(raw, connection.msgtype))
+    for topic, messages in published.items():
+        assert len(got[topic]) == len(messages), topic
+        for want, have in zip(messages, got[topic]):
+            assert_same(want, have, topic)
+
+
+def test_mcap_ros2_support_decodes_what_was_published(recorded):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    bag, published, _ = recorded
+    got = {t: [] for t in published}
+    with open(bag / 'bag_0.mcap', 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, ros_msg in reader.iter_decoded_messages():
+            if channel.topic in got:
+                got[channel.topic].append(ros_msg)
+    for topic, messages in published.items():
+        assert len(got[topic]) == len(messages), topic
+        for want, have in zip(messages, got[topic]):
+            assert_same(want, have, topic)
+
+
+def recorded_topics(bag):
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    return {t['topic_metadata']['name']: t['message_count']
+            for t in info['topics_with_message_count']}
+
+
+def test_include_and_exclude_regex(node, processes, tmp_path):
+    bag = tmp_path / 'filtered'
+    recorder = start_recorder(processes, bag, 'include_regex:=/clutch_.*',
+                              'exclude_regex:=temperatures')
+    contact = node.create_publisher(ClutchContact, 'clutch_contact', QOS)
+    others = [node.create_publisher(ClutchTemperatures, 'clutch_temperatures', QOS),
+              node.create_publisher(ClampLoad, 'clamp_load', QOS)]
+    wait_for(lambda: contact.get_subscription_count() > 0, what='recorder on clutch_contact')
+    for i in range(5):
+        contact.publish(make_messages(i)['/clutch_contact'])
+    stop(processes, recorder)
+    for publisher in [contact, *others]:
+        node.destroy_publisher(publisher)
+    assert recorded_topics(bag) == {'/clutch_contact': 5}
+
+
+def test_kill_9_then_recover_keeps_flushed_messages(node, processes, tmp_path):
+    from rosbags.highlevel import AnyReader
+    from clutch_bag.recovery import recover
+    bag = tmp_path / 'killed'
+    recorder = start_recorder(processes, bag, 'flush_period_s:=0.2', 'include_regex:=/clamp_load')
+    publishers, published = publish_all(node, ['/clamp_load'], count=200)
+    time.sleep(1.0)                 # several flush periods: everything is on disk
+    os.killpg(recorder.pid, signal.SIGKILL)
+    recorder.wait()
+    for publisher in publishers.values():
+        node.destroy_publisher(publisher)
+    assert not (bag / 'metadata.yaml').exists()
+    result = recover(bag, progress=False)
+    assert result.messages == 200
+    assert 'not finalized' in result.skipped or 'stopped early' in result.skipped
+    assert recorded_topics(Path(result.output)) == {'/clamp_load': 200}
+    with AnyReader([Path(result.output)]) as reader:
+        decoded = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()]
+    for want, have in zip(published['/clamp_load'], decoded):
+        assert_same(want, have)
