@@ -387,8 +387,6 @@ class DynamicsNode(Node):
         status.level, status.message = DiagnosticStatus.OK, 'running'
         if self.error_message:
             status.level, status.message = DiagnosticStatus.ERROR, self.error_message
-        elif self.done:
-            status.message = f'finished at t = {self.sample.t!r} s'
         elif guard.ramping:
             status.level = DiagnosticStatus.WARN
             status.message = (f'no clamp_load for more than input_timeout_s: ramping to '
@@ -404,6 +402,8 @@ class DynamicsNode(Node):
         if self.temperature_source_text().startswith('default') and self.time_mode == 'realtime' \
                 and status.level == DiagnosticStatus.OK:
             status.message = f'running; lining temperature: {self.temperature_source_text()}'
+        if self.done and not self.error_message:
+            status.message = f'finished at t = {self.sample.t!r} s; {status.message}'
         sample = self.sample
         values = {
             'time_mode': self.time_mode, 't [s]': repr(sample.t), 'periods': str(self.k),

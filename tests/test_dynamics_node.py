@@ -1,0 +1,328 @@
+"""The installed dynamics_node: lockstep equals the pure DrivelineSimulator loop bit for bit,
+realtime engagement driven by an independent publisher, every clamp_load guard reaction,
+temperature fallback, divergence guard and bad parameters. Inputs come from an rclpy node
+in the test (its own context and executor)."""
+import math
+import subprocess
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, DrivelineState
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rosgraph_msgs.msg import Clock
+
+from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS, stamp_ns
+from clutch_dynamics.simulator import DrivelineSimulator
+
+from conftest import executable
+
+PERIOD_NS = 1_000_000
+TABLE_A1_N = (400.0, 900.0, 2250.0, 3750.0, 5000.0, 7000.0, 10000.0)
+CONTACT_FIELDS = ('friction_torque', 'flywheel_speed', 'disc_speed', 'slip_speed', 'sliding_speed',
+                  'friction_coefficient', 'clamp_load', 'lining_temperature', 'friction_power',
+                  'friction_work')
+STATE_FIELDS = ('engine_torque', 'resistive_torque', 'vehicle_speed')
+
+
+def table_a1_ramp(t_s):
+    """Table A1's clamp loads spread evenly over 0.5 s, linear in between, held after [N]."""
+    return float(np.interp(t_s, np.linspace(0.0, 0.5, len(TABLE_A1_N)), TABLE_A1_N))
+
+
+class DynamicsBench:
+    """A test-side node: publishes clamp_load / clutch_temperatures, collects the outputs."""
+
+    def __init__(self):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('dynamics_node_test', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.states, self.contacts, self.clocks, self.diagnostics = [], [], [], []
+        self.contact_callbacks = []
+        self.subscriptions = [
+            self.node.create_subscription(DrivelineState, 'driveline_state', self.states.append, LOCKSTEP_QOS),
+            self.node.create_subscription(ClutchContact, 'clutch_contact', self.contact_callback, LOCKSTEP_QOS),
+            self.node.create_subscription(Clock, '/clock', self.clocks.append, LOCKSTEP_QOS)]
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics_callback, 10)
+        self.clamp_publisher = None
+        self.temperature_publisher = None
+
+    def contact_callback(self, msg):
+        self.contacts.append(msg)
+        for callback in self.contact_callbacks:
+            callback(msg)
+
+    def diagnostics_callback(self, msg):
+        self.diagnostics.extend(s for s in msg.status if s.hardware_id == 'clutch_dynamics')
+
+    def last_diagnostic(self):
+        status = self.diagnostics[-1]
+        return status, {kv.key: kv.value for kv in status.values}
+
+    def spin_until(self, condition, timeout_s):
+        deadline = time.monotonic() + timeout_s
+        while not condition() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+        return condition()
+
+    def connect(self, proc, processes, temperatures=False):
+        """Outputs matched first, then the inputs (so lockstep starts with everything matched)."""
+        assert self.spin_until(lambda: all(s.get_publisher_count() >= 1 for s in self.subscriptions)
+                               or proc.poll() is not None, 30.0), processes.output(proc)
+        assert proc.poll() is None, processes.output(proc)
+        self.clamp_publisher = self.node.create_publisher(ClampLoad, 'clamp_load', LOCKSTEP_QOS)
+        publishers = [self.clamp_publisher]
+        if temperatures:
+            self.temperature_publisher = self.node.create_publisher(
+                ClutchTemperatures, 'clutch_temperatures', LOCKSTEP_QOS)
+            publishers.append(self.temperature_publisher)
+        assert self.spin_until(lambda: all(p.get_subscription_count() >= 1 for p in publishers), 20.0)
+
+    def publish_clamp_load(self, stamp, load_N, source='profile_player'):
+        msg = ClampLoad(clamp_load=load_N, pedal_position=math.nan, source_id=source)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        self.clamp_publisher.publish(msg)
+
+    def publish_temperature(self, stamp, disc_temperature_C):
+        msg = ClutchTemperatures(disc_temperature=disc_temperature_C, lining='new')
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        self.temperature_publisher.publish(msg)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def bench():
+    bench = DynamicsBench()
+    yield bench
+    bench.close()
+
+
+def start_node(processes, *parameters):
+    args = ['--ros-args']
+    for parameter in parameters:
+        args += ['-p', parameter]
+    return processes.start('clutch_dynamics', 'dynamics_node', *args)
+
+
+def wait_exit(proc, processes, timeout_s=30.0):
+    try:
+        return proc.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f'dynamics_node did not exit:\n{processes.output(proc)}')
+
+
+def assert_finite(bench):
+    for msg in bench.states:
+        assert np.isfinite(msg.angle).all() and np.isfinite(msg.angular_velocity).all()
+        assert np.isfinite(msg.angular_acceleration).all()
+        assert all(math.isfinite(getattr(msg, f)) for f in STATE_FIELDS)
+    for msg in bench.contacts:
+        assert all(math.isfinite(getattr(msg, f)) for f in CONTACT_FIELDS)
+
+
+def assert_equal_to_sample(state, contact, sample):
+    """Exact (bit-for-bit) equality of the published messages with a DynamicsSample."""
+    assert list(state.inertia_names) == list(sample.names)
+    assert list(state.angle) == sample.angle.tolist()
+    assert list(state.angular_velocity) == sample.omega.tolist()
+    assert list(state.angular_acceleration) == sample.alpha.tolist()
+    assert [getattr(state, f) for f in STATE_FIELDS] == [getattr(sample, f) for f in STATE_FIELDS]
+    assert [getattr(contact, f) for f in CONTACT_FIELDS] == [getattr(sample, f) for f in CONTACT_FIELDS]
+    assert contact.state == int(sample.mode) and contact.lining == sample.lining
+
+
+def run_lockstep_table_a1(processes, bench, periods):
+    node = start_node(processes, 'time_mode:=lockstep', 'thermal_coupling:=false',
+                      f'duration_s:={periods * PERIOD_NS / 1e9}')
+    bench.connect(node, processes)
+    for k in range(periods + 1):
+        bench.publish_clamp_load(k * PERIOD_NS, table_a1_ramp(k * PERIOD_NS / 1e9))
+    assert bench.spin_until(lambda: len(bench.contacts) >= periods + 1
+                            and len(bench.states) >= periods + 1
+                            and len(bench.clocks) >= periods + 1, 30.0), processes.output(node)
+    assert wait_exit(node, processes) == 0, processes.output(node)
+    return list(bench.states), list(bench.contacts), list(bench.clocks)
+
+
+def test_lockstep_equals_the_pure_simulator_loop_bit_for_bit_run_after_run(processes):
+    periods = 400
+    simulator = DrivelineSimulator.from_config()
+    expected = [simulator.sample()]
+    for k in range(periods):
+        expected.append(simulator.advance((k + 1) * PERIOD_NS / 1e9,
+                                          table_a1_ramp(k * PERIOD_NS / 1e9), 20.0))
+    runs = []
+    for _ in range(2):
+        bench = DynamicsBench()
+        try:
+            runs.append(run_lockstep_table_a1(processes, bench, periods))
+        finally:
+            bench.close()
+    for states, contacts, clocks in runs:
+        assert [stamp_ns(m.header) for m in states] == [k * PERIOD_NS for k in range(periods + 1)]
+        assert [stamp_ns(m.header) for m in contacts] == [k * PERIOD_NS for k in range(periods + 1)]
+        assert [c.clock.sec * 10 ** 9 + c.clock.nanosec for c in clocks] == \
+            [k * PERIOD_NS for k in range(periods + 1)]
+        for state, contact, sample in zip(states, contacts, expected):
+            assert_equal_to_sample(state, contact, sample)
+    assert any(c.state == ClutchContact.STATE_LOCKED for c in runs[0][1])   # engagement happens
+
+
+def test_lockstep_thermal_coupling_uses_the_temperature_of_each_period(processes, bench):
+    periods = 60
+    node = start_node(processes, 'time_mode:=lockstep', 'lining:=worn', f'duration_s:={periods / 1000}')
+
+    def answer(contact):          # the thermal node's part: same stamp, a made-up temperature
+        stamp = stamp_ns(contact.header)
+        bench.publish_temperature(stamp, 20.0 + stamp / PERIOD_NS * 0.5)
+    bench.contact_callbacks.append(answer)
+    bench.connect(node, processes, temperatures=True)
+    for k in range(periods + 1):
+        bench.publish_clamp_load(k * PERIOD_NS, 6000.0)
+    assert bench.spin_until(lambda: len(bench.contacts) >= periods + 1, 30.0), processes.output(node)
+    assert wait_exit(node, processes) == 0
+    simulator = DrivelineSimulator.from_config(lining='worn')
+    expected = [simulator.sample()] + [simulator.advance((k + 1) * PERIOD_NS / 1e9, 6000.0, 20.0 + 0.5 * k)
+                                       for k in range(periods)]
+    for state, contact, sample in zip(bench.states, bench.contacts, expected):
+        assert_equal_to_sample(state, contact, sample)
+    assert bench.contacts[-1].lining_temperature == 20.0 + 0.5 * (periods - 1)   # one-period lag
+
+
+def test_every_bad_clamp_load_gets_its_reaction_and_no_nan_is_published(processes, bench):
+    node = start_node(processes, 'time_mode:=lockstep', 'thermal_coupling:=false', 'duration_s:=0.01',
+                      'stale_timeout_s:=0.0005')
+    bench.connect(node, processes)
+    assert bench.spin_until(lambda: bench.clocks, 10.0)     # started: commands are judged at t_k
+    ms = PERIOD_NS
+    for stamp, load, source in [
+            (0, 1000.0, 'profile_player'),
+            (1 * ms, math.nan, 'profile_player'), (1 * ms, math.inf, 'profile_player'),
+            (1 * ms, -math.inf, 'profile_player'), (1 * ms, -5.0, 'profile_player'),
+            (1 * ms, 50000.0, 'profile_player'),                 # clamped to 12 kN, used at t = 1 ms
+            (2 * ms, 2000.0, 'intruder'),                        # wrong source
+            (0, 3000.0, 'profile_player'),                       # older than the last accepted
+            (5 * 10 ** 9, 3000.0, 'profile_player'),             # 5 s ahead: future
+            (2 * ms, 2500.0, 'profile_player')]:
+        bench.publish_clamp_load(stamp, load, source)
+    assert bench.spin_until(lambda: len(bench.contacts) >= 4, 10.0)   # t_k = 3 ms is waited for
+    bench.publish_clamp_load(2 * ms, 2600.0)       # 1 ms old > stale_timeout_s: stale
+    bench.publish_clamp_load(3 * ms, 4000.0)
+    bench.publish_clamp_load(10 * ms, 4000.0)
+    assert bench.spin_until(lambda: len(bench.contacts) >= 11, 30.0), processes.output(node)
+    assert wait_exit(node, processes) == 0
+    # clamp load in use over period k is published with the sample stamped t_k+1
+    assert [c.clamp_load for c in bench.contacts[1:]] == [1000.0, 12000.0, 2500.0] + [4000.0] * 7
+    assert_finite(bench)
+    assert bench.spin_until(lambda: bench.diagnostics, 5.0)
+    status, values = bench.last_diagnostic()
+    assert status.level == DiagnosticStatus.WARN
+    assert {key: values[f'clamp_load {key}'] for key in (
+        'accepted', 'clamped', 'non_finite', 'negative', 'wrong_source', 'stale', 'future')} == {
+        'accepted': '4', 'clamped': '1', 'non_finite': '3', 'negative': '1', 'wrong_source': '1',
+        'stale': '2', 'future': '1'}
+    assert 'stale_timeout_s' in values['last input problem']
+
+
+def test_realtime_engagement_from_an_external_controller_after_handover(processes, bench):
+    node = start_node(processes, 'duration_s:=1.5')
+    bench.connect(node, processes)
+    start = time.monotonic()
+
+    def control(clock):            # a controller: the Table A1 ramp on the node's /clock
+        stamp = clock.clock.sec * 10 ** 9 + clock.clock.nanosec
+        bench.publish_clamp_load(stamp, table_a1_ramp(max(stamp / 1e9 - 0.3, 0.0)), 'test_controller')
+    bench.node.create_subscription(Clock, '/clock', control, LOCKSTEP_QOS)
+    parameters = AsyncParameterClient(bench.node, 'dynamics_node')
+    assert parameters.wait_for_services(10.0)
+    bench.spin_until(lambda: time.monotonic() - start > 0.2, 1.0)
+    rejected = parameters.set_parameters([Parameter('safe_clamp_load_N', value=20000.0)])
+    assert bench.spin_until(rejected.done, 5.0)
+    result = rejected.result().results[0]
+    assert not result.successful and 'safe_clamp_load_N' in result.reason
+    handover = parameters.set_parameters([Parameter('accepted_source_id', value='test_controller')])
+    assert bench.spin_until(handover.done, 5.0) and handover.result().results[0].successful
+    assert bench.spin_until(lambda: node.poll() is not None, 30.0), processes.output(node)
+    assert node.returncode == 0
+    states = [c.state for c in bench.contacts]
+    assert ClutchContact.STATE_LOCKED in states, processes.output(node)
+    assert bench.contacts[0].clamp_load == 0.0      # before the handover the intruder is ignored
+    assert_finite(bench)
+    stamps = [stamp_ns(c.header) for c in bench.contacts]
+    assert stamps == sorted(stamps) and stamps[-1] == 1500 * PERIOD_NS
+    assert bench.spin_until(lambda: bench.diagnostics, 5.0)
+    status, values = bench.last_diagnostic()
+    assert int(values['clamp_load wrong_source']) > 0 and int(values['clamp_load accepted']) > 0
+    assert values['current source'] == 'test_controller'
+    assert {'overruns', 'late periods', 'lateness p99 [ms]', 'tick jitter p99 [ms]'} <= set(values)
+
+
+def test_realtime_silence_ramps_the_clamp_load_to_the_safe_value(processes, bench):
+    node = start_node(processes, 'duration_s:=0.6', "accepted_source_id:=''", 'input_timeout_s:=0.05',
+                      'safe_ramp_rate_N_s:=25000.0')
+    bench.connect(node, processes)
+    assert bench.spin_until(lambda: bench.clocks, 10.0)
+    stamp = bench.clocks[-1].clock.sec * 10 ** 9 + bench.clocks[-1].clock.nanosec
+    bench.publish_clamp_load(stamp, 5000.0, 'anyone')
+    assert bench.spin_until(lambda: node.poll() is not None, 30.0), processes.output(node)
+    loads = [c.clamp_load for c in bench.contacts]
+    first = loads.index(5000.0)
+    ramp = loads[first:]
+    assert max(a - b for a, b in zip(ramp, ramp[1:])) <= 25.0 + 1e-9      # never a step
+    assert ramp[-1] == 0.0 and 4900.0 < max(ramp[1:]) and min(ramp[:50]) == 5000.0
+    assert_finite(bench)
+    status, values = bench.last_diagnostic()
+    assert values['silence ramp active'] == 'True'
+
+
+def test_realtime_lining_temperature_follows_clutch_temperatures_then_falls_back(processes, bench):
+    node = start_node(processes, 'temperature_timeout_s:=0.1')
+    bench.connect(node, processes, temperatures=True)
+    assert bench.spin_until(lambda: len(bench.contacts) > 50, 10.0)
+    assert {c.lining_temperature for c in bench.contacts} == {20.0}       # default before any
+    for _ in range(30):
+        bench.publish_temperature(0, 80.0)
+        bench.spin_until(lambda: False, 0.01)
+    seen = len(bench.contacts)
+    bench.spin_until(lambda: False, 0.5)                                  # silence > 0.1 s
+    temperatures = [c.lining_temperature for c in bench.contacts]
+    assert 80.0 in temperatures[:seen + 20] and temperatures[-1] == 20.0
+    assert bench.spin_until(lambda: bench.diagnostics, 3.0)
+    assert 'silent' in bench.last_diagnostic()[1]['temperature source']
+    assert processes.interrupt(node) == 0                                  # Ctrl-C: exit 0
+
+
+def test_divergence_stops_with_an_error_and_never_publishes_nan(processes, bench):
+    node = start_node(processes, 'step_s:=0.001', 'time_mode:=lockstep',   # RK4 unstable above 96 us
+                      'thermal_coupling:=false')
+    bench.connect(node, processes)
+    for k in range(100):
+        bench.publish_clamp_load(k * PERIOD_NS, 5000.0)
+    assert bench.spin_until(lambda: node.poll() is not None, 20.0), processes.output(node)
+    assert node.returncode == 1 and 'divergence' in processes.output(node)
+    assert 2 <= len(bench.contacts) < 100
+    assert_finite(bench)
+    assert bench.spin_until(lambda: any(s.level == DiagnosticStatus.ERROR for s in bench.diagnostics), 3.0)
+
+
+@pytest.mark.parametrize('parameter, message', [
+    ('time_mode:=sometimes', 'time_mode'), ('publish_rate_hz:=-5.0', 'publish_rate_hz'),
+    ('lining:=/nonexistent/lining.csv', 'lining.csv'), ('step_s:=0.01', 'step_s'),
+    ('safe_clamp_load_N:=50000.0', 'safe_clamp_load_N'), ('damping_model:=magic', 'damping')])
+def test_bad_parameters_exit_2_with_a_one_line_message(parameter, message):
+    result = subprocess.run([str(executable('clutch_dynamics', 'dynamics_node')), '--ros-args', '-p',
+                             parameter], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2, result.stderr
+    assert 'Traceback' not in result.stderr
+    errors = [line for line in result.stderr.splitlines() if 'error' in line]
+    assert len(errors) == 1 and message in errors[0]
