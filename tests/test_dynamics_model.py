@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
+from clutch_bag.engagement import judder_index, lockup_times, stick_slip_transitions
 from clutch_dynamics import kernel
 from clutch_dynamics.friction import FrictionMode, LiningError, csv_lining, load_lining
-from clutch_dynamics.metrics import first_lock_time, judder_index, stick_slip_transitions
 from clutch_dynamics.modes import elastic_frequencies_hz, locked_modes, slipping_modes
 from clutch_dynamics.parameters import ParameterError, data_path, load_parameters
 from clutch_dynamics.reference import ReferenceSolver
@@ -223,7 +223,7 @@ def test_default_scenario_locks_up_and_stays_locked(engagements):
     for lining, (sim, samples) in engagements.items():
         modes = np.array([int(s.mode) for s in samples])
         t = np.array([s.t for s in samples])
-        t_lock = first_lock_time(t, modes)
+        (t_lock,) = lockup_times(t, modes)
         assert 0.2 < t_lock < 0.5, lining
         assert np.all(modes[t >= t_lock] == int(FrictionMode.LOCKED)), lining
         assert sim.lock_events == 1 and sim.unlock_events == 0, lining
@@ -250,12 +250,14 @@ def test_energy_balance_closes_to_round_off(engagements):
 
 
 def test_new_lining_judders_more_than_the_worn_one(engagements):
+    """Judder index of the log tools (clutch_bag.engagement): 5-20 Hz RMS of the disc
+    acceleration over the 0.25 s before lock-up."""
     index = {}
     for lining, (_, samples) in engagements.items():
         t = np.array([s.t for s in samples])
         acc = np.array([s.alpha[2] for s in samples])
         modes = np.array([int(s.mode) for s in samples])
-        index[lining] = judder_index(t, acc, modes)
+        index[lining] = judder_index(t, acc, lockup_times(t, modes)[-1])
         assert stick_slip_transitions(modes) == 1      # one lock-up, no stick-slip (README)
     assert index['new'] > 2.0 * index['worn'], index
 
