@@ -312,3 +312,15 @@ def test_batch_run_is_bit_identical_to_period_by_period_advance():
     for k in range(400):
         single.advance(t_ends[k], loads[k], temps[k])
         np.testing.assert_array_equal(single.record(), records[k])
+
+
+@pytest.mark.parametrize('method, limit', [('rk4', -2.785), ('dop853', -6.39)])
+def test_real_stability_interval_of_the_methods(method, limit):
+    """|R(z)| <= 1 on [limit, 0): the step bound h < limit / lambda of the overdamped mode."""
+    from clutch_dynamics.methods import tableau
+    a, b = tableau(method)
+
+    def amplification(z):
+        return abs(1 + z * b @ np.linalg.solve(np.eye(b.size) - z * a, np.ones(b.size)))
+    assert all(amplification(z) <= 1 + 1e-12 for z in np.linspace(limit, -1e-3, 2000))
+    assert amplification(limit - 0.01) > 1

@@ -50,7 +50,8 @@ PHYSICS_PARAMETERS = {
     'max_clamp_load_N': ('Largest clamp load [N]; larger commands are clamped to it', 1.0, 1e6),
     'vehicle_mass_kg': ('Vehicle mass m_v [kg] (Eq. 26)', 1.0, 1e5),
     'grade_rad': ('Road grade delta [rad] (Eq. 27)', -0.5, 0.5),
-    'step_s': ('Inner RK4 step [s]; at most the period (stable below about 96 us)', 1e-7, 1.0),
+    'step_s': ('Inner integration step [s]; at most the period (RK4 is stable below about '
+               '96 us, dop853 below about 220 us)', 1e-7, 1.0),
 }
 GUARD_PARAMETERS = ('accepted_source_id', 'stale_timeout_s', 'future_tolerance_s',
                     'input_timeout_s', 'safe_clamp_load_N', 'safe_ramp_rate_N_s')
@@ -88,7 +89,8 @@ class DynamicsNode(Node):
         try:
             self.simulator = DrivelineSimulator.from_config(
                 p['topology_file'] or None, p['parameters_file'] or None, p['lining'],
-                damping_model=p['damping_model'], **{name: p[name] for name in PHYSICS_PARAMETERS})
+                damping_model=p['damping_model'], integration_method=p['integration_method'],
+                **{name: p[name] for name in PHYSICS_PARAMETERS})
             self.guard = ClampLoadGuard(self.guard_settings(p))
         except ValueError as error:       # ParameterError, TopologyError, LiningError, guard
             raise DynamicsNodeConfigError(str(error)) from None
@@ -130,7 +132,7 @@ class DynamicsNode(Node):
                                                  clock=self.steady_clock)
         self.get_logger().info(
             f"ready: {self.time_mode}, lining {p['lining']!r}, {len(self.simulator.names)} "
-            f"coordinates, period {self.period_ns / 1e6} ms, RK4 step {p['step_s']} s, "
+            f"coordinates, period {self.period_ns / 1e6} ms, {p['integration_method']} step {p['step_s']} s, "
             f"thermal coupling {'on' if self.thermal_coupling else 'off'}, accepting clamp_load "
             f"from {self.guard.settings.accepted_source_id or 'any source'!r}")
 
@@ -194,6 +196,9 @@ class DynamicsNode(Node):
                 f"{description}; default from parameters_file", low, high))
         self.declare_parameter('damping_model', physics.damping_model, ParameterDescriptor(
             description="'printed' (Table A3 c) or 'proportional' (c = beta k, Eqs. 21-23); "
+                        'default from parameters_file', read_only=True))
+        self.declare_parameter('integration_method', physics.integration_method, ParameterDescriptor(
+            description="'dop853' (8th order, fixed step) or 'rk4' (the paper's, Section 5); "
                         'default from parameters_file', read_only=True))
 
     def guard_settings(self, values):
@@ -474,7 +479,8 @@ def parse_arguments(argv):
                "  (profile_player; '' = any), stale_timeout_s (1), future_tolerance_s (1),\n"
                '  input_timeout_s (0.1), safe_clamp_load_N (0), safe_ramp_rate_N_s (20000),\n'
                '  engine_mean_torque_Nm, initial_engine_speed_rad_s, max_clamp_load_N,\n'
-               '  vehicle_mass_kg, grade_rad, step_s, damping_model (defaults: parameters_file).\n'
+               '  vehicle_mass_kg, grade_rad, step_s, damping_model, integration_method\n'
+               '  (defaults: parameters_file).\n'
                'Exit codes: 0 done or Ctrl-C, 1 divergence or lockstep peers missing,\n'
                '  2 invalid parameters.\n'
                'Example: dynamics_node --ros-args -p lining:=worn -p time_mode:=lockstep')

@@ -5,8 +5,8 @@ dop853: the 8th-order, 12-stage Dormand-Prince method, its coefficients taken fr
         scipy.integrate (the propagating 8th-order solution, used at a fixed step, no
         error estimate). At 100 us it is more accurate than RK4 at 10 us for a third of
         the right-hand-side evaluations (README, "Performance"); its real stability
-        interval (h lambda down to about -5) lets it step past RK4's 96 us limit set by
-        the overdamped mode of about -2.9e4 1/s.
+        interval (h lambda >= -6.39, RK4: -2.785; tests) lets it step up to 220 us past
+        RK4's 96 us limit set by the overdamped mode of about -2.9e4 1/s.
 """
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients
