@@ -7,7 +7,6 @@ dynamics_node:
     parameters_file: ''             # '' = the paper's parameters (gkinis2019_parameters.yaml)
     time_mode: realtime             # realtime (wall clock, HIL) | lockstep (deterministic)
     publish_rate_hz: 1000.0         # periods per second [Hz]
-    step_s: 1.0e-5                  # inner RK4 step [s]
     duration_s: 0.0                 # simulated time to run [s]; 0 = until stopped
     thermal_coupling: true          # lockstep: wait for clutch_temperatures of each period
     publish_clock: true             # publish /clock (simulated time from 0)
@@ -22,6 +21,9 @@ dynamics_node:
     input_timeout_s: 0.1            # realtime: silence after which the load ramps [s]
     safe_clamp_load_N: 0.0          # ramp target on silence [N] (0 = open the clutch)
     safe_ramp_rate_N_s: 20000.0     # ramp rate [N/s]
-    # physics overrides (DrivelineParameters fields)
-    engine_mean_torque_Nm: 150.0
-    max_clamp_load_N: 12000.0
+    # physics overrides (DrivelineParameters fields); left out here so that they take
+    # the values of parameters_file. Uncomment to override:
+    # integration_method: dop853    # dop853 | rk4
+    # step_s: 1.0e-4                # inner step [s] (rk4: <= 96 us; dop853: <= 220 us)
+    # engine_mean_torque_Nm: 250.0
+    # max_clamp_load_N: 12000.0
