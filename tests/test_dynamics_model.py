@@ -324,3 +324,14 @@ def test_real_stability_interval_of_the_methods(method, limit):
         return abs(1 + z * b @ np.linalg.solve(np.eye(b.size) - z * a, np.ones(b.size)))
     assert all(amplification(z) <= 1 + 1e-12 for z in np.linspace(limit, -1e-3, 2000))
     assert amplification(limit - 0.01) > 1
+
+
+def test_modes_command_prints_both_configurations(capsys):
+    from clutch_dynamics.modes_cli import main
+    assert main(['--shapes']) == 0
+    out = capsys.readouterr().out
+    assert 'slipping clutch (9 coordinates)' in out and 'locked clutch (8 coordinates)' in out
+    for f in ('4.13', '12.89', '46.85', '85.40', '115.53', '457.55', '563.08', '452.13'):
+        assert f in out
+    assert main(['--topology', '/nonexistent.yaml']) == 2
+    assert 'cannot read' in capsys.readouterr().err

@@ -24,7 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'dynamics_node = clutch_dynamics.dynamics_node:main',
-            'modes = clutch_dynamics.modes_cli:main',
+            'modes = clutch_dynamics.modes_cli:run',
         ],
     },
 )

@@ -28,8 +28,8 @@ def print_modes(title, modes, shapes, topology, zeta):
     print(f'{title} ({len(modes.names)} coordinates)')
     print(f'  {"mode":>4}  {"f [Hz]":>10}  {"beta [s] (zeta=%g)" % zeta:>20}')
     for j, f in enumerate(modes.frequencies_hz):
-        beta = 2 * zeta / (2 * np.pi * f) if f > RIGID_TOL_HZ else float("nan")
-        print(f'  {j + 1:>4}  {f:>10.2f}  {beta:>20.3e}')
+        beta = f'{2 * zeta / (2 * np.pi * f):.3e}' if f > RIGID_TOL_HZ else 'rigid'
+        print(f'  {j + 1:>4}  {f:>10.2f}  {beta:>20}')
     if shapes:
         width = max(len(n) for n in modes.names)
         print('  shapes (columns = modes):')
@@ -53,5 +53,14 @@ def main(argv=None):
     return 0
 
 
+def run():
+    """Entry point: main() with a quiet exit when the output pipe closes (| head)."""
+    try:
+        return main()
+    except BrokenPipeError:
+        sys.stderr.close()
+        return 0
+
+
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run())
