@@ -32,3 +32,18 @@ def test_consecutive_engagements_heat_up_the_clutch_step_by_step():
     ends, final = ps.consecutive_series('new', cycles=3)
     assert np.all(np.diff(ends[:, 0]) > 0.0)             # lining hotter after each engagement
     assert final[0] < ends[-1, 0]                        # and cooling during the last dwell
+
+
+@pytest.mark.parametrize('profile', ['hurried_takeoff', 'clamp_load_dip'])
+def test_loss_of_clamp_load_gives_stick_slip_with_the_new_lining_only(profile):
+    """The paper's cited judder cause (Section 1: hurried pedal release, loss of clamp
+    load): the new lining locks, breaks loose and locks again; the worn one locks once."""
+    from clutch_bag.engagement import stick_slip_transitions
+    from clutch_bringup.coupled import profile_loads, simulate
+    from clutch_driver_input.profiles import load_profile, shipped
+    loads = profile_loads(load_profile(shipped(profile)), 1000)
+    transitions = {}
+    for lining in ('new', 'worn'):
+        r = simulate(loads, lining=lining)
+        transitions[lining] = stick_slip_transitions([int(s.mode) for s in r.samples()])
+    assert transitions == {'new': 3, 'worn': 1}
