@@ -3,6 +3,8 @@
 #   source scripts/env.sh            # venv + install/
 #   source scripts/env.sh --no-install  # venv only (for building)
 _clutch_top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# the activate and colcon scripts read unset variables: never under `set -u`
+case $- in *u*) _clutch_nounset=1; set +u ;; *) _clutch_nounset= ;; esac
 # shellcheck disable=SC1091
 source "$_clutch_top/.venv/bin/activate"
 export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
@@ -15,4 +17,5 @@ if [[ "${1:-}" != "--no-install" && -f "$_clutch_top/install/setup.bash" ]]; the
   # shellcheck disable=SC1091
   source "$_clutch_top/install/setup.bash"
 fi
-unset _clutch_top
+[[ -n "$_clutch_nounset" ]] && set -u
+unset _clutch_top _clutch_nounset
