@@ -17,5 +17,5 @@ if [[ "${1:-}" != "--no-install" && -f "$_clutch_top/install/setup.bash" ]]; the
   # shellcheck disable=SC1091
   source "$_clutch_top/install/setup.bash"
 fi
-[[ -n "$_clutch_nounset" ]] && set -u
+if [[ -n "$_clutch_nounset" ]]; then set -u; fi
 unset _clutch_top _clutch_nounset
