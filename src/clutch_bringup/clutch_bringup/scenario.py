@@ -1,0 +1,331 @@
+"""Scenario files: one YAML description of a run, mapped onto every node and onto the
+offline coupled simulation (the one source of truth for both).
+
+A scenario file (see share/clutch_bringup/config/*.yaml)::
+
+    scenario:
+      description: the paper's engagement, new lining
+      lining: new                  # new | worn (Table 1); the dynamics also take a CSV path
+      profile: gkinis2019_fig2     # shipped profile name or a .csv/.yaml path
+      time_mode: lockstep          # lockstep (deterministic) | realtime (wall clock, HIL)
+      duration_s: 1.0              # simulated time [s]
+      publish_rate_hz: 1000.0      # periods per second [Hz] (the period grid of every node)
+      lookahead_periods: 50        # profile player, lockstep: commands ahead of /clock
+      output_dir: bags             # bags go to <output_dir>/<name>-<timestamp>/ (relative
+                                   # to the working directory, like ros2 bag record)
+      controller: profile_player   # profile_player | external (your own clamp_load publisher)
+      controller_source_id: profile_player   # ClampLoad.source_id accepted ('' = any)
+      thermal_coupling: true       # temperature -> mu(T) feedback (one-period lag)
+      lining_temperature_C: 20.0   # mu(T) temperature while thermal_coupling is off [degC]
+      dynamics: {engine_mean_torque_Nm: 250.0}   # dynamics_node physics parameters
+      thermal: {ambient_temperature_C: 20.0}     # thermal_node parameters
+      recorder: {compression: none}              # recorder parameters
+
+Relative paths of input files (profile, lining CSV, parameter files) are relative to the
+scenario file; output_dir is relative to the working directory.
+Every problem raises ScenarioError naming the file, the key and what is wrong.
+"""
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+NS_PER_S = 1_000_000_000
+TIME_MODES = ('lockstep', 'realtime')
+CONTROLLERS = ('profile_player', 'external')
+LININGS = ('new', 'worn')
+#: dynamics_node physics parameters (DrivelineParameters fields) and the two model files
+DYNAMICS_KEYS = ('engine_mean_torque_Nm', 'initial_engine_speed_rad_s', 'max_clamp_load_N',
+                 'vehicle_mass_kg', 'grade_rad', 'step_s', 'damping_model',
+                 'topology_file', 'parameters_file')
+DYNAMICS_FILE_KEYS = ('topology_file', 'parameters_file')
+#: thermal_node parameters that are ThermalParameters overrides, with the node's defaults
+#: (the node always passes them, so the offline run must too)
+THERMAL_DEFAULTS = {'ambient_temperature_C': 20.0, 'engine_compartment_temperature_C': 20.0,
+                    'initial_temperature_C': 20.0}
+THERMAL_KEYS = tuple(THERMAL_DEFAULTS) + ('parameters_file',)
+RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_regex')
+TOP_KEYS = ('description', 'lining', 'profile', 'time_mode', 'duration_s', 'publish_rate_hz',
+            'lookahead_periods', 'output_dir', 'controller', 'controller_source_id',
+            'thermal_coupling', 'lining_temperature_C', 'peer_timeout_s', 'dynamics',
+            'thermal', 'recorder')
+#: where shipped scenarios live inside the package (installed to share/clutch_bringup/config)
+SOURCE_CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be run; str() is one line: file, key, problem."""
+
+    def __init__(self, path, key, problem):
+        self.path, self.key, self.problem = path, key, problem
+        where = f'{path}: {key}: ' if key else f'{path}: '
+        super().__init__(where + problem)
+
+
+@dataclass
+class Scenario:
+    """A loaded, validated scenario (module doc); paths are absolute."""
+
+    name: str
+    path: Path
+    description: str = ''
+    lining: str = 'new'
+    profile: str = 'gkinis2019_fig2'
+    time_mode: str = 'lockstep'
+    duration_s: float = 1.0
+    publish_rate_hz: float = 1000.0
+    lookahead_periods: int = 50
+    output_dir: Path = Path('bags')
+    controller: str = 'profile_player'
+    controller_source_id: str = 'profile_player'
+    thermal_coupling: bool = True
+    lining_temperature_C: float = 20.0
+    peer_timeout_s: float = 60.0
+    dynamics: dict = field(default_factory=dict)
+    thermal: dict = field(default_factory=dict)
+    recorder: dict = field(default_factory=dict)
+
+    @property
+    def period_ns(self):
+        return round(NS_PER_S / self.publish_rate_hz)
+
+    @property
+    def period_s(self):
+        return self.period_ns / NS_PER_S
+
+    @property
+    def periods(self):
+        """Number of periods the dynamics node computes (it stops at t >= duration_s)."""
+        return -(-round(self.duration_s * NS_PER_S) // self.period_ns)
+
+    def replace(self, **changes):
+        """A copy with some fields changed (e.g. lining='worn'), validated again."""
+        values = {**self.__dict__, **changes}
+        return validate(Scenario(**values))
+
+
+def shipped_scenarios():
+    """Names of the scenario files shipped with clutch_bringup."""
+    return sorted(p.stem for p in config_dir().glob('*.yaml'))
+
+
+def config_dir():
+    """share/clutch_bringup/config when installed, else the source tree's config/."""
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+        try:
+            return Path(get_package_share_directory('clutch_bringup')) / 'config'
+        except PackageNotFoundError:
+            pass
+    except ImportError:
+        pass
+    return SOURCE_CONFIG_DIR
+
+
+def resolve(name_or_path):
+    """Path of a scenario given as a file path or a shipped name ('engagement_new')."""
+    path = Path(name_or_path)
+    if path.suffix in ('.yaml', '.yml') or path.exists():
+        return path
+    shipped = config_dir() / f'{name_or_path}.yaml'
+    if shipped.is_file():
+        return shipped
+    raise ScenarioError(name_or_path, '', 'no such file and no shipped scenario of that name '
+                        f"(shipped: {', '.join(shipped_scenarios())})")
+
+
+def load_scenario(name_or_path, **changes):
+    """Read and validate a scenario file (or shipped name); changes override its keys."""
+    path = resolve(name_or_path).resolve()
+    try:
+        data = yaml.safe_load(path.read_text(encoding='utf-8'))
+    except OSError as error:
+        raise ScenarioError(path, '', f'cannot read: {error.strerror}') from None
+    except yaml.YAMLError as error:
+        mark = getattr(error, 'problem_mark', None)
+        line = f'line {mark.line + 1}: ' if mark else ''
+        raise ScenarioError(path, '', f'{line}not valid YAML ({getattr(error, "problem", error)})') from None
+    if not isinstance(data, dict) or not isinstance(data.get('scenario'), dict):
+        raise ScenarioError(path, 'scenario', 'the file must hold a mapping under the top-level key "scenario"')
+    values = dict(data['scenario'])
+    unknown = sorted(set(values) - set(TOP_KEYS))
+    if unknown:
+        raise ScenarioError(path, unknown[0], f"unknown key (known: {', '.join(TOP_KEYS)})")
+    values.update({k: v for k, v in changes.items() if v is not None})
+    scenario = Scenario(name=path.stem, path=path, **values)
+    return validate(scenario)
+
+
+def _number(path, key, value, low, high, integer=False):
+    kind = int if integer else (int, float)
+    if isinstance(value, bool) or not isinstance(value, kind) or not math.isfinite(value):
+        raise ScenarioError(path, key, f"must be {'an integer' if integer else 'a number'}, got {value!r}")
+    if not low <= value <= high:
+        raise ScenarioError(path, key, f'must be in [{low}, {high}], got {value!r}')
+    return value
+
+
+def _choice(path, key, value, choices):
+    if value not in choices:
+        raise ScenarioError(path, key, f"must be one of {', '.join(choices)}, got {value!r}")
+    return value
+
+
+def _section(path, key, value, known):
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise ScenarioError(path, key, f'must be a mapping of parameter names to values, got {value!r}')
+    for name in value:
+        if name not in known:
+            raise ScenarioError(path, f'{key}.{name}', f"unknown parameter (known: {', '.join(known)})")
+    return dict(value)
+
+
+def _relative(path, value):
+    """A path from the scenario relative to the scenario file's directory."""
+    value = Path(str(value)).expanduser()
+    return value if value.is_absolute() else (path.parent / value).resolve()
+
+
+def validate(s):
+    """Check every field of a Scenario and normalise paths; raises ScenarioError."""
+    p = s.path
+    if not isinstance(s.lining, str) or not (s.lining in LININGS or s.lining.endswith('.csv')):
+        raise ScenarioError(p, 'lining', f'must be new, worn or a .csv table, got {s.lining!r}')
+    if s.lining.endswith('.csv'):
+        s.lining = str(_relative(p, s.lining))
+    _choice(p, 'time_mode', s.time_mode, TIME_MODES)
+    _choice(p, 'controller', s.controller, CONTROLLERS)
+    _number(p, 'duration_s', s.duration_s, 1e-6, 1e6)
+    _number(p, 'publish_rate_hz', s.publish_rate_hz, 1.0, 100000.0)
+    if abs(s.period_ns * s.publish_rate_hz - NS_PER_S) > 1e-3:
+        raise ScenarioError(p, 'publish_rate_hz', f'{s.publish_rate_hz} Hz gives no whole number of '
+                            'nanoseconds per period')
+    _number(p, 'lookahead_periods', s.lookahead_periods, 1, 1000, integer=True)
+    _number(p, 'lining_temperature_C', s.lining_temperature_C, -60.0, 400.0)
+    _number(p, 'peer_timeout_s', s.peer_timeout_s, 0.1, 3600.0)
+    if not isinstance(s.thermal_coupling, bool):
+        raise ScenarioError(p, 'thermal_coupling', f'must be true or false, got {s.thermal_coupling!r}')
+    if not isinstance(s.controller_source_id, str):
+        raise ScenarioError(p, 'controller_source_id', f'must be a string, got {s.controller_source_id!r}')
+    if not isinstance(s.profile, str) or not s.profile:
+        raise ScenarioError(p, 'profile', f'must be a shipped profile name or a file path, got {s.profile!r}')
+    if Path(s.profile).suffix.lower() in ('.csv', '.yaml', '.yml'):
+        s.profile = str(_relative(p, s.profile))
+        if not Path(s.profile).is_file():
+            raise ScenarioError(p, 'profile', f'no such file: {s.profile}')
+    s.output_dir = Path(str(s.output_dir)).expanduser().absolute()
+    s.dynamics = _section(p, 'dynamics', s.dynamics, DYNAMICS_KEYS)
+    s.thermal = _section(p, 'thermal', s.thermal, THERMAL_KEYS)
+    s.recorder = _section(p, 'recorder', s.recorder, RECORDER_KEYS)
+    for key in DYNAMICS_FILE_KEYS:
+        if s.dynamics.get(key):
+            s.dynamics[key] = str(_relative(p, s.dynamics[key]))
+    if s.thermal.get('parameters_file'):
+        s.thermal['parameters_file'] = str(_relative(p, s.thermal['parameters_file']))
+    for key, value in {**s.dynamics, **s.thermal}.items():
+        if key.endswith(('_C', '_N', '_Nm', '_kg', '_rad', '_s', '_rad_s')):
+            _number(p, key, value, -1e9, 1e9)
+    return s
+
+
+def profile_path(scenario):
+    """The profile file the scenario plays (a shipped name resolved)."""
+    from clutch_driver_input.profiles import shipped
+    if Path(scenario.profile).suffix:
+        return Path(scenario.profile)
+    try:
+        return shipped(scenario.profile)
+    except ValueError as error:
+        raise ScenarioError(scenario.path, 'profile', str(error)) from None
+
+
+# ---- the mapping: one scenario -> every node's parameters and coupled.simulate ----------
+def dynamics_parameters(s):
+    """ROS parameters of dynamics_node."""
+    params = {'lining': s.lining, 'time_mode': s.time_mode,
+              'publish_rate_hz': float(s.publish_rate_hz), 'duration_s': float(s.duration_s),
+              'thermal_coupling': s.thermal_coupling, 'publish_clock': True,
+              'default_lining_temperature_C': float(s.lining_temperature_C),
+              'accepted_source_id': s.controller_source_id,
+              'peer_timeout_s': float(s.peer_timeout_s)}
+    for key, value in s.dynamics.items():
+        params[key] = value if isinstance(value, str) else float(value)
+    return params
+
+
+def thermal_parameters(s):
+    """ROS parameters of thermal_node."""
+    params = {'lining': thermal_lining(s), 'time_mode': s.time_mode,
+              'period_s': s.period_s, 'use_sim_time': True}
+    params.update({k: float(v) for k, v in thermal_overrides(s).items()})
+    if s.thermal.get('parameters_file'):
+        params['parameters_file'] = s.thermal['parameters_file']
+    return params
+
+
+def thermal_lining(s):
+    """The thermal network's lining key: 'new' / 'worn' (a CSV friction table: 'new')."""
+    return s.lining if s.lining in LININGS else 'new'
+
+
+def thermal_overrides(s):
+    """ThermalParameters overrides, the node's defaults filled in (the node passes all three)."""
+    return {k: s.thermal.get(k, default) for k, default in THERMAL_DEFAULTS.items()}
+
+
+def profile_player_parameters(s):
+    """ROS parameters of profile_player."""
+    return {'profile': s.profile, 'time_mode': s.time_mode, 'period_s': s.period_s,
+            'lookahead_periods': int(s.lookahead_periods),
+            'source_id': s.controller_source_id or 'profile_player',
+            'use_sim_time': s.time_mode == 'realtime'}
+
+
+def recorder_parameters(s, bag_dir):
+    """ROS parameters of the recorder writing to bag_dir."""
+    params = {'output': str(bag_dir), 'discovery_period_s': 0.05}
+    params.update(s.recorder)
+    return params
+
+
+def node_parameters(s, bag_dir):
+    """{(package, executable, node name): ROS parameters} of the suite for scenario s."""
+    nodes = {('clutch_bag', 'recorder', 'recorder'): recorder_parameters(s, bag_dir),
+             ('clutch_thermal', 'thermal_node', 'thermal_node'): thermal_parameters(s),
+             ('clutch_dynamics', 'dynamics_node', 'dynamics_node'): dynamics_parameters(s)}
+    if s.controller == 'profile_player':
+        nodes[('clutch_driver_input', 'profile_player', 'profile_player')] = profile_player_parameters(s)
+    return nodes
+
+
+def simulate_arguments(s):
+    """Keyword arguments of clutch_bringup.coupled.simulate for scenario s (no loads)."""
+    overrides = {k: v for k, v in s.dynamics.items() if k not in DYNAMICS_FILE_KEYS}
+    return dict(lining=s.lining, period_ns=s.period_ns, thermal_coupling=s.thermal_coupling,
+                topology=s.dynamics.get('topology_file') or None,
+                dynamics_parameters=s.dynamics.get('parameters_file') or None,
+                dynamics_overrides=overrides,
+                thermal_parameters=s.thermal.get('parameters_file') or None,
+                thermal_overrides=thermal_overrides(s),
+                lining_temperature_C=float(s.lining_temperature_C))
+
+
+def clamp_loads(s):
+    """The clamp loads [N] the profile player commands at each period start."""
+    from clutch_bringup.coupled import profile_loads
+    from clutch_driver_input.profiles import ProfileError, load_profile
+    try:
+        profile = load_profile(profile_path(s))
+    except (ProfileError, OSError) as error:
+        raise ScenarioError(s.path, 'profile', str(error)) from None
+    return profile_loads(profile, s.periods, s.period_ns)
+
+
+def params_file_text(parameters_by_node):
+    """A ROS 2 params file (--params-file) for {node name: parameters}."""
+    return yaml.safe_dump({name: {'ros__parameters': params}
+                           for name, params in parameters_by_node.items()},
+                          default_flow_style=False, sort_keys=False)

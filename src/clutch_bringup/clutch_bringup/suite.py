@@ -1,0 +1,248 @@
+"""The node suite of one scenario as processes: start in order, watch, stop, finalize.
+
+Start order (so that the recorder misses nothing of a lockstep run):
+  1. recorder, thermal_node and dynamics_node; lockstep dynamics waits for its peers;
+  2. once the graph shows the recorder subscribed to driveline_state, clutch_contact,
+     /clock and clutch_temperatures, the controller: the profile player with
+     autostart:=false (lockstep) — its clamp_load publisher lets the dynamics publish the
+     initial state — and, once the recorder also records clamp_load, its ~/start service;
+     or (controller: external) nothing: your controller publishes clamp_load.
+  In realtime the dynamics node starts stepping as soon as it is up, so it starts last and
+  the recorder catches its topics after discovery (the first tens of ms are not in the bag).
+End: the dynamics node exits 0 at duration_s; then the others get SIGINT (the profile
+player publishes its final message), the recorder last, which finalizes the bag.
+Failure: any node that exits early or non-zero ends the run; the runner names it.
+"""
+import signal
+import time
+from datetime import datetime
+from pathlib import Path
+
+import yaml
+
+from clutch_bringup import scenario as scn
+from clutch_bringup.node_process import NodeProcess, exit_description
+
+LOCKSTEP_TOPICS = ('/driveline_state', '/clutch_contact', '/clock', '/clutch_temperatures')
+SETTLE_S = 0.5              # after the dynamics node's exit: last answers reach the recorder
+STOP_TIMEOUT_S = 10.0       # per node, SIGINT -> exit; then SIGKILL
+RECORDER_STOP_TIMEOUT_S = 60.0
+STARTUP_TIMEOUT_S = 120.0   # first start compiles the numba kernel
+
+
+class SuiteFailure(RuntimeError):
+    """The run failed; node names the node at fault ('' for the runner itself)."""
+
+    def __init__(self, node, message):
+        self.node = node
+        super().__init__(message)
+
+
+def run_names(s, name=None, now=None):
+    """(bag directory, run-files directory) of a run: <output_dir>/<name>-<timestamp>."""
+    stamp = (now or datetime.now()).strftime('%Y%m%d-%H%M%S')
+    base = name or f'{s.name}-{stamp}'
+    bag_dir = Path(s.output_dir) / base
+    return bag_dir, Path(s.output_dir) / f'{base}.run'
+
+
+class Suite:
+    """Runs scenario s once; see the module docstring. progress(text) shows a status line."""
+
+    def __init__(self, s, bag_dir, run_dir, progress=print, bag_player_args=None):
+        self.s = s
+        self.bag_dir, self.run_dir = Path(bag_dir), Path(run_dir)
+        self.progress = progress
+        self.bag_player_args = bag_player_args   # replay a bag's clamp_load instead of a controller
+        self.nodes = {}
+        self.stop_requested = None               # signal name once Ctrl-C / SIGTERM arrived
+        self.monitor = None
+        self.executor = None
+        self.started_wall = None
+
+    # ---- set-up ---------------------------------------------------------------------
+    def write_run_files(self):
+        if self.bag_dir.exists():
+            raise SuiteFailure('', f'{self.bag_dir} already exists; choose another --name')
+        self.run_dir.mkdir(parents=True, exist_ok=False)
+        parameters = {node: params for (_, _, node), params
+                      in scn.node_parameters(self.s, self.bag_dir).items()}
+        if self.s.controller == 'profile_player':
+            parameters['profile_player']['autostart'] = self.s.time_mode == 'realtime'
+        self.params_file = self.run_dir / 'params.yaml'
+        self.params_file.write_text(scn.params_file_text(parameters))
+        (self.run_dir / 'scenario.yaml').write_text(self.s.path.read_text())
+
+    def start_node(self, package, executable, extra_args=()):
+        node = NodeProcess(executable, package, executable, self.params_file, self.run_dir,
+                           extra_args)
+        self.nodes[executable] = node
+        return node
+
+    def init_ros(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+
+        from clutch_bringup.suite_monitor import SuiteMonitor
+        rclpy.init(args=['run_suite'], signal_handler_options=SignalHandlerOptions.NO)
+        self.monitor = SuiteMonitor()
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.monitor)
+
+    def spin(self, seconds=0.05):
+        self.executor.spin_once(timeout_sec=seconds)
+
+    def install_signal_handlers(self):
+        def handler(signum, frame):
+            self.stop_requested = signal.Signals(signum).name
+        signal.signal(signal.SIGINT, handler)
+        signal.signal(signal.SIGTERM, handler)
+
+    # ---- watching ---------------------------------------------------------------------
+    def check_nodes(self, finished_ok=()):
+        """Raise SuiteFailure for a node that has exited (unless it is in finished_ok with 0)."""
+        for name, node in self.nodes.items():
+            code = node.poll()
+            if code is None or (name in finished_ok and code == 0):
+                continue
+            tail = '\n'.join(f'    {line}' for line in node.tail())
+            raise SuiteFailure(name, f'{name} stopped unexpectedly ({exit_description(code)}); '
+                                     f'log {node.log_path}:\n{tail}')
+
+    def wait_until(self, condition, what, timeout_s=STARTUP_TIMEOUT_S):
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            if self.stop_requested:
+                return False
+            self.check_nodes()
+            if time.monotonic() > deadline:
+                raise SuiteFailure('', f'timed out after {timeout_s:g} s waiting for {what}')
+            self.spin()
+        return True
+
+    def recorder_has(self, topics):
+        return lambda: all(self.monitor.subscribed(t) for t in topics)
+
+    def show_progress(self):
+        t = self.monitor.sim_time_s
+        if t is None or self.started_wall is None:
+            return
+        wall = time.monotonic() - self.started_wall
+        rate = f', {t / wall:.2f}x real time' if wall > 0 else ''
+        self.progress(f'sim t = {t:.3f} / {self.s.duration_s:g} s '
+                      f'({100 * t / self.s.duration_s:.0f} %){rate}')
+
+    # ---- the run ----------------------------------------------------------------------
+    def start(self):
+        """Start every node in order; returns False if interrupted meanwhile."""
+        lockstep = self.s.time_mode == 'lockstep'
+        self.start_node('clutch_bag', 'recorder')
+        self.start_node('clutch_thermal', 'thermal_node')
+        if lockstep:
+            self.start_node('clutch_dynamics', 'dynamics_node')
+            self.progress('starting: waiting for the recorder to subscribe to the dynamics and '
+                          'thermal topics')
+            if not self.wait_until(self.recorder_has(LOCKSTEP_TOPICS), 'the recorder to '
+                                   f"subscribe to {', '.join(LOCKSTEP_TOPICS)}"):
+                return False
+            if not self.start_controller():
+                return False
+        else:
+            if not self.start_controller():
+                return False
+            self.wait_until(self.recorder_has(('/clutch_temperatures',)),
+                            'the recorder to subscribe to /clutch_temperatures')
+            self.start_node('clutch_dynamics', 'dynamics_node')
+        self.started_wall = time.monotonic()
+        return not self.stop_requested
+
+    def start_controller(self):
+        if self.bag_player_args is not None:
+            self.start_node('clutch_bag', 'player', self.bag_player_args)
+        elif self.s.controller == 'profile_player':
+            self.start_node('clutch_driver_input', 'profile_player')
+            if self.s.time_mode == 'lockstep':
+                if not self.wait_until(self.recorder_has(('/clamp_load',)),
+                                       'the recorder to subscribe to /clamp_load'):
+                    return False
+                if not self.wait_until(self.monitor.request_start,
+                                       'the /profile_player/start service'):
+                    return False
+                self.wait_until(lambda: self.monitor.start_answer() is not None,
+                                'the answer of /profile_player/start')
+                ok, message = self.monitor.start_answer()
+                if not ok:
+                    raise SuiteFailure('profile_player', f'profile_player refused to start: {message}')
+        else:
+            self.progress(f'waiting for your controller: publish clutch_msgs/ClampLoad on '
+                          f"clamp_load with source_id {self.s.controller_source_id!r}")
+        return True
+
+    def wait_for_end(self):
+        """Until the dynamics node has finished (or Ctrl-C); returns True when it finished."""
+        last_shown = 0.0
+        while True:
+            if self.stop_requested:
+                return False
+            dynamics = self.nodes['dynamics_node']
+            if dynamics.poll() == 0:
+                return True
+            self.check_nodes(finished_ok=('player',))
+            self.spin(0.1)
+            if time.monotonic() - last_shown >= 1.0:
+                self.show_progress()
+                last_shown = time.monotonic()
+
+    def settle(self):
+        deadline = time.monotonic() + SETTLE_S
+        while time.monotonic() < deadline and not self.stop_requested:
+            self.spin(0.05)
+
+    def stop_all(self):
+        """SIGINT every node (recorder last); returns {name: (code, killed)}."""
+        results = {}
+        for name, node in self.nodes.items():
+            if name != 'recorder':
+                node.signal(signal.SIGINT)
+        for name, node in self.nodes.items():
+            if name != 'recorder':
+                results[name] = node.stop(STOP_TIMEOUT_S)
+        recorder = self.nodes.get('recorder')
+        if recorder is not None:
+            results['recorder'] = recorder.stop(RECORDER_STOP_TIMEOUT_S)
+        for node in self.nodes.values():
+            node.kill_group()
+            node.close()
+        return results
+
+    def shutdown_ros(self):
+        import rclpy
+        if self.monitor is not None:
+            self.monitor.destroy_node()
+        rclpy.try_shutdown()
+
+    def bag_counts(self):
+        """{topic: message count} from the finalized bag's metadata.yaml ({} if missing)."""
+        try:
+            info = yaml.safe_load((self.bag_dir / 'metadata.yaml').read_text())
+        except OSError:
+            return {}
+        return {t['topic_metadata']['name']: t['message_count']
+                for t in info['rosbag2_bagfile_information']['topics_with_message_count']}
+
+    def check_bag(self):
+        """Lockstep: every period's sample must be in the bag; raise SuiteFailure if not."""
+        counts = self.bag_counts()
+        if not counts:
+            raise SuiteFailure('recorder', f'the recorder left no finalized bag in {self.bag_dir}')
+        if self.s.time_mode != 'lockstep':
+            return counts
+        expected = self.s.periods + 1
+        short = {t: counts.get(t, 0) for t in LOCKSTEP_TOPICS if counts.get(t, 0) != expected}
+        if not self.s.thermal_coupling:
+            short.pop('/clutch_temperatures', None)
+        if short:
+            raise SuiteFailure('recorder', f'the bag misses messages: expected {expected} per '
+                                           f'topic, got {short}')
+        return counts
