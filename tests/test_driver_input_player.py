@@ -1,13 +1,11 @@
 """The installed profile_player node, observed from an rclpy node in the test."""
 import math
-import time
 
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from clutch_driver_input.profiles import load_profile, shipped
+from ros_bench import TestNode, set_stamp
 
 PERIOD_NS = 1_000_000
 CLOCK0_NS = 10_000_000_000      # the /clock of the lockstep tests starts at 10 s
@@ -17,7 +15,7 @@ def ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-class Observer:
+class Observer(TestNode):
     """A test node: subscribes clamp_load and /diagnostics, publishes /clock, calls services."""
 
     def __init__(self):
@@ -25,43 +23,31 @@ class Observer:
         from diagnostic_msgs.msg import DiagnosticArray
         from rosgraph_msgs.msg import Clock
         from clutch_driver_input.profile_player import LOCKSTEP_QOS
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('player_observer', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        super().__init__('player_observer')
         self.messages, self.diagnostics = [], []
         self.clamp_load = self.node.create_subscription(ClampLoad, 'clamp_load', self.messages.append, LOCKSTEP_QOS)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
         self.clock = self.node.create_publisher(Clock, '/clock', LOCKSTEP_QOS)
         self._clock_type = Clock
 
-    def spin_until(self, predicate, timeout=10.0):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            assert time.monotonic() < deadline, 'timed out waiting'
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def spin_for(self, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
+    def wait(self, predicate, timeout=10.0):
+        assert self.spin_until(predicate, timeout, period_s=0.01), 'timed out waiting'
 
     def wait_for_player(self, lockstep=False):
-        self.spin_until(lambda: self.clamp_load.get_publisher_count() > 0
+        self.wait(lambda: self.clamp_load.get_publisher_count() > 0
                         and (not lockstep or self.clock.get_subscription_count() > 0))
         self.spin_for(0.3)    # let the player's side of the match settle too
 
     def publish_clock(self, clock_ns):
         message = self._clock_type()
-        message.clock.sec, message.clock.nanosec = divmod(clock_ns, 1_000_000_000)
+        set_stamp(message.clock, clock_ns)
         self.clock.publish(message)
 
     def call(self, service_type, name, request, timeout=10.0):
         client = self.node.create_client(service_type, name)
         assert client.wait_for_service(timeout_sec=timeout), name
         future = client.call_async(request)
-        self.spin_until(future.done, timeout)
+        self.wait(future.done, timeout)
         self.node.destroy_client(client)
         return future.result()
 
@@ -76,12 +62,6 @@ class Observer:
 
     def stamps_ns(self):
         return [ns(m.header.stamp) for m in self.messages]
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-
 
 @pytest.fixture
 def observer():
@@ -112,7 +92,7 @@ def test_realtime_publishes_the_profile_value_at_each_stamp_and_reports_diagnost
     player = start_player(processes, 'autostart:=false')
     observer.wait_for_player()
     assert observer.trigger('start').success
-    observer.spin_until(lambda: len(observer.messages) >= 600)
+    observer.wait(lambda: len(observer.messages) >= 600)
     assert observer.trigger('start').success is False          # already playing
     profile = load_profile(shipped('gkinis2019_fig2'))
     stamps = observer.stamps_ns()
@@ -120,7 +100,7 @@ def test_realtime_publishes_the_profile_value_at_each_stamp_and_reports_diagnost
     assert_follows(observer.messages, profile, origin_ns=stamps[0])
     assert observer.messages[0].clamp_load == 400.0 and observer.messages[-1].clamp_load == 10000.0
     state_of = lambda array: {v.key: v.value for v in array.status[0].values}.get('state')   # noqa: E731
-    observer.spin_until(lambda: any(state_of(array) == 'playing' for array in observer.diagnostics))
+    observer.wait(lambda: any(state_of(array) == 'playing' for array in observer.diagnostics))
     status = next(array for array in observer.diagnostics if state_of(array) == 'playing').status[0]
     values = {v.key: v.value for v in status.values}
     assert status.name == '/profile_player' and values['profile'] == 'gkinis2019_fig2'
@@ -135,14 +115,14 @@ def test_lockstep_publishes_exactly_the_grid_up_to_the_lookahead(processes, obse
     observer.spin_for(0.3)
     assert observer.messages == []                      # no /clock yet: nothing to publish
     observer.publish_clock(CLOCK0_NS)
-    observer.spin_until(lambda: len(observer.messages) >= 6)
+    observer.wait(lambda: len(observer.messages) >= 6)
     observer.spin_for(0.3)
     grid = [CLOCK0_NS + k * PERIOD_NS for k in range(6)]
     assert observer.stamps_ns() == grid                 # t0 .. t0 + 5 periods, and no further
     for clock_ns, horizon in ((CLOCK0_NS + 2 * PERIOD_NS, 7), (CLOCK0_NS + 2 * PERIOD_NS + 500_000, 7),
                               (CLOCK0_NS + 10 * PERIOD_NS, 15)):
         observer.publish_clock(clock_ns)
-        observer.spin_until(lambda: len(observer.messages) >= horizon + 1)
+        observer.wait(lambda: len(observer.messages) >= horizon + 1)
         observer.spin_for(0.2)
         assert observer.stamps_ns() == [CLOCK0_NS + k * PERIOD_NS for k in range(horizon + 1)]
     assert_follows(observer.messages, load_profile(shipped('gkinis2019_fig2')), origin_ns=CLOCK0_NS)
@@ -156,7 +136,7 @@ def test_pause_resume_stop_start_in_lockstep(processes, observer):
 
     def advance(clock_k, expect_count):
         observer.publish_clock(t(clock_k))
-        observer.spin_until(lambda: len(observer.messages) >= expect_count)
+        observer.wait(lambda: len(observer.messages) >= expect_count)
         observer.spin_for(0.1)
         assert len(observer.messages) == expect_count
 
@@ -169,12 +149,12 @@ def test_pause_resume_stop_start_in_lockstep(processes, observer):
     advance(10, 13)
     assert_follows(observer.messages[8:13], profile, origin_ns=t(8), offset_s=0.003)
     assert observer.trigger('stop').success                   # final release message at stamp 13
-    observer.spin_until(lambda: len(observer.messages) >= 14)
+    observer.wait(lambda: len(observer.messages) >= 14)
     final = observer.messages[13]
     assert ns(final.header.stamp) == t(13) and final.clamp_load == 0.0 and final.pedal_position == 1.0
     advance(20, 14)                                           # stopped: nothing more
     assert observer.trigger('start').success                  # plays from 0 at the next grid stamp
-    observer.spin_until(lambda: len(observer.messages) >= 17)
+    observer.wait(lambda: len(observer.messages) >= 17)
     assert observer.stamps_ns()[14:] == [t(20), t(21), t(22)]
     assert_follows(observer.messages[14:], profile, origin_ns=t(20))
 
@@ -183,14 +163,14 @@ def test_loading_another_profile_by_parameter_and_rejecting_a_bad_one(processes,
     start_player(processes, 'time_mode:=lockstep', 'lookahead_periods:=2')
     observer.wait_for_player(lockstep=True)
     observer.publish_clock(CLOCK0_NS)
-    observer.spin_until(lambda: len(observer.messages) >= 3)
+    observer.wait(lambda: len(observer.messages) >= 3)
     bad = tmp_path / 'bad.csv'
     bad.write_text('time [s],clamp_load [N]\n0,100\n0.5,nan\n')
     result = observer.set_profile(str(bad))
     assert result.successful is False and result.reason.startswith(f'{bad}:3: ') and 'finite' in result.reason
     assert observer.set_profile('hurried_takeoff').successful
     observer.publish_clock(CLOCK0_NS + 4 * PERIOD_NS)           # new profile from its t = 0 at stamp 3
-    observer.spin_until(lambda: len(observer.messages) >= 7)
+    observer.wait(lambda: len(observer.messages) >= 7)
     assert_follows(observer.messages[:3], load_profile(shipped('gkinis2019_fig2')), origin_ns=CLOCK0_NS)
     assert_follows(observer.messages[3:], load_profile(shipped('hurried_takeoff')), origin_ns=CLOCK0_NS + 3 * PERIOD_NS)
     assert observer.messages[3].pedal_position == 1.0           # a pedal profile: the pedal is known
@@ -202,7 +182,7 @@ def test_shutdown_publishes_a_final_message_and_exits_zero(processes, observer, 
     import signal
     player = start_player(processes, f'on_shutdown:={on_shutdown}', 'profile:=slow_takeoff')
     observer.wait_for_player()
-    observer.spin_until(lambda: len(observer.messages) >= 200)
+    observer.wait(lambda: len(observer.messages) >= 200)
     os.killpg(player.pid, getattr(signal, signal_name))
     assert player.wait(10) == 0
     observer.spin_for(0.5)

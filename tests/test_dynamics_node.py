@@ -8,10 +8,8 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
 from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, DrivelineState
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rosgraph_msgs.msg import Clock
@@ -20,6 +18,7 @@ from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS, stamp_ns
 from clutch_dynamics.simulator import DrivelineSimulator
 
 from conftest import executable
+from ros_bench import TestNode, set_stamp
 
 PERIOD_NS = 1_000_000
 TABLE_A1_N = (400.0, 900.0, 2250.0, 3750.0, 5000.0, 7000.0, 10000.0)
@@ -34,15 +33,11 @@ def table_a1_ramp(t_s):
     return float(np.interp(t_s, np.linspace(0.0, 0.5, len(TABLE_A1_N)), TABLE_A1_N))
 
 
-class DynamicsBench:
+class DynamicsBench(TestNode):
     """A test-side node: publishes clamp_load / clutch_temperatures, collects the outputs."""
 
     def __init__(self):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('dynamics_node_test', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        super().__init__('dynamics_node_test')
         self.states, self.contacts, self.clocks, self.diagnostics = [], [], [], []
         self.contact_callbacks = []
         self.subscriptions = [
@@ -65,12 +60,6 @@ class DynamicsBench:
         status = self.diagnostics[-1]
         return status, {kv.key: kv.value for kv in status.values}
 
-    def spin_until(self, condition, timeout_s):
-        deadline = time.monotonic() + timeout_s
-        while not condition() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.02)
-        return condition()
-
     def connect(self, proc, processes, temperatures=False):
         """Outputs matched first, then the inputs (so lockstep starts with everything matched)."""
         assert self.spin_until(lambda: all(s.get_publisher_count() >= 1 for s in self.subscriptions)
@@ -86,18 +75,13 @@ class DynamicsBench:
 
     def publish_clamp_load(self, stamp, load_N, source='profile_player'):
         msg = ClampLoad(clamp_load=load_N, pedal_position=math.nan, source_id=source)
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        set_stamp(msg.header.stamp, stamp)
         self.clamp_publisher.publish(msg)
 
     def publish_temperature(self, stamp, disc_temperature_C):
         msg = ClutchTemperatures(disc_temperature=disc_temperature_C, lining='new')
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        set_stamp(msg.header.stamp, stamp)
         self.temperature_publisher.publish(msg)
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
 
 
 @pytest.fixture

@@ -1,16 +1,15 @@
 """The installed thermal_node against the pure network: lockstep answers, bad input, lining
 mismatch, realtime hold and timeout. Contacts are published from an rclpy node in the test."""
 import math
-import time
 
 import pytest
-import rclpy
 from clutch_msgs.msg import ClutchContact, ClutchTemperatures
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from clutch_thermal.network import ThermalNetwork
+
+from ros_bench import TestNode, set_stamp
 
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
@@ -19,15 +18,11 @@ FIELDS = ('disc_temperature', 'flywheel_temperature', 'pressure_plate_temperatur
           'heat_stored', 'heat_convected', 'heat_conducted_out')
 
 
-class ContactBench:
+class ContactBench(TestNode):
     """A test-side node in its own context: publishes contacts, collects answers and diagnostics."""
 
     def __init__(self):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('thermal_node_test', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        super().__init__('thermal_node_test')
         self.publisher = self.node.create_publisher(ClutchContact, 'clutch_contact', QOS)
         self.temperatures, self.diagnostics = [], []
         self.subscription = self.node.create_subscription(
@@ -37,12 +32,6 @@ class ContactBench:
     def diagnostics_callback(self, msg):
         self.diagnostics.extend(s for s in msg.status if s.hardware_id == 'clutch_thermal')
 
-    def spin_until(self, condition, timeout_s):
-        deadline = time.monotonic() + timeout_s
-        while not condition() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.05)
-        return condition()
-
     def connect(self):
         assert self.spin_until(lambda: self.publisher.get_subscription_count() >= 1
                                and self.subscription.get_publisher_count() >= 1, 20.0), \
@@ -50,15 +39,10 @@ class ContactBench:
 
     def publish(self, stamp_ns, work_J, power_W, flywheel=100.0, disc=40.0, lining='new'):
         msg = ClutchContact()
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        set_stamp(msg.header.stamp, stamp_ns)
         msg.friction_work, msg.friction_power = work_J, power_W
         msg.flywheel_speed, msg.disc_speed, msg.lining = flywheel, disc, lining
         self.publisher.publish(msg)
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
 
 
 @pytest.fixture
