@@ -1,14 +1,14 @@
 """The node suite of one scenario as processes: start in order, watch, stop, finalize.
 
-Start order (so that the recorder misses nothing of a lockstep run):
-  1. recorder, thermal_node and dynamics_node; lockstep dynamics waits for its peers;
-  2. once the graph shows the recorder subscribed to driveline_state, clutch_contact,
-     /clock and clutch_temperatures, the controller: the profile player with
-     autostart:=false (lockstep) — its clamp_load publisher lets the dynamics publish the
-     initial state — and, once the recorder also records clamp_load, its ~/start service;
-     or (controller: external) nothing: your controller publishes clamp_load.
-  In realtime the dynamics node starts stepping as soon as it is up, so it starts last and
-  the recorder catches its topics after discovery (the first tens of ms are not in the bag).
+Start order (so that the recorder misses nothing, and nothing a lockstep node publishes
+once is missed by its peers):
+  1. the runner announces /clock, /driveline_state and /clutch_contact (publishers that
+     never publish), so the recorder subscribes to them before the dynamics node exists;
+  2. recorder, thermal_node and the controller (profile player; or a bag player; or your
+     own, controller: external) — all their subscriptions exist before step 3;
+  3. once the graph shows the recorder subscribed to every suite topic (plus a settling
+     time for the match), dynamics_node: in lockstep it starts when its peers match; in
+     realtime it starts stepping as soon as it is up.
 End: the dynamics node exits 0 at duration_s; then the others get SIGINT (the profile
 player publishes its final message), the recorder last, which finalizes the bag.
 Failure: any node that exits early or non-zero ends the run; the runner names it.
@@ -28,6 +28,10 @@ SETTLE_S = 0.5              # after the dynamics node's exit: last answers reach
 STOP_TIMEOUT_S = 10.0       # per node, SIGINT -> exit; then SIGKILL
 RECORDER_STOP_TIMEOUT_S = 60.0
 STARTUP_TIMEOUT_S = 120.0   # first start compiles the numba kernel
+#: after the graph shows the recorder's subscription, the publisher's side of the match can
+#: lag (measured: ~10 ms, up to 60 messages lost); no node reports its matches, so wait
+MATCH_SETTLE_S = 1.0
+STALL_TIMEOUT_S = 20.0      # lockstep: no progress for this long is a failure
 
 
 class SuiteFailure(RuntimeError):
@@ -59,6 +63,7 @@ class Suite:
         self.monitor = None
         self.executor = None
         self.started_wall = None
+        self.last_sim_time_s, self.last_advance_wall = None, None
 
     # ---- set-up ---------------------------------------------------------------------
     def write_run_files(self):
@@ -67,8 +72,6 @@ class Suite:
         self.run_dir.mkdir(parents=True, exist_ok=False)
         parameters = {node: params for (_, _, node), params
                       in scn.node_parameters(self.s, self.bag_dir).items()}
-        if self.s.controller == 'profile_player':
-            parameters['profile_player']['autostart'] = self.s.time_mode == 'realtime'
         self.params_file = self.run_dir / 'params.yaml'
         self.params_file.write_text(scn.params_file_text(parameters))
         (self.run_dir / 'scenario.yaml').write_text(self.s.path.read_text())
@@ -124,6 +127,14 @@ class Suite:
     def recorder_has(self, topics):
         return lambda: all(self.monitor.subscribed(t) for t in topics)
 
+    def wait_for_recorder(self, topics):
+        """Until the recorder is subscribed to topics (plus MATCH_SETTLE_S); False on Ctrl-C."""
+        if not self.wait_until(self.recorder_has(topics),
+                               f"the recorder to subscribe to {', '.join(topics)}"):
+            return False
+        deadline = time.monotonic() + MATCH_SETTLE_S
+        return self.wait_until(lambda: time.monotonic() > deadline, 'the recorder')
+
     def show_progress(self):
         t = self.monitor.sim_time_s
         if t is None or self.started_wall is None:
@@ -135,49 +146,28 @@ class Suite:
 
     # ---- the run ----------------------------------------------------------------------
     def start(self):
-        """Start every node in order; returns False if interrupted meanwhile."""
-        lockstep = self.s.time_mode == 'lockstep'
+        """Start every node in order (module doc); returns False if interrupted meanwhile."""
+        from clutch_msgs.msg import ClutchContact, DrivelineState
+        from rosgraph_msgs.msg import Clock
+        self.monitor.announce({'/clock': Clock, '/driveline_state': DrivelineState,
+                               '/clutch_contact': ClutchContact})
         self.start_node('clutch_bag', 'recorder')
         self.start_node('clutch_thermal', 'thermal_node')
-        if lockstep:
-            self.start_node('clutch_dynamics', 'dynamics_node')
-            self.progress('starting: waiting for the recorder to subscribe to the dynamics and '
-                          'thermal topics')
-            if not self.wait_until(self.recorder_has(LOCKSTEP_TOPICS), 'the recorder to '
-                                   f"subscribe to {', '.join(LOCKSTEP_TOPICS)}"):
-                return False
-            if not self.start_controller():
-                return False
-        else:
-            if not self.start_controller():
-                return False
-            self.wait_until(self.recorder_has(('/clutch_temperatures',)),
-                            'the recorder to subscribe to /clutch_temperatures')
-            self.start_node('clutch_dynamics', 'dynamics_node')
-        self.started_wall = time.monotonic()
-        return not self.stop_requested
-
-    def start_controller(self):
+        topics = LOCKSTEP_TOPICS
         if self.bag_player_args is not None:
             self.start_node('clutch_bag', 'player', self.bag_player_args)
         elif self.s.controller == 'profile_player':
             self.start_node('clutch_driver_input', 'profile_player')
-            if self.s.time_mode == 'lockstep':
-                if not self.wait_until(self.recorder_has(('/clamp_load',)),
-                                       'the recorder to subscribe to /clamp_load'):
-                    return False
-                if not self.wait_until(self.monitor.request_start,
-                                       'the /profile_player/start service'):
-                    return False
-                self.wait_until(lambda: self.monitor.start_answer() is not None,
-                                'the answer of /profile_player/start')
-                ok, message = self.monitor.start_answer()
-                if not ok:
-                    raise SuiteFailure('profile_player', f'profile_player refused to start: {message}')
-        else:
-            self.progress(f'waiting for your controller: publish clutch_msgs/ClampLoad on '
-                          f"clamp_load with source_id {self.s.controller_source_id!r}")
-        return True
+            topics += ('/clamp_load',)
+        self.progress('starting: waiting for the recorder to subscribe to ' + ', '.join(topics))
+        if not self.wait_for_recorder(topics):
+            return False
+        if self.s.controller == 'external' and self.bag_player_args is None:
+            self.progress('waiting for your controller: publish clutch_msgs/ClampLoad on '
+                          f'clamp_load with source_id {self.s.controller_source_id!r}')
+        self.start_node('clutch_dynamics', 'dynamics_node')
+        self.started_wall = time.monotonic()
+        return not self.stop_requested
 
     def wait_for_end(self):
         """Until the dynamics node has finished (or Ctrl-C); returns True when it finished."""
@@ -193,6 +183,18 @@ class Suite:
             if time.monotonic() - last_shown >= 1.0:
                 self.show_progress()
                 last_shown = time.monotonic()
+                self.check_stall()
+
+    def check_stall(self):
+        """lockstep: fail (naming the dynamics node's wait) when simulated time stops."""
+        t = self.monitor.sim_time_s
+        if self.s.time_mode != 'lockstep' or t is None:
+            return
+        if t != self.last_sim_time_s:
+            self.last_sim_time_s, self.last_advance_wall = t, time.monotonic()
+        elif time.monotonic() - self.last_advance_wall > STALL_TIMEOUT_S:
+            raise SuiteFailure('dynamics_node', f'lockstep stalled at t = {t} s for '
+                               f'{STALL_TIMEOUT_S:g} s: {self.monitor.dynamics_status}')
 
     def settle(self):
         deadline = time.monotonic() + SETTLE_S
@@ -242,6 +244,8 @@ class Suite:
         short = {t: counts.get(t, 0) for t in LOCKSTEP_TOPICS if counts.get(t, 0) != expected}
         if not self.s.thermal_coupling:
             short.pop('/clutch_temperatures', None)
+        if self.s.controller == 'profile_player' and counts.get('/clamp_load', 0) < self.s.periods:
+            short['/clamp_load'] = counts.get('/clamp_load', 0)
         if short:
             raise SuiteFailure('recorder', f'the bag misses messages: expected {expected} per '
                                            f'topic, got {short}')

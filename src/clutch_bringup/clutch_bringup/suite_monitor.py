@@ -1,13 +1,13 @@
 """suite_monitor: the runner's own small ROS node.
 
-It watches the graph (has the recorder subscribed to a topic yet?), starts the profile
-player through its ~/start service, and reads the simulated time off the dynamics node's
+It watches the graph (has the recorder subscribed to a topic yet?), announces the dynamics
+node's topics before that node exists (publishers that never publish: the recorder then
+subscribes to them in time), and reads the simulated time off the dynamics node's
 /diagnostics (1 Hz) for the progress line — /diagnostics rather than /clock, so that the
 runner adds no 1 kHz subscriber to the pipeline it measures.
 """
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
-from std_srvs.srv import Trigger
 
 
 class SuiteMonitor(Node):
@@ -18,8 +18,6 @@ class SuiteMonitor(Node):
         self.sim_time_s = None          # latest 't [s]' of the dynamics node's diagnostics
         self.dynamics_status = ''
         self.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics_callback, 10)
-        self._start_client = None
-        self._start_future = None
 
     def diagnostics_callback(self, msg):
         for status in msg.status:
@@ -36,20 +34,9 @@ class SuiteMonitor(Node):
         return any(info.node_name == node_name
                    for info in self.get_subscriptions_info_by_topic(topic))
 
-    def request_start(self, service='/profile_player/start'):
-        """Call the Trigger service once it is available; True once the call was sent."""
-        if self._start_future is not None:
-            return True
-        if self._start_client is None:
-            self._start_client = self.create_client(Trigger, service)
-        if not self._start_client.service_is_ready():
-            return False
-        self._start_future = self._start_client.call_async(Trigger.Request())
-        return True
-
-    def start_answer(self):
-        """(success, message) of the ~/start call, or None while it is pending."""
-        if self._start_future is None or not self._start_future.done():
-            return None
-        result = self._start_future.result()
-        return result.success, result.message
+    def announce(self, topics):
+        """Create publishers (never used) on {topic: message class} with the suite's QoS, so
+        that the recorder subscribes to these topics before their real publisher exists."""
+        from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
+        self.placeholders = [self.create_publisher(msg_type, topic, LOCKSTEP_QOS)
+                             for topic, msg_type in topics.items()]

@@ -1,0 +1,172 @@
+"""resimulate: drive the models with the clamp_load of a recorded bag, under another (or
+the same) configuration, and record a new bag.
+
+Offline (default): clamp load of period k = the newest accepted command stamped at or
+before t_k (the dynamics node's zero-order hold; 0 N before the first), accepted meaning
+from the scenario's controller_source_id ('' = any), finite and >= 0 like the dynamics
+node's input guard; then clutch_bringup.coupled.simulate and a new bag with the topics,
+types and stamps the suite publishes (/clamp_load copied from the source bag, /clock,
+/driveline_state, /clutch_contact, /clutch_temperatures; log time = header stamp).
+--through-nodes: the same run through the node suite (run_suite), clutch_bag's player
+replaying the bag's /clamp_load in place of the profile player.
+The same bag re-simulated with the configuration it was recorded with reproduces the
+recorded outputs; in lockstep exactly (tests/test_resimulate.py).
+
+Examples:
+  resimulate bags/engagement_new-20260101-120000 --lining worn
+  resimulate BAG --scenario engagement_new --output bags/replayed
+"""
+import argparse
+import math
+import sys
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from clutch_bag import qos_yaml, schemas
+from clutch_bag.bag_reader import BagError, BagReader, DecodeError, MessageDecoder
+from clutch_bag.bag_writer import BagWriteError, BagWriter
+from clutch_bringup import coupled
+from clutch_bringup import scenario as scn
+from clutch_bringup.suite_messages import SUITE_TOPICS, CdrSerializer, expected_messages
+
+NS_PER_S = 1_000_000_000
+#: lockstep QoS of the suite's topics (docs/architecture.md) in the rosbag2 v9 form
+SUITE_QOS = {'history': 'keep_last', 'depth': 1000, 'reliability': 'reliable',
+             'durability': 'volatile', 'deadline': {'sec': 0, 'nsec': 0},
+             'lifespan': {'sec': 0, 'nsec': 0}, 'liveliness': 'automatic',
+             'liveliness_lease_duration': {'sec': 0, 'nsec': 0},
+             'avoid_ros_namespace_conventions': False}
+
+
+class ResimulationError(RuntimeError):
+    """A bag that cannot be re-simulated (message for the user)."""
+
+
+def _stamp_ns(msg):
+    return int(msg.header.stamp.sec) * NS_PER_S + int(msg.header.stamp.nanosec)
+
+
+def read_commands(bag):
+    """[(stamp_ns, clamp_load_N, source_id, raw message)] of the bag's /clamp_load, in order."""
+    decoder = MessageDecoder()
+    commands = []
+    last_state_ns = None
+    try:
+        reader = BagReader(bag, progress=False)
+        for raw in reader.messages({'/clamp_load', '/driveline_state'}):
+            msg = decoder.decode(raw)
+            if raw.channel.topic == '/driveline_state':
+                last_state_ns = _stamp_ns(msg)
+            else:
+                commands.append((_stamp_ns(msg), float(msg.clamp_load), msg.source_id, raw))
+    except (BagError, DecodeError) as error:
+        raise ResimulationError(f'{bag}: {error}') from None
+    if not commands:
+        raise ResimulationError(f'{bag}: no /clamp_load messages to re-simulate')
+    return commands, last_state_ns
+
+
+def held_loads(commands, stamps_ns, source_id):
+    """Clamp load [N] held at each stamp: the newest accepted command stamped <= it (ZOH)."""
+    accepted = [(t, f) for t, f, source, _ in commands
+                if (not source_id or source == source_id) and math.isfinite(f) and f >= 0.0]
+    if not accepted:
+        raise ResimulationError(f'no /clamp_load message from source {source_id!r} '
+                                '(set --source-id, or "" for any source)')
+    accepted.sort(key=lambda c: c[0])          # stable: equal stamps keep arrival order
+    times = np.array([t for t, _ in accepted], dtype=np.int64)
+    loads = np.array([f for _, f in accepted])
+    index = np.searchsorted(times, np.asarray(stamps_ns, dtype=np.int64), side='right') - 1
+    return np.where(index >= 0, loads[np.maximum(index, 0)], 0.0)
+
+
+def write_bag(out, result, commands):
+    """The suite's topics for a CoupledResult (and the source's commands) into a new bag."""
+    serializer = CdrSerializer()
+    writer = BagWriter(out)
+    qos_text = qos_yaml.dump_profiles([SUITE_QOS])
+    channels = {topic: writer.add_topic(topic, type_name, schemas.full_definition(type_name),
+                                        qos_text, [SUITE_QOS], schemas.installed_type_hash(type_name))
+                for topic, type_name in SUITE_TOPICS.items()}
+    items = [(stamp, 0, '/clamp_load', bytes(raw.data)) for stamp, _, _, raw in commands]
+    for order, (topic, messages) in enumerate(expected_messages(result).items(), start=1):
+        for stamp, msg in zip(result.stamp_ns, messages):
+            items.append((int(stamp), order, topic, serializer.serialize(msg, SUITE_TOPICS[topic])))
+    items.sort(key=lambda item: (item[0], item[1]))
+    try:
+        for stamp, _, topic, data in items:
+            writer.write(channels[topic], data, max(stamp, 0))
+    finally:
+        writer.close()
+    return writer.message_count
+
+
+def resimulate_offline(bag, s, out):
+    """Re-simulate bag under scenario s into the new bag out; returns (result, messages)."""
+    commands, last_state_ns = read_commands(bag)
+    if last_state_ns:
+        s = s.replace(duration_s=last_state_ns / NS_PER_S)
+    stamps = np.arange(s.periods, dtype=np.int64) * s.period_ns
+    loads = held_loads(commands, stamps, s.controller_source_id)
+    result = coupled.simulate(loads, **scn.simulate_arguments(s))
+    return result, write_bag(out, result, commands)
+
+
+def default_scenario(bag):
+    """The scenario a bag was recorded with (run_suite keeps it in <bag>.run/), if known."""
+    recorded = Path(str(bag).rstrip('/') + '.run') / 'scenario.yaml'
+    return recorded if recorded.is_file() else None
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='resimulate', description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('bag', help='recorded bag (rosbag2 directory or .mcap file)')
+    parser.add_argument('--scenario', help='configuration to re-simulate with (file or shipped '
+                        'name); default: the one the bag was recorded with (<bag>.run/scenario.yaml)')
+    parser.add_argument('--lining', help='override the lining: new | worn | CSV table')
+    parser.add_argument('--source-id', help="accept clamp_load of this source_id ('' = any); "
+                        "default: the scenario's controller_source_id")
+    parser.add_argument('--output', help='new bag directory (default: <output_dir>/<bag name>-'
+                        'resim-<lining>-<timestamp>)')
+    parser.add_argument('--through-nodes', action='store_true',
+                        help='run the node suite in lockstep with the bag player instead of offline')
+    return parser
+
+
+def main(args=None):
+    options = build_parser().parse_args(args)
+    bag = Path(options.bag)
+    scenario_file = options.scenario or default_scenario(bag)
+    if scenario_file is None:
+        print(f'resimulate: error: {bag} has no recorded scenario ({bag}.run/scenario.yaml); '
+              'give one with --scenario', file=sys.stderr)
+        return 2
+    try:
+        s = scn.load_scenario(scenario_file, lining=options.lining,
+                              controller_source_id=options.source_id)
+    except scn.ScenarioError as error:
+        print(f'resimulate: error: {error}', file=sys.stderr)
+        return 2
+    stamp = datetime.now().strftime('%Y%m%d-%H%M%S')
+    lining_name = Path(s.lining).stem
+    name = f'{bag.name}-resim-{lining_name}-{stamp}'
+    if options.through_nodes:
+        from clutch_bringup.resimulate_nodes import resimulate_through_nodes
+        code, out = resimulate_through_nodes(bag, s, options.output, name)
+        return code
+    out = Path(options.output) if options.output else s.output_dir / name
+    try:
+        result, count = resimulate_offline(bag, s, out)
+    except (ResimulationError, BagWriteError, scn.ScenarioError) as error:
+        print(f'resimulate: error: {error}', file=sys.stderr)
+        return 1
+    print(f'resimulate: {bag} -> {out}: {len(result.stamp_ns) - 1} periods of '
+          f'{s.period_s * 1e3:g} ms, lining {s.lining}, {count} messages', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,227 @@
+"""End to end: run_suite starts the node suite, records a bag, stops cleanly.
+
+Lockstep: every driveline_state / clutch_contact / clutch_temperatures / /clock message of
+the bag is byte for byte (header stamps included) the offline coupled simulation's, and
+two runs are identical. Realtime: wall-clock pace with an external controller. Ctrl-C and
+a crashed node: finalized bag, no orphans, the failing node named.
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from rosbags.highlevel import AnyReader
+
+from clutch_bag.bag_reader import BagReader, MessageDecoder
+from clutch_bringup import coupled
+from clutch_bringup import scenario as scn
+from clutch_bringup.suite_messages import SUITE_TOPICS, CdrSerializer, expected_messages, fields
+from conftest import executable
+
+MODEL_TOPICS = ('/clock', '/driveline_state', '/clutch_contact', '/clutch_temperatures')
+
+
+def write_scenario(tmp_path, name, **values):
+    lines = ''.join(f'  {k}: {v}\n' for k, v in values.items())
+    path = tmp_path / f'{name}.yaml'
+    path.write_text(f'scenario:\n  profile: gkinis2019_fig2\n  output_dir: {tmp_path}\n{lines}')
+    return path
+
+
+def start_runner(scenario_path, name, *args):
+    log = open(Path(scenario_path).parent / f'{name}.runner.log', 'w+')
+    proc = subprocess.Popen([str(executable('clutch_bringup', 'run_suite')), str(scenario_path),
+                             '--name', name, *args], stdout=log, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL, start_new_session=True)
+    proc.log = log
+    return proc
+
+
+def finish(proc, timeout=90):
+    try:
+        proc.wait(timeout)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    proc.log.seek(0)
+    return proc.returncode, proc.log.read()
+
+
+def raw_messages(bag, topics):
+    out = {t: [] for t in topics}
+    for m in BagReader(bag, progress=False).messages(set(topics)):
+        out[m.channel.topic].append(m.data)
+    return out
+
+
+def suite_processes(run_dir):
+    """PIDs of processes started for this run (their command line names its params file)."""
+    marker = str(run_dir / 'params.yaml')
+    found = []
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                if marker in (entry / 'cmdline').read_bytes().decode(errors='replace'):
+                    found.append(int(entry.name))
+            except OSError:
+                pass
+    return found
+
+
+def node_pid(run_dir, executable_name, timeout=60):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for pid in suite_processes(run_dir):
+            try:
+                if executable_name in Path(f'/proc/{pid}/cmdline').read_bytes().decode():
+                    return pid
+            except OSError:
+                pass
+        time.sleep(0.1)
+    raise AssertionError(f'{executable_name} of {run_dir} never started')
+
+
+def wait_for_log(path, text, timeout=90):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists() and text in path.read_text(errors='replace'):
+            return
+        time.sleep(0.1)
+    raise AssertionError(f'{text!r} never appeared in {path}')
+
+
+@pytest.fixture(scope='module')
+def lockstep_runs(tmp_path_factory):
+    """Two runs of a 0.3 s lockstep scenario, and its offline simulation."""
+    tmp = tmp_path_factory.mktemp('lockstep')
+    path = write_scenario(tmp, 'short', duration_s=0.3, time_mode='lockstep', lining='new')
+    outputs = []
+    for name in ('run1', 'run2'):
+        code, output = finish(start_runner(path, name))
+        assert code == 0, output
+        outputs.append((tmp / name, output))
+    s = scn.load_scenario(path)
+    result = coupled.simulate(scn.clamp_loads(s), **scn.simulate_arguments(s))
+    return outputs, result
+
+
+def test_lockstep_bag_equals_the_offline_simulation_exactly(lockstep_runs):
+    (bag, output), _ = lockstep_runs[0]
+    result = lockstep_runs[1]
+    assert f'bag {bag}' in output
+    recorded = raw_messages(bag, MODEL_TOPICS)
+    serializer = CdrSerializer()
+    decoder = MessageDecoder()
+    for topic, messages in expected_messages(result).items():
+        assert len(recorded[topic]) == len(messages) == 301, topic
+        for k, (data, msg) in enumerate(zip(recorded[topic], messages)):
+            if data != serializer.serialize(msg, SUITE_TOPICS[topic]):
+                raw = next(m for i, m in enumerate(BagReader(bag, progress=False).messages({topic}))
+                           if i == k)
+                assert fields(decoder.decode(raw)) == fields(msg), f'{topic}[{k}]'
+                pytest.fail(f'{topic}[{k}]: equal fields but different CDR bytes')
+
+
+def test_two_lockstep_runs_record_identical_messages(lockstep_runs):
+    (bag1, _), (bag2, _) = lockstep_runs[0]
+    topics = MODEL_TOPICS + ('/clamp_load',)
+    first, second = raw_messages(bag1, topics), raw_messages(bag2, topics)
+    for topic in topics:
+        assert first[topic] and first[topic] == second[topic], topic
+
+
+def test_lockstep_bag_is_readable_by_rosbags(lockstep_runs):
+    (bag, _), _ = lockstep_runs[0]
+    with AnyReader([bag]) as reader:
+        connections = [c for c in reader.connections if c.topic == '/clutch_contact']
+        stamps = [reader.deserialize(raw, c.msgtype).header.stamp.nanosec
+                  for c, _, raw in reader.messages(connections=connections)]
+    assert stamps[:3] == [0, 1_000_000, 2_000_000]
+
+
+class ExternalController:
+    """A controller in the test: answers each /clock with a clamp_load stamped with it."""
+
+    def __init__(self, clamp_load_N, source_id):
+        import rclpy
+        from clutch_msgs.msg import ClampLoad
+        from rosgraph_msgs.msg import Clock
+
+        from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('test_controller', context=self.context)
+        self.publisher = self.node.create_publisher(ClampLoad, 'clamp_load', LOCKSTEP_QOS)
+        self.message = ClampLoad(clamp_load=clamp_load_N, pedal_position=float('nan'),
+                                 source_id=source_id)
+
+        def clock_callback(clock):
+            self.message.header.stamp = clock.clock
+            self.publisher.publish(self.message)
+        self.node.create_subscription(Clock, '/clock', clock_callback, 10)
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_while(self, proc):
+        while proc.poll() is None:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self):
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+
+def test_realtime_runs_at_wall_clock_pace_with_an_external_controller(tmp_path):
+    path = write_scenario(tmp_path, 'rt', duration_s=3.0, time_mode='realtime',
+                          controller='external', controller_source_id='test_controller')
+    controller = ExternalController(2500.0, 'test_controller')
+    try:
+        proc = start_runner(path, 'rt')
+        controller.spin_while(proc)
+    finally:
+        controller.close()
+    code, output = finish(proc)
+    assert code == 0, output
+    decoder = MessageDecoder()
+    contacts = [(m.log_time_ns, decoder.decode(m))
+                for m in BagReader(tmp_path / 'rt', progress=False).messages({'/clutch_contact'})]
+    assert len(contacts) > 200, 'the recorder should hold most of the 3 s run'
+    (wall0, first), (wall1, last) = contacts[0], contacts[-1]
+    sim_span = (last.header.stamp.sec + last.header.stamp.nanosec * 1e-9) - (
+        first.header.stamp.sec + first.header.stamp.nanosec * 1e-9)
+    assert 0.5 < sim_span / ((wall1 - wall0) * 1e-9) < 1.5, 'realtime: simulated ~ wall time'
+    assert last.clamp_load == 2500.0, "the controller's clamp load is in use"
+
+
+def test_ctrl_c_leaves_a_finalized_bag_and_no_orphans(tmp_path):
+    path = write_scenario(tmp_path, 'long', duration_s=30.0, time_mode='lockstep')
+    proc = start_runner(path, 'cut')
+    run_dir = tmp_path / 'cut.run'
+    wait_for_log(run_dir / 'dynamics_node.log', 'peers matched')
+    time.sleep(1.0)
+    os.killpg(proc.pid, signal.SIGINT)
+    code, output = finish(proc, timeout=60)
+    assert code == 130, output
+    assert (tmp_path / 'cut' / 'metadata.yaml').is_file()
+    with AnyReader([tmp_path / 'cut']) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts['/driveline_state'] > 10
+    assert suite_processes(run_dir) == []
+
+
+def test_a_killed_node_fails_the_run_and_is_named(tmp_path):
+    path = write_scenario(tmp_path, 'crash', duration_s=30.0, time_mode='lockstep')
+    proc = start_runner(path, 'crash')
+    run_dir = tmp_path / 'crash.run'
+    wait_for_log(run_dir / 'dynamics_node.log', 'peers matched')
+    os.kill(node_pid(run_dir, 'thermal_node'), signal.SIGKILL)
+    code, output = finish(proc, timeout=60)
+    assert code == 1
+    assert 'FAILED thermal_node' in output and 'killed by SIGKILL' in output
+    assert (tmp_path / 'crash' / 'metadata.yaml').is_file()
+    assert suite_processes(run_dir) == []
