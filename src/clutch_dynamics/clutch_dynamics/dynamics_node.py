@@ -13,6 +13,14 @@ time_mode lockstep (docs/architecture.md): publish /clock = t_k, wait for a clam
 stamped >= t_k (use the newest stamped <= t_k) and, with thermal_coupling, the
 clutch_temperatures stamped t_k; then advance and publish the sample stamped t_k+1.
 Deterministic: equal to DrivelineSimulator.advance called in a plain loop.
+A thermal node that stops answering does not stall lockstep forever: after
+thermal_wait_timeout_s (wall clock) without the temperatures of a period the node goes on
+without them (WARN on /diagnostics), holding the last disc temperature received for
+temperature_timeout_s of simulated time, then default_lining_temperature_C; the first
+clutch_temperatures that arrives again restores the coupling. Without clamp_load lockstep
+waits (simulated time stops), says so on /diagnostics and repeats /clock = t_k every
+CLOCK_REPEAT_S of waiting, so that a restarted (or late-matched) profile player, which
+publishes ahead of /clock, picks the run up again.
 """
 import argparse
 import math
@@ -42,6 +50,7 @@ from clutch_dynamics.realtime_stats import PeriodTiming
 from clutch_dynamics.simulator import DrivelineSimulator
 
 TIME_MODES = ('realtime', 'lockstep')
+CLOCK_REPEAT_S = 0.5     # lockstep: repeat /clock this often [s, wall] while clamp_load is missing
 #: physics overrides exposed as ROS parameters (DrivelineParameters fields); their defaults
 #: are the values of parameters_file
 PHYSICS_PARAMETERS = {
@@ -105,9 +114,11 @@ class DynamicsNode(Node):
         self.exit_code = 0
         self.error_message = ''
         self.last_source = ''
-        self.temperature_counts = dict.fromkeys(('received', 'rejected', 'stale'), 0)
+        self.temperature_counts = dict.fromkeys(('received', 'rejected', 'stale', 'wait_timeouts'), 0)
         self.temperatures_by_stamp = {}     # lockstep: stamp_ns -> disc temperature [degC]
         self.last_temperature = None        # realtime: (disc temperature [degC], wall ns)
+        self.lockstep_last_temperature = None   # lockstep: (disc temperature [degC], stamp ns)
+        self.thermal_lost_at_ns = None      # lockstep: t_k when the thermal wait timed out
         self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self.timing = PeriodTiming(self.period_ns)
         self.start_wall_ns = None
@@ -130,6 +141,9 @@ class DynamicsNode(Node):
             self.peer_deadline_ns = time.monotonic_ns() + round(p['peer_timeout_s'] * NS_PER_S)
             self.peers_timer = self.create_timer(0.05, self.peers_timer_callback,
                                                  clock=self.steady_clock)
+            self.last_clock_repeat_ns = 0
+            self.lockstep_watchdog_timer = self.create_timer(
+                0.05, self.lockstep_watchdog_timer_callback, clock=self.steady_clock)
         self.get_logger().info(
             f"ready: {self.time_mode}, lining {p['lining']!r}, {len(self.simulator.names)} "
             f"coordinates, period {self.period_ns / 1e6} ms, {p['integration_method']} step {p['step_s']} s, "
@@ -164,7 +178,12 @@ class DynamicsNode(Node):
             'temperature_timeout_s of silence', -60.0, 400.0))
         self.declare_parameter('temperature_timeout_s', 0.5, _float_range(
             'realtime: use the default lining temperature after this silence [s] of '
-            'clutch_temperatures', 1e-3, 3600.0, read_only=False))
+            'clutch_temperatures (lockstep: of simulated time, once thermal_wait_timeout_s '
+            'has expired)', 1e-3, 3600.0, read_only=False))
+        self.declare_parameter('thermal_wait_timeout_s', 2.0, _float_range(
+            'lockstep: wait at most this long [s, wall clock] for the clutch_temperatures of a '
+            'period, then go on without the thermal node (held / default temperature) until it '
+            'answers again', 1e-3, 3600.0, read_only=False))
         self.declare_parameter('max_catch_up_periods', 10, ParameterDescriptor(
             description='realtime: extra periods computed per tick when behind the wall clock',
             read_only=False, integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)]))
@@ -247,6 +266,12 @@ class DynamicsNode(Node):
     def clutch_temperatures_callback(self, msg):
         self.temperature_counts['received'] += 1
         temperature = msg.disc_temperature
+        if self.thermal_coupling and math.isfinite(temperature):
+            self.lockstep_last_temperature = (temperature, stamp_ns(msg.header))
+            if self.thermal_lost_at_ns is not None:
+                self.get_logger().info(f'lockstep: clutch_temperatures again at t = '
+                                       f'{self.now_ns() / NS_PER_S!r} s; thermal coupling restored')
+                self.thermal_lost_at_ns = None
         if not math.isfinite(temperature):
             self.temperature_counts['rejected'] += 1
             self.get_logger().warn(f'clutch_temperatures disc_temperature {temperature!r} rejected',
@@ -266,6 +291,17 @@ class DynamicsNode(Node):
 
     def lockstep_temperature_fallback(self):
         return self.sample.lining_temperature if self.k > 0 else self.default_temperature_C
+
+    def lockstep_lost_temperature(self):
+        """(lining temperature [degC], source) while the thermal node is not answering."""
+        timeout_s = self.get_parameter('temperature_timeout_s').value
+        if self.lockstep_last_temperature is not None:
+            temperature, stamp = self.lockstep_last_temperature
+            if self.now_ns() - stamp <= timeout_s * NS_PER_S:
+                return temperature, (f'held from clutch_temperatures stamped {stamp / NS_PER_S!r} s '
+                                     '(thermal_node not answering)')
+        return self.default_temperature_C, (f'default (thermal_node not answering, no clutch_'
+                                            f'temperatures for > {timeout_s} s of simulated time)')
 
     def realtime_temperature(self):
         """(lining temperature [degC], where it comes from) for the next realtime period."""
@@ -356,9 +392,35 @@ class DynamicsNode(Node):
         t_k = self.now_ns()
         if not self.guard.holds_input_for(t_k):
             return f'clamp_load stamped >= {t_k / NS_PER_S!r} s'
-        if self.thermal_coupling and t_k not in self.temperatures_by_stamp:
+        if self.waits_for_thermal() and t_k not in self.temperatures_by_stamp:
             return f'clutch_temperatures stamped {t_k / NS_PER_S!r} s'
         return ''
+
+    def waits_for_thermal(self):
+        return self.thermal_coupling and self.thermal_lost_at_ns is None
+
+    def lockstep_watchdog_timer_callback(self):
+        """lockstep: repeat /clock while clamp_load is missing; stop waiting for a thermal
+        node that does not answer (see the module docstring)."""
+        if self.wait_since_ns is None or self.done:
+            return
+        waiting = self.lockstep_waiting_for()
+        now = time.monotonic_ns()
+        repeat_ns = CLOCK_REPEAT_S * NS_PER_S
+        if (waiting.startswith('clamp_load') and self.clock_publisher is not None
+                and now - self.wait_since_ns > repeat_ns and now - self.last_clock_repeat_ns > repeat_ns):
+            self.clock_publisher.publish(ClockMsg(clock=time_msg(self.now_ns())))
+            self.last_clock_repeat_ns = now
+        if not (self.waits_for_thermal() and waiting.startswith('clutch_temperatures')):
+            return
+        timeout_s = self.get_parameter('thermal_wait_timeout_s').value
+        if now - self.wait_since_ns > timeout_s * NS_PER_S:
+            self.temperature_counts['wait_timeouts'] += 1
+            self.thermal_lost_at_ns = self.now_ns()
+            self.get_logger().warn(
+                f'lockstep: no clutch_temperatures stamped {self.now_ns() / NS_PER_S!r} s after '
+                f'thermal_wait_timeout_s = {timeout_s} s; going on without the thermal node')
+            self.advance_lockstep()
 
     def advance_lockstep(self):
         """Compute every period whose inputs are held (the coupled step of docs/architecture.md)."""
@@ -366,8 +428,12 @@ class DynamicsNode(Node):
             return
         while not self.done and not stop_requested and not self.lockstep_waiting_for():
             t_k = self.now_ns()
-            temperature = (self.temperatures_by_stamp.pop(t_k) if self.thermal_coupling
-                           else self.default_temperature_C)
+            if self.waits_for_thermal():
+                temperature = self.temperatures_by_stamp.pop(t_k)
+            elif self.thermal_coupling:
+                temperature, self.temperature_source = self.lockstep_lost_temperature()
+            else:
+                temperature = self.default_temperature_C
             self.step(self.guard.held_at(t_k), temperature)
             self.wait_since_ns = time.monotonic_ns()
 
@@ -375,6 +441,8 @@ class DynamicsNode(Node):
     def temperature_source_text(self):
         if self.time_mode == 'realtime':
             return getattr(self, 'temperature_source', 'default (no clutch_temperatures yet)')
+        if self.thermal_coupling and self.thermal_lost_at_ns is not None:
+            return getattr(self, 'temperature_source', 'default (thermal_node not answering)')
         if self.thermal_coupling:
             return 'clutch_temperatures stamped t_k (lockstep coupling)'
         return 'default (thermal_coupling off)'
@@ -402,6 +470,10 @@ class DynamicsNode(Node):
         elif self.time_mode == 'realtime' and self.timing.late_periods:
             status.level = DiagnosticStatus.WARN
             status.message = f'{self.timing.late_periods} late periods, {self.timing.overruns} overruns'
+        elif self.thermal_lost_at_ns is not None:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'lockstep: thermal_node lost at t = {self.thermal_lost_at_ns / NS_PER_S!r}'
+                              f' s; lining temperature {self.temperature_source_text()}')
         elif waiting:
             status.message = f'lockstep: waiting for {waiting}'
         if self.temperature_source_text().startswith('default') and self.time_mode == 'realtime' \
@@ -475,7 +547,8 @@ def parse_arguments(argv):
                '  topology_file, parameters_file, time_mode (realtime|lockstep), publish_rate_hz\n'
                '  (1000), duration_s (0 = until stopped), thermal_coupling (true),\n'
                '  publish_clock (true), default_lining_temperature_C (20), temperature_timeout_s\n'
-               '  (0.5), max_catch_up_periods (10), peer_timeout_s (30), accepted_source_id\n'
+               '  (0.5), thermal_wait_timeout_s (2, lockstep), max_catch_up_periods (10),\n'
+               '  peer_timeout_s (30), accepted_source_id\n'
                "  (profile_player; '' = any), stale_timeout_s (1), future_tolerance_s (1),\n"
                '  input_timeout_s (0.1), safe_clamp_load_N (0), safe_ramp_rate_N_s (20000),\n'
                '  engine_mean_torque_Nm, initial_engine_speed_rad_s, max_clamp_load_N,\n'
