@@ -11,6 +11,8 @@ advancing on the period grid while contacts are missing (last heat rate held up 
 input_timeout_s, then zero heat), and counts missed, late and out-of-order contacts.
 Bad contacts (NaN, negative power, decreasing work, non-finite speeds) are rejected with a
 diagnostic and treated as a missing input; stamps not after the last one are dropped.
+In lockstep a silence of clutch_contact longer than input_timeout_s (wall clock) is a WARN
+on /diagnostics (simulated time has stopped: the dynamics node is gone or waiting).
 """
 import argparse
 import math
@@ -209,6 +211,8 @@ class ThermalNode(Node):
         self.reported_counts = dict(self.counts)
         sample = self.network.sample()
         timed_out = (self.time_mode == 'realtime' and self.heat_input.timed_out(self.network.t))
+        silence_s = (0.0 if self.last_receive_ns is None
+                     else (self.steady_clock.now().nanoseconds - self.last_receive_ns) / NS_PER_S)
         status.level, status.message = DiagnosticStatus.OK, 'ok'
         if self.last_stamp_ns is None:
             status.message = 'waiting for clutch_contact'
@@ -220,6 +224,10 @@ class ThermalNode(Node):
             status.level = DiagnosticStatus.WARN
             status.message = (f"last second: {new['rejected']} rejected, {new['missed']} missed, "
                               f"{new['late']} late contacts")
+        elif self.time_mode == 'lockstep' and silence_s > self.heat_input.timeout_s:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'no clutch_contact for {silence_s:.1f} s (lockstep: simulated time '
+                              f'stopped at t = {sample.t!r} s; temperatures held)')
         if self.contact_lining is not None and self.contact_lining != self.lining:
             status.level = DiagnosticStatus.ERROR
             status.message = (f'lining mismatch: clutch_contact uses {self.contact_lining!r}, '
@@ -234,7 +242,8 @@ class ThermalNode(Node):
                   'heat generated [J]': f'{sample.heat_generated:.3f}',
                   'energy balance residual [J]': f'{residual:.3e}',
                   'heat ahead of input [J]': f'{self.heat_input.heat_ahead_J:.3f}',
-                  'input timed out': str(timed_out), 'last problem': self.last_problem}
+                  'input timed out': str(timed_out), 'contact silence [s]': f'{silence_s:.3f}',
+                  'last problem': self.last_problem}
         values.update({f'{key} contacts' if key not in ('published',) else 'published temperatures': str(v)
                        for key, v in self.counts.items()})
         status.values = [KeyValue(key=key, value=value) for key, value in values.items()]
