@@ -1,0 +1,222 @@
+"""kill -9 of each node in turn during a run of the whole suite (dynamics, thermal, profile
+player, recorder), in lockstep and in realtime: the others keep running and say on
+/diagnostics what they lost, a restarted node rejoins without a restart of the others, and
+the recorder's bag is recoverable after its own kill -9.
+
+Nodes are the installed executables started with the `processes` fixture; an observer node
+in the test watches clutch_contact, clutch_temperatures and /diagnostics.
+"""
+import os
+import signal
+import subprocess
+
+from clutch_msgs.msg import ClutchContact, ClutchTemperatures
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+from clutch_bag.bag_reader import BagReader, MessageDecoder
+from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
+
+from conftest import executable
+from ros_bench import TestNode
+
+DEFAULT_LINING_C = 25.0        # dynamics default, distinct from the thermal start of 20 degC
+
+
+class SuiteObserver(TestNode):
+    """Collects the suite's outputs and the latest /diagnostics status of every node."""
+
+    def __init__(self):
+        super().__init__('reliability_observer')
+        self.contacts, self.temperatures = [], []
+        self.status = {}                       # hardware_id -> latest DiagnosticStatus
+        self.node.create_subscription(ClutchContact, 'clutch_contact', self.contacts.append, LOCKSTEP_QOS)
+        self.node.create_subscription(ClutchTemperatures, 'clutch_temperatures',
+                                      self.temperatures.append, LOCKSTEP_QOS)
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics_callback, 100)
+
+    def diagnostics_callback(self, msg):
+        for status in msg.status:
+            self.status[status.hardware_id] = status
+
+    def values(self, hardware_id):
+        return {kv.key: kv.value for kv in self.status[hardware_id].values}
+
+    def diagnostic_says(self, hardware_id, text, level=None):
+        status = self.status.get(hardware_id)
+        return (status is not None and text in status.message
+                and (level is None or status.level == level))
+
+    def wait_contacts(self, more, timeout_s=30.0):
+        """Wait until `more` further contacts arrived; True if they did."""
+        target = len(self.contacts) + more
+        return self.spin_until(lambda: len(self.contacts) >= target, timeout_s)
+
+
+def start_suite(processes, bag, time_mode):
+    nodes = {
+        'dynamics': processes.start(
+            'clutch_dynamics', 'dynamics_node', '--ros-args', '-p', f'time_mode:={time_mode}',
+            '-p', f'default_lining_temperature_C:={DEFAULT_LINING_C}', '-p', 'temperature_timeout_s:=0.2',
+            '-p', 'thermal_wait_timeout_s:=0.5'),
+        'thermal': start_thermal(processes, time_mode),
+        'player': start_player(processes, time_mode),
+        'recorder': processes.start('clutch_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+                                    '-p', 'discovery_period_s:=0.1', '-p', 'flush_period_s:=0.2'),
+    }
+    return nodes
+
+
+def start_thermal(processes, time_mode):
+    return processes.start('clutch_thermal', 'thermal_node', '--ros-args', '-p', f'time_mode:={time_mode}',
+                           '-p', 'input_timeout_s:=0.2')
+
+
+def start_player(processes, time_mode):
+    args = ['--ros-args', '-p', f'time_mode:={time_mode}', '-p', 'profile:=gkinis2019_fig8_consecutive']
+    if time_mode == 'realtime':
+        args += ['-p', 'use_sim_time:=true']     # stamps on the dynamics node's /clock
+    return processes.start('clutch_driver_input', 'profile_player', *args)
+
+
+def kill_9(proc):
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+
+def assert_running(processes, nodes, *names):
+    for name in names:
+        assert nodes[name].poll() is None, f'{name} died:\n{processes.output(nodes[name])}'
+
+
+def recover_bag(bag):
+    """inspect recover BAG in a subprocess (time-bounded); returns the recovered bag's info."""
+    recovered = bag.with_name(bag.name + '_recovered')
+    inspect = str(executable('clutch_bag', 'inspect'))
+    result = subprocess.run([inspect, 'recover', '--no-progress', str(bag), '-o', str(recovered)],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    info = subprocess.run([inspect, 'info', str(recovered)], capture_output=True, text=True, timeout=60)
+    assert info.returncode == 0, info.stderr
+    return info.stdout
+
+
+def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
+    bag = tmp_path / 'lockstep'
+    observer = SuiteObserver()
+    try:
+        nodes = start_suite(processes, bag, 'lockstep')
+        assert observer.wait_contacts(300, 60.0), processes.output(nodes['dynamics'])
+
+        # thermal node killed: lockstep does not deadlock; the temperature is held, then default
+        kill_9(nodes['thermal'])
+        assert observer.spin_until(lambda: observer.diagnostic_says(
+            'clutch_dynamics', 'thermal_node lost', DiagnosticStatus.WARN), 10.0), \
+            processes.output(nodes['dynamics'])
+        assert observer.wait_contacts(500), 'lockstep stalled without the thermal node'
+        assert observer.contacts[-1].lining_temperature == DEFAULT_LINING_C   # default after the timeout
+        assert 'default (thermal_node not answering' in observer.values('clutch_dynamics')['temperature source']
+        assert_running(processes, nodes, 'dynamics', 'player', 'recorder')
+
+        # thermal node restarted: the coupling is restored, nothing else restarted
+        nodes['thermal'] = start_thermal(processes, 'lockstep')
+        assert observer.spin_until(lambda: 'thermal coupling restored' in processes.output(nodes['dynamics']),
+                                   30.0), processes.output(nodes['dynamics'])
+        assert observer.wait_contacts(200)
+        assert observer.contacts[-1].lining_temperature != DEFAULT_LINING_C      # thermal again
+        assert observer.spin_until(lambda: observer.values('clutch_dynamics')['temperature source']
+                                   == 'clutch_temperatures stamped t_k (lockstep coupling)', 5.0)
+
+        # profile player killed: simulated time stops, the dynamics node says what it waits for
+        kill_9(nodes['player'])
+        assert observer.spin_until(lambda: observer.diagnostic_says(
+            'clutch_dynamics', 'waiting for clamp_load'), 10.0)
+        assert observer.spin_until(lambda: observer.diagnostic_says(
+            'clutch_thermal', 'no clutch_contact for', DiagnosticStatus.WARN), 10.0)
+        stopped_at = len(observer.contacts)
+        observer.spin_for(1.0)
+        assert len(observer.contacts) == stopped_at
+        assert_running(processes, nodes, 'dynamics', 'thermal', 'recorder')
+        # ... restarted: it picks the run up from the repeated /clock
+        nodes['player'] = start_player(processes, 'lockstep')
+        assert observer.wait_contacts(200), processes.output(nodes['player'])
+
+        # dynamics node killed: thermal, player and recorder keep running; thermal reports it
+        kill_9(nodes['dynamics'])
+        assert observer.spin_until(lambda: observer.diagnostic_says(
+            'clutch_thermal', 'no clutch_contact for', DiagnosticStatus.WARN), 10.0)
+        assert_running(processes, nodes, 'thermal', 'player', 'recorder')
+
+        # recorder killed: its bag is recoverable
+        kill_9(nodes['recorder'])
+        info = recover_bag(bag)
+        assert '/clutch_contact' in info and '/clamp_load' in info and '/clutch_temperatures' in info
+        assert_running(processes, nodes, 'thermal', 'player')
+    finally:
+        observer.close()
+    # the log of the run (the observer may drop samples when it lags; the recorder did not):
+    # after the thermal node died the last temperature was held for temperature_timeout_s
+    # (0.2 s = 200 periods of simulated time), then the default was used
+    lining = [c.lining_temperature for c in read_topic(bag.with_name(bag.name + '_recovered'),
+                                                      '/clutch_contact')]
+    first_default = lining.index(DEFAULT_LINING_C)
+    held = lining[first_default - 1]
+    run = next(i for i in range(first_default - 1, -1, -1) if lining[i] != held)
+    assert first_default - 1 - run >= 200, lining[run - 3:first_default + 3]
+
+
+def read_topic(bag, topic):
+    decoder = MessageDecoder()
+    messages = [decoder.decode(m) for m in BagReader(bag, progress=False).messages(topics=[topic])]
+    return sorted(messages, key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec))
+
+
+def test_realtime_kill_9_of_each_node_in_turn(processes, tmp_path):
+    bag = tmp_path / 'realtime'
+    observer = SuiteObserver()
+    try:
+        nodes = start_suite(processes, bag, 'realtime')
+        assert observer.wait_contacts(500, 60.0), processes.output(nodes['dynamics'])
+        assert observer.spin_until(lambda: observer.temperatures, 10.0)
+        assert observer.spin_until(lambda: observer.values('clutch_dynamics')['temperature source']
+                                   == 'clutch_temperatures' if 'clutch_dynamics' in observer.status else False,
+                                   10.0)
+
+        # thermal node killed: the last temperature is held, then the default after 0.2 s
+        kill_9(nodes['thermal'])
+        assert observer.spin_until(lambda: 'silent' in observer.values('clutch_dynamics')['temperature source'],
+                                   10.0)
+        assert observer.wait_contacts(100)
+        assert observer.contacts[-1].lining_temperature == DEFAULT_LINING_C
+        assert_running(processes, nodes, 'dynamics', 'player', 'recorder')
+        # ... restarted: temperatures again, nothing else restarted
+        nodes['thermal'] = start_thermal(processes, 'realtime')
+        assert observer.spin_until(lambda: observer.values('clutch_dynamics')['temperature source']
+                                   == 'clutch_temperatures', 30.0), processes.output(nodes['thermal'])
+        assert observer.wait_contacts(50)
+        assert observer.contacts[-1].lining_temperature != DEFAULT_LINING_C
+
+        # profile player killed: silence ramp to the safe load, reported
+        kill_9(nodes['player'])
+        assert observer.spin_until(lambda: observer.values('clutch_dynamics')['silence ramp active'] == 'True'
+                                   and observer.status['clutch_dynamics'].level == DiagnosticStatus.WARN, 10.0)
+        accepted = int(observer.values('clutch_dynamics')['clamp_load accepted'])
+        assert_running(processes, nodes, 'dynamics', 'thermal', 'recorder')
+        # ... restarted: its commands are accepted again and the ramp ends
+        nodes['player'] = start_player(processes, 'realtime')
+        assert observer.spin_until(lambda: observer.values('clutch_dynamics')['silence ramp active'] == 'False'
+                                   and int(observer.values('clutch_dynamics')['clamp_load accepted']) > accepted,
+                                   30.0), processes.output(nodes['player'])
+
+        # dynamics node killed: the thermal node integrates with zero heat input and says so
+        kill_9(nodes['dynamics'])
+        published = len(observer.temperatures)
+        assert observer.spin_until(lambda: observer.diagnostic_says(
+            'clutch_thermal', 'zero heat input', DiagnosticStatus.WARN), 10.0)
+        assert len(observer.temperatures) > published          # still integrating
+        assert_running(processes, nodes, 'thermal', 'player', 'recorder')
+
+        kill_9(nodes['recorder'])
+        info = recover_bag(bag)
+        assert '/clutch_contact' in info and '/clutch_temperatures' in info
+    finally:
+        observer.close()
