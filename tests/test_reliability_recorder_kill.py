@@ -1,0 +1,89 @@
+"""A recorder killed hard in the middle of a recording at suite rates (driveline_state,
+clutch_contact and clamp_load at 1 kHz): `inspect recover` rebuilds the bag and what was
+lost is bounded by the chunk in the recorder's memory — at most flush_period_s or the
+time to fill chunk_size_bytes, whichever is less (recovery.py), plus delivery latency.
+
+The bound is computed from the message sizes and checked against the measured loss, so
+the test fails if the recorder loses more than one chunk's worth.
+"""
+import os
+import signal
+import subprocess
+import time
+
+from clutch_msgs.msg import ClampLoad, ClutchContact, DrivelineState
+from rclpy.serialization import serialize_message
+
+from clutch_bag.bag_reader import BagReader
+from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
+
+from conftest import executable
+from ros_bench import TestNode, set_stamp
+
+CHUNK_SIZE_BYTES = 262144          # the recorder's default
+FLUSH_PERIOD_S = 1.0               # the recorder's default
+MCAP_MESSAGE_OVERHEAD_BYTES = 31   # opcode, length, channel id, sequence, log and publish time
+DELIVERY_MARGIN_S = 0.1            # in flight between publish and the recorder's callback
+PERIOD_S = 0.001
+NAMES = ['engine', 'flywheel', 'clutch_disc', 'gearbox', 'differential', 'left_half_shaft',
+         'left_wheel', 'right_half_shaft', 'right_wheel']
+
+
+def suite_messages(k):
+    messages = {'/driveline_state': DrivelineState(inertia_names=NAMES, angle=[0.1 * k] * 9,
+                                                   angular_velocity=[1.0] * 9, angular_acceleration=[0.0] * 9),
+                '/clutch_contact': ClutchContact(friction_torque=float(k), lining='new'),
+                '/clamp_load': ClampLoad(clamp_load=float(k), source_id='profile_player')}
+    for msg in messages.values():
+        set_stamp(msg.header.stamp, k * 1_000_000)
+    return messages
+
+
+def test_recorder_killed_mid_write_loses_at_most_one_chunk(processes, tmp_path):
+    bag = tmp_path / 'killed'
+    recorder = processes.start('clutch_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
+                               '-p', 'discovery_period_s:=0.1', '-p', 'include_regex:=/(driveline_state|clutch_contact|clamp_load)')
+    bench = TestNode('recorder_kill_publisher')
+    try:
+        types = {'/driveline_state': DrivelineState, '/clutch_contact': ClutchContact, '/clamp_load': ClampLoad}
+        publishers = {t: bench.node.create_publisher(cls, t, LOCKSTEP_QOS) for t, cls in types.items()}
+        assert bench.spin_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 20.0), \
+            processes.output(recorder)
+        published = dict.fromkeys(types, 0)
+        start = time.monotonic()
+        k = 0
+        while time.monotonic() - start < 3.3:           # not a multiple of the flush period
+            for topic, msg in suite_messages(k).items():
+                publishers[topic].publish(msg)
+                published[topic] += 1
+            k += 1
+            time.sleep(max(0.0, start + k * PERIOD_S - time.monotonic()))
+        kill_wall_ns = time.time_ns()
+        os.killpg(recorder.pid, signal.SIGKILL)
+        recorder.wait()
+        rate_hz = k / (time.monotonic() - start)
+    finally:
+        bench.close()
+
+    recovered = tmp_path / 'recovered'
+    result = subprocess.run([str(executable('clutch_bag', 'inspect')), 'recover', '--no-progress',
+                             str(bag), '-o', str(recovered)], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    counts = dict.fromkeys(types, 0)
+    last_log_ns = 0
+    for message in BagReader(recovered, progress=False).messages():
+        counts[message.channel.topic] += 1
+        last_log_ns = max(last_log_ns, message.log_time_ns)
+
+    bytes_per_period = sum(len(serialize_message(m)) + MCAP_MESSAGE_OVERHEAD_BYTES
+                           for m in suite_messages(0).values())
+    chunk_fill_s = CHUNK_SIZE_BYTES / (bytes_per_period * rate_hz)
+    bound_s = min(FLUSH_PERIOD_S, chunk_fill_s) + DELIVERY_MARGIN_S
+    lost_s = (kill_wall_ns - last_log_ns) / 1e9
+    lost = {topic: published[topic] - counts[topic] for topic in types}
+    print(f'\nrecorder kill -9 at {rate_hz:.0f} Hz x 3 topics ({bytes_per_period} B/period): '
+          f'lost {lost} = {lost_s:.3f} s; bound {bound_s:.3f} s '
+          f'(chunk fills in {chunk_fill_s:.3f} s, flush_period_s {FLUSH_PERIOD_S})')
+    assert all(counts.values()), counts                    # the flushed chunks are there
+    assert 0.0 <= lost_s <= bound_s
+    assert all(0 <= n <= rate_hz * bound_s for n in lost.values()), lost
