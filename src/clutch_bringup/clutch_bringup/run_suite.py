@@ -4,7 +4,8 @@ Starts recorder, thermal_node, dynamics_node and the profile player (or waits fo
 controller) as processes of their own with the scenario's parameters, shows progress,
 forwards Ctrl-C / SIGTERM to every process group, waits for the bag to close and prints
 where the results are. Exit codes: 0 done, 1 a node failed (named), 2 bad scenario or
-arguments, 130 interrupted (the bag is still finalized).
+arguments, 3 lockstep bag incomplete (the recorder missed the first messages: a start-up
+race, run again), 130 interrupted (the bag is still finalized).
 
 DDS stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless you set
 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET (e.g. a controller on another machine); the domain
@@ -16,7 +17,9 @@ import sys
 
 from clutch_bringup import scenario as scn
 from clutch_bringup.node_process import ExecutableNotFound
-from clutch_bringup.suite import Suite, SuiteFailure, run_names
+from clutch_bringup.suite import IncompleteBag, Suite, SuiteFailure, run_names
+
+EXIT_INCOMPLETE_BAG = 3
 
 
 class ProgressLine:
@@ -101,7 +104,7 @@ def run(s, name=None, progress=None, bag_player_args=None):
     if failure is not None:
         who = f' {failure.node}' if failure.node else ''
         progress(f'run_suite: FAILED{who}: {failure}')
-        code = 1
+        code = EXIT_INCOMPLETE_BAG if isinstance(failure, IncompleteBag) else 1
     elif suite.stop_requested:
         code = 130
     if bag_dir.exists():

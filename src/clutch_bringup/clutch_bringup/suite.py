@@ -42,6 +42,12 @@ class SuiteFailure(RuntimeError):
         super().__init__(message)
 
 
+class IncompleteBag(SuiteFailure):
+    """Every node finished, but the recorder missed some of the first messages: a start-up
+    race the runner cannot close from outside (dynamics_node publishes its initial state as
+    soon as its input peers match, whether or not the recorder has matched yet)."""
+
+
 def run_names(s, name=None, now=None):
     """(bag directory, run-files directory) of a run: <output_dir>/<name>-<timestamp>."""
     stamp = (now or datetime.now()).strftime('%Y%m%d-%H%M%S')
@@ -62,7 +68,7 @@ class Suite:
         self.stop_requested = None               # signal name once Ctrl-C / SIGTERM arrived
         self.monitor = None
         self.executor = None
-        self.started_wall = None
+        self.first_progress = None             # (wall [s], simulated [s]) of the first report
         self.last_sim_time_s, self.last_advance_wall = None, None
 
     # ---- set-up ---------------------------------------------------------------------
@@ -137,10 +143,13 @@ class Suite:
 
     def show_progress(self):
         t = self.monitor.sim_time_s
-        if t is None or self.started_wall is None:
+        if t is None:
             return
-        wall = time.monotonic() - self.started_wall
-        rate = f', {t / wall:.2f}x real time' if wall > 0 else ''
+        now = time.monotonic()
+        if self.first_progress is None:
+            self.first_progress = (now, t)
+        wall0, t0 = self.first_progress
+        rate = f', {(t - t0) / (now - wall0):.2f}x real time' if now > wall0 and t > t0 else ''
         self.progress(f'sim t = {t:.3f} / {self.s.duration_s:g} s '
                       f'({100 * t / self.s.duration_s:.0f} %){rate}')
 
@@ -166,7 +175,6 @@ class Suite:
             self.progress('waiting for your controller: publish clutch_msgs/ClampLoad on '
                           f'clamp_load with source_id {self.s.controller_source_id!r}')
         self.start_node('clutch_dynamics', 'dynamics_node')
-        self.started_wall = time.monotonic()
         return not self.stop_requested
 
     def wait_for_end(self):
@@ -247,6 +255,6 @@ class Suite:
         if self.s.controller == 'profile_player' and counts.get('/clamp_load', 0) < self.s.periods:
             short['/clamp_load'] = counts.get('/clamp_load', 0)
         if short:
-            raise SuiteFailure('recorder', f'the bag misses messages: expected {expected} per '
-                                           f'topic, got {short}')
+            raise IncompleteBag('recorder', f'the bag misses messages: expected {expected} per '
+                                            f'topic, got {short} (start-up race; run again)')
         return counts
