@@ -114,6 +114,7 @@ class DynamicsNode(Node):
         self.exit_code = 0
         self.error_message = ''
         self.last_source = ''
+        self.clamp_load_received = 0        # every clamp_load delivered (flood accounting)
         self.temperature_counts = dict.fromkeys(('received', 'rejected', 'stale', 'wait_timeouts'), 0)
         self.temperatures_by_stamp = {}     # lockstep: stamp_ns -> disc temperature [degC]
         self.last_temperature = None        # realtime: (disc temperature [degC], wall ns)
@@ -255,6 +256,7 @@ class DynamicsNode(Node):
         return self.k * self.period_ns
 
     def clamp_load_callback(self, msg):
+        self.clamp_load_received += 1
         reaction = self.guard.offer(self.now_ns(), stamp_ns(msg.header), msg.clamp_load, msg.source_id)
         if reaction in Reaction.TAKEN:
             self.last_source = msg.source_id
@@ -496,6 +498,9 @@ class DynamicsNode(Node):
             'vehicle speed [m/s]': repr(sample.vehicle_speed),
         }
         values.update({f'clamp_load {name}': str(n) for name, n in counts.items()})
+        values['clamp_load received'] = str(self.clamp_load_received)
+        # more commands than periods: all but the newest per period never take effect
+        values['clamp_load excess over periods'] = str(max(0, self.clamp_load_received - self.k))
         values.update({f'clutch_temperatures {name}': str(n)
                        for name, n in self.temperature_counts.items()})
         if self.time_mode == 'realtime':
