@@ -1,0 +1,55 @@
+"""A clamp_load flood (10 kHz from an outside publisher, 3 s) on dynamics_node running
+realtime at 1 kHz: the node survives, keeps publishing during the flood, its RSS stays
+bounded, and every message is counted on /diagnostics. Rate figures under flood are for
+benchmarks/bench_flood.py (no timing assertions here)."""
+import time
+from pathlib import Path
+
+from clutch_msgs.msg import ClampLoad
+
+from test_dynamics_node import DynamicsBench, start_node
+
+FLOOD_RATE_HZ = 10000
+FLOOD_S = 3.0
+RSS_GROWTH_LIMIT_KIB = 20 * 1024     # the reader history (depth 1000) bounds the queue
+
+
+def rss_kib(pid):
+    for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+        if line.startswith('VmRSS:'):
+            return int(line.split()[1])
+    raise AssertionError(f'no VmRSS for {pid}')
+
+
+def test_flood_of_clamp_load_is_survived_counted_and_memory_stays_bounded(processes):
+    node = start_node(processes)
+    bench = DynamicsBench()
+    try:
+        bench.connect(node, processes)
+        assert bench.spin_until(lambda: len(bench.clocks) > 100, 20.0), processes.output(node)
+        rss_start = rss_kib(node.pid)
+        contacts_before = len(bench.contacts)
+        sent, start = 0, time.monotonic()
+        while time.monotonic() - start < FLOOD_S:
+            for _ in range(FLOOD_RATE_HZ // 1000):
+                msg = ClampLoad(clamp_load=3000.0, pedal_position=0.5, source_id='profile_player')
+                msg.header.stamp = bench.clocks[-1].clock
+                bench.clamp_publisher.publish(msg)
+                sent += 1
+            bench.executor.spin_once(timeout_sec=0.0)
+            time.sleep(max(0.0, start + sent / FLOOD_RATE_HZ - time.monotonic()))
+        assert node.poll() is None, processes.output(node)
+        assert len(bench.contacts) > contacts_before + 100        # kept publishing
+        assert rss_kib(node.pid) - rss_start < RSS_GROWTH_LIMIT_KIB
+        # once the flood is over the node catches up and has counted every message
+        assert bench.spin_until(lambda: bench.diagnostics and int(
+            bench.last_diagnostic()[1]['clamp_load received']) == sent, 30.0), \
+            (sent, bench.last_diagnostic()[1] if bench.diagnostics else None)
+        values = bench.last_diagnostic()[1]
+        taken = sum(int(values[f'clamp_load {name}']) for name in (
+            'accepted', 'clamped', 'wrong_source', 'stale', 'future', 'non_finite', 'negative'))
+        assert taken == sent
+        assert int(values['clamp_load excess over periods']) > 0
+        assert processes.interrupt(node) == 0
+    finally:
+        bench.close()
