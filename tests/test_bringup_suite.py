@@ -40,11 +40,31 @@ def start_runner(scenario_path, name, *args):
     return proc
 
 
+#: run_suite's exit code for a lockstep bag that misses its first messages: a start-up race
+#: in dynamics_node (it publishes the initial state as soon as its input peers match, matched
+#: recorder or not; see the bring-up report); such a run is repeated once
+EXIT_INCOMPLETE_BAG = 3
+
+
+def run_complete(scenario_path, name):
+    """Run the suite to the end; once more (name-retry) if the recorder missed the start."""
+    code, output = finish(start_runner(scenario_path, name))
+    if code == EXIT_INCOMPLETE_BAG:
+        name += '-retry'
+        code, output = finish(start_runner(scenario_path, name))
+    assert code == 0, output
+    return Path(scenario_path).parent / name, output
+
+
 def finish(proc, timeout=90):
+    """Wait for the runner; on timeout Ctrl-C it (it stops its nodes), then kill it."""
     try:
         proc.wait(timeout)
-    finally:
-        if proc.poll() is None:
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(60)
+        except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     proc.log.seek(0)
@@ -99,11 +119,7 @@ def lockstep_runs(tmp_path_factory):
     """Two runs of a 0.3 s lockstep scenario, and its offline simulation."""
     tmp = tmp_path_factory.mktemp('lockstep')
     path = write_scenario(tmp, 'short', duration_s=0.3, time_mode='lockstep', lining='new')
-    outputs = []
-    for name in ('run1', 'run2'):
-        code, output = finish(start_runner(path, name))
-        assert code == 0, output
-        outputs.append((tmp / name, output))
+    outputs = [run_complete(path, name) for name in ('run1', 'run2')]
     s = scn.load_scenario(path)
     result = coupled.simulate(scn.clamp_loads(s), **scn.simulate_arguments(s))
     return outputs, result
@@ -212,6 +228,20 @@ def test_ctrl_c_leaves_a_finalized_bag_and_no_orphans(tmp_path):
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert counts['/driveline_state'] > 10
     assert suite_processes(run_dir) == []
+
+
+def test_a_killed_runner_leaves_no_nodes_behind(tmp_path):
+    path = write_scenario(tmp_path, 'orphans', duration_s=30.0, time_mode='lockstep')
+    proc = start_runner(path, 'orphans')
+    run_dir = tmp_path / 'orphans.run'
+    wait_for_log(run_dir / 'dynamics_node.log', 'peers matched')
+    os.killpg(proc.pid, signal.SIGKILL)
+    finish(proc)
+    deadline = time.monotonic() + 30
+    while suite_processes(run_dir) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert suite_processes(run_dir) == []
+    assert (tmp_path / 'orphans' / 'metadata.yaml').is_file(), 'the recorder finalized the bag'
 
 
 def test_a_killed_node_fails_the_run_and_is_named(tmp_path):

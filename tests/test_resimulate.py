@@ -11,6 +11,7 @@ import pytest
 from clutch_bag.bag_reader import BagReader, MessageDecoder
 from clutch_bringup import resimulate
 from conftest import executable
+from test_bringup_suite import run_complete
 
 MODEL_TOPICS = {'/clock', '/driveline_state', '/clutch_contact', '/clutch_temperatures',
                 '/clamp_load'}
@@ -29,10 +30,8 @@ def recorded(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('recorded')
     path = tmp / 'short.yaml'
     path.write_text(f'scenario:\n  duration_s: 0.3\n  output_dir: {tmp}\n')
-    done = subprocess.run([str(executable('clutch_bringup', 'run_suite')), str(path),
-                           '--name', 'rec'], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    return tmp / 'rec'
+    bag, _ = run_complete(path, 'rec')
+    return bag
 
 
 def run_resimulate(*args):

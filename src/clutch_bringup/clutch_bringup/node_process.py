@@ -3,10 +3,22 @@ like `ros2 run` does (ament index prefix / lib / package / executable), started 
 process group of its own with a generated params file, its output in a log file.
 No rclpy here.
 """
+import ctypes
 import os
 import signal
 import subprocess
 from pathlib import Path
+
+PR_SET_PDEATHSIG = 1
+
+
+def _interrupt_when_orphaned():
+    """In the child: get SIGTERM when the runner dies, even by SIGKILL (Linux prctl), so a
+    killed runner leaves no nodes behind and the recorder still finalizes its bag."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
 
 
 class ExecutableNotFound(RuntimeError):
@@ -48,7 +60,8 @@ class NodeProcess:
                    '--ros-args', '--params-file', str(params_file)]
         self._log = open(self.log_path, 'w')
         self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT,
-                                        stdin=subprocess.DEVNULL, start_new_session=True)
+                                        stdin=subprocess.DEVNULL, start_new_session=True,
+                                        preexec_fn=_interrupt_when_orphaned)
         self.pid = self.process.pid
 
     def poll(self):
@@ -76,6 +89,10 @@ class NodeProcess:
     def stop(self, timeout_s):
         """SIGINT the group, wait, SIGKILL if it hangs; returns (code, killed)."""
         self.signal(signal.SIGINT)
+        return self.wait_or_kill(timeout_s)
+
+    def wait_or_kill(self, timeout_s):
+        """Wait for the exit, SIGKILL if it does not come; returns (code, killed)."""
         code = self.wait(timeout_s)
         if code is None:
             self.signal(signal.SIGKILL)

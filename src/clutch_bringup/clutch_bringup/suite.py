@@ -217,7 +217,7 @@ class Suite:
                 node.signal(signal.SIGINT)
         for name, node in self.nodes.items():
             if name != 'recorder':
-                results[name] = node.stop(STOP_TIMEOUT_S)
+                results[name] = node.wait_or_kill(STOP_TIMEOUT_S)
         recorder = self.nodes.get('recorder')
         if recorder is not None:
             results['recorder'] = recorder.stop(RECORDER_STOP_TIMEOUT_S)
