@@ -163,12 +163,23 @@ def broken_bags(tmp_path, good_bag):
 
 
 @pytest.fixture(scope='module')
-def sample_bag():
-    from conftest import REPO
-    bags = sorted(p for p in (REPO / 'bags').glob('*') if (p / 'metadata.yaml').exists())
-    if not bags:
-        pytest.skip('no recorded bag in bags/ to break')
-    return bags[0]
+def sample_bag(tmp_path_factory):
+    """A small valid bag (200 clamp_load messages) written by the project's BagWriter."""
+    from clutch_msgs.msg import ClampLoad
+    from rclpy.serialization import serialize_message
+    from clutch_bag import schemas
+    from clutch_bag.bag_writer import BagWriter
+    bag = tmp_path_factory.mktemp('sample') / 'bag'
+    writer = BagWriter(bag, chunk_size_bytes=4096)
+    channel = writer.add_topic('/clamp_load', 'clutch_msgs/msg/ClampLoad',
+                               schemas.full_definition('clutch_msgs/msg/ClampLoad'), '', [],
+                               schemas.installed_type_hash('clutch_msgs/msg/ClampLoad'))
+    for k in range(200):
+        msg = ClampLoad(clamp_load=10.0 * k, pedal_position=0.5, source_id='profile_player')
+        msg.header.stamp.nanosec = k * 1_000_000
+        writer.write(channel, serialize_message(msg), 1_000_000_000 + k * 1_000_000)
+    writer.close()
+    return bag
 
 
 @pytest.mark.parametrize('verb', ['info', 'report'])
