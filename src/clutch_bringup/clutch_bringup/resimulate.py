@@ -7,8 +7,9 @@ from the scenario's controller_source_id ('' = any), finite and >= 0 like the dy
 node's input guard; then clutch_bringup.coupled.simulate and a new bag with the topics,
 types and stamps the suite publishes (/clamp_load copied from the source bag, /clock,
 /driveline_state, /clutch_contact, /clutch_temperatures; log time = header stamp).
---through-nodes: the same run through the node suite (run_suite), clutch_bag's player
-replaying the bag's /clamp_load in place of the profile player.
+--through-nodes: the same held loads through the node suite in lockstep (run_suite), played
+on the period grid by the profile player (resimulate_nodes.py says why not clutch_bag's
+player).
 The same bag re-simulated with the configuration it was recorded with reproduces the
 recorded outputs; in lockstep exactly (tests/test_resimulate.py).
 
@@ -155,7 +156,11 @@ def main(args=None):
     name = f'{bag.name}-resim-{lining_name}-{stamp}'
     if options.through_nodes:
         from clutch_bringup.resimulate_nodes import resimulate_through_nodes
-        code, out = resimulate_through_nodes(bag, s, options.output, name)
+        try:
+            code, _ = resimulate_through_nodes(bag, s, options.output, name)
+        except (ResimulationError, scn.ScenarioError) as error:
+            print(f'resimulate: error: {error}', file=sys.stderr)
+            return 1
         return code
     out = Path(options.output) if options.output else s.output_dir / name
     try:

@@ -67,11 +67,11 @@ def load(args):
                              controller_source_id=args.source_id, output_dir=args.output_dir)
 
 
-def run(s, name=None, progress=None, bag_player_args=None):
+def run(s, name=None, progress=None):
     """Run scenario s; returns (exit code, bag directory). Prints to stderr."""
     progress = progress or ProgressLine()
     bag_dir, run_dir = run_names(s, name)
-    suite = Suite(s, bag_dir, run_dir, progress, bag_player_args)
+    suite = Suite(s, bag_dir, run_dir, progress)
     suite.install_signal_handlers()
     code, failure = 0, None
     try:

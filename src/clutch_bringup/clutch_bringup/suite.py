@@ -4,8 +4,8 @@ Start order (so that the recorder misses nothing, and nothing a lockstep node pu
 once is missed by its peers):
   1. the runner announces /clock, /driveline_state and /clutch_contact (publishers that
      never publish), so the recorder subscribes to them before the dynamics node exists;
-  2. recorder, thermal_node and the controller (profile player; or a bag player; or your
-     own, controller: external) — all their subscriptions exist before step 3;
+  2. recorder, thermal_node and the controller (profile player; or your own, controller:
+     external) — all their subscriptions exist before step 3;
   3. once the graph shows the recorder subscribed to every suite topic (plus a settling
      time for the match), dynamics_node: in lockstep it starts when its peers match; in
      realtime it starts stepping as soon as it is up.
@@ -59,11 +59,10 @@ def run_names(s, name=None, now=None):
 class Suite:
     """Runs scenario s once; see the module docstring. progress(text) shows a status line."""
 
-    def __init__(self, s, bag_dir, run_dir, progress=print, bag_player_args=None):
+    def __init__(self, s, bag_dir, run_dir, progress=print):
         self.s = s
         self.bag_dir, self.run_dir = Path(bag_dir), Path(run_dir)
         self.progress = progress
-        self.bag_player_args = bag_player_args   # replay a bag's clamp_load instead of a controller
         self.nodes = {}
         self.stop_requested = None               # signal name once Ctrl-C / SIGTERM arrived
         self.monitor = None
@@ -163,15 +162,13 @@ class Suite:
         self.start_node('clutch_bag', 'recorder')
         self.start_node('clutch_thermal', 'thermal_node')
         topics = LOCKSTEP_TOPICS
-        if self.bag_player_args is not None:
-            self.start_node('clutch_bag', 'player', self.bag_player_args)
-        elif self.s.controller == 'profile_player':
+        if self.s.controller == 'profile_player':
             self.start_node('clutch_driver_input', 'profile_player')
             topics += ('/clamp_load',)
         self.progress('starting: waiting for the recorder to subscribe to ' + ', '.join(topics))
         if not self.wait_for_recorder(topics):
             return False
-        if self.s.controller == 'external' and self.bag_player_args is None:
+        if self.s.controller == 'external':
             self.progress('waiting for your controller: publish clutch_msgs/ClampLoad on '
                           f'clamp_load with source_id {self.s.controller_source_id!r}')
         self.start_node('clutch_dynamics', 'dynamics_node')
@@ -186,7 +183,7 @@ class Suite:
             dynamics = self.nodes['dynamics_node']
             if dynamics.poll() == 0:
                 return True
-            self.check_nodes(finished_ok=('player',))
+            self.check_nodes()
             self.spin(0.1)
             if time.monotonic() - last_shown >= 1.0:
                 self.show_progress()
