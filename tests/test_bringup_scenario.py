@@ -49,6 +49,13 @@ def test_mapping_is_one_source_for_nodes_and_offline(tmp_path):
     assert len(scn.clamp_loads(s)) == s.periods == 125
 
 
+def test_scenario_text_loads_back_to_the_same_scenario(tmp_path):
+    s = scn.load_scenario('engagement_worn', duration_s=0.2)
+    copy = write(tmp_path, scn.scenario_text(s), 'copy.yaml')
+    again = scn.load_scenario(copy)
+    assert {k: getattr(again, k) for k in scn.TOP_KEYS} == {k: getattr(s, k) for k in scn.TOP_KEYS}
+
+
 def test_external_controller_has_no_profile_player(tmp_path):
     s = scn.load_scenario(write(tmp_path, 'scenario:\n  controller: external\n'
                                           '  controller_source_id: my_ecu\n'))

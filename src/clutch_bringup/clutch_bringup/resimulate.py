@@ -133,7 +133,8 @@ def build_parser():
     parser.add_argument('--output', help='new bag directory (default: <output_dir>/<bag name>-'
                         'resim-<lining>-<timestamp>)')
     parser.add_argument('--through-nodes', action='store_true',
-                        help='run the node suite in lockstep with the bag player instead of offline')
+                        help='run the node suite in lockstep (profile player on the held loads) '
+                        'instead of offline')
     return parser
 
 

@@ -324,6 +324,14 @@ def clamp_loads(s):
     return profile_loads(profile, s.periods, s.period_ns)
 
 
+def scenario_text(s):
+    """The scenario as a scenario file, paths resolved (what a run records next to its bag)."""
+    values = {key: getattr(s, key) for key in TOP_KEYS}
+    values['output_dir'] = str(s.output_dir)
+    return (f'# scenario {s.name} as run (from {s.path})\n'
+            + yaml.safe_dump({'scenario': values}, default_flow_style=False, sort_keys=False))
+
+
 def params_file_text(parameters_by_node):
     """A ROS 2 params file (--params-file) for {node name: parameters}."""
     return yaml.safe_dump({name: {'ros__parameters': params}

@@ -79,7 +79,7 @@ class Suite:
                       in scn.node_parameters(self.s, self.bag_dir).items()}
         self.params_file = self.run_dir / 'params.yaml'
         self.params_file.write_text(scn.params_file_text(parameters))
-        (self.run_dir / 'scenario.yaml').write_text(self.s.path.read_text())
+        (self.run_dir / 'scenario.yaml').write_text(scn.scenario_text(self.s))
 
     def start_node(self, package, executable, extra_args=()):
         node = NodeProcess(executable, package, executable, self.params_file, self.run_dir,

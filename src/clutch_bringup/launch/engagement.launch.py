@@ -29,12 +29,13 @@ def nodes_for(context):
     s = scn.load_scenario(LaunchConfiguration('scenario').perform(context), **overrides)
     name = LaunchConfiguration('name').perform(context) or \
         f"{s.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
-    actions = []
+    actions, dynamics = [], None
     for (package, executable, node_name), parameters in scn.node_parameters(
             s, s.output_dir / name).items():
-        actions.append(Node(package=package, executable=executable, name=node_name,
-                            parameters=[parameters], output='screen'))
-    dynamics = next(a for a in actions if a.node_executable == 'dynamics_node')
+        node = Node(package=package, executable=executable, name=node_name,
+                    parameters=[parameters], output='screen')
+        dynamics = node if executable == 'dynamics_node' else dynamics
+        actions.append(node)
     actions.append(RegisterEventHandler(OnProcessExit(
         target_action=dynamics, on_exit=[EmitEvent(event=Shutdown(reason='dynamics_node finished'))])))
     return actions
