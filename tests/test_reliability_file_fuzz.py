@@ -86,13 +86,7 @@ def test_loaders_give_their_one_error_on_truncated_files(name, tmp_path):
         loader(tmp_path / 'missing.yaml')
 
 
-def known_type_bug(name):
-    return pytest.param(name, marks=pytest.mark.xfail(
-        strict=True, raises=TypeError, reason=f'known bug, reported: the {name} loader lets '
-        'TypeError escape on a value of the wrong type (pure model module, not ours to edit)'))
-
-
-@pytest.mark.parametrize('name', ['parameters', known_type_bug('thermal'), known_type_bug('topology')])
+@pytest.mark.parametrize('name', sorted(LOADERS))
 def test_loaders_give_their_one_error_on_values_of_the_wrong_type(name, tmp_path):
     loader, error = LOADERS[name][:2]
     text = valid_text(name)
@@ -106,10 +100,6 @@ def test_loaders_give_their_one_error_on_values_of_the_wrong_type(name, tmp_path
     wrong_type()
 
 
-@pytest.mark.xfail(strict=True, raises=UnicodeDecodeError,
-                   reason='known bug, reported: the YAML loaders of the pure model modules let '
-                          'UnicodeDecodeError escape on non-UTF-8 bytes (the nodes still print one '
-                          'line, as it is a ValueError)')
 @pytest.mark.parametrize('name', sorted(LOADERS))
 def test_loaders_give_their_one_error_on_random_bytes(name, tmp_path):
     loader, error = LOADERS[name][:2]

@@ -10,7 +10,8 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
+
+from .yaml_file import read_yaml
 
 
 class ParameterError(ValueError):
@@ -141,12 +142,7 @@ def _validate(params):
 def load_parameters(path=None, **overrides):
     """Read a parameter file (default: the paper's) and apply overrides by field name."""
     path = Path(path) if path is not None else data_path(DEFAULT_PARAMETERS)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ParameterError(f'{path}: cannot read: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ParameterError(f'{path}: not valid YAML: {exc}') from None
+    data = read_yaml(path, ParameterError)
     if not isinstance(data, dict):
         raise ParameterError(f'{path}: expected a mapping of sections')
     values = {}
@@ -154,7 +150,8 @@ def load_parameters(path=None, **overrides):
         block = data.get(section)
         if not isinstance(block, dict) or key not in block:
             stem = key.split(' [')[0]
-            other = [k for k in (block or {}) if isinstance(k, str) and k.split(' [')[0] == stem]
+            other = [k for k in block if isinstance(k, str) and k.split(' [')[0] == stem] \
+                if isinstance(block, dict) else []
             hint = f' (found {other[0]!r}: wrong unit)' if other else ''
             raise ParameterError(f'{path}: missing {section}: {key}{hint}')
         values[name] = _convert(name, block[key])

@@ -20,10 +20,9 @@ so they are symmetric by construction. The printed Appendix A matrices deviate:
   - A5/A6 row 3, column 2 is printed +n1 c2 / +n1 k2: -n1 c2 / -n1 k2 from the energy.
 """
 from dataclasses import dataclass
-from pathlib import Path
-
 import numpy as np
-import yaml
+
+from .yaml_file import read_yaml
 
 
 class TopologyError(ValueError):
@@ -76,6 +75,20 @@ class Topology:
         return [name for name in self.inertias if name not in gear_inputs]
 
 
+def _entries(data, key, where):
+    """The list under key (absent or null = empty); each entry must be a mapping."""
+    entries = data.get(key) or []
+    if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
+        raise TopologyError(f'{where}: {key} must be a list of mappings')
+    return entries
+
+
+def _name(value, what, where):
+    if not isinstance(value, str) or not value:
+        raise TopologyError(f'{where}: {what} must name an inertia, got {value!r}')
+    return value
+
+
 def _require(mapping, key, where, kind=None):
     if not isinstance(mapping, dict) or key not in mapping:
         raise TopologyError(f'{where}: missing {key!r}')
@@ -105,13 +118,14 @@ def parse_topology(data, where='topology'):
         inertias[str(name)] = inertia
 
     def known(name, what):
+        name = _name(name, what, where)
         if name not in inertias:
             raise TopologyError(f'{where}: {what} refers to missing inertia {name!r}')
         return name
 
     shafts = []
-    for i, s in enumerate(data.get('shafts') or []):
-        label = f'{where}: shaft {i} ({s.get("name", "?") if isinstance(s, dict) else s!r})'
+    for i, s in enumerate(_entries(data, 'shafts', where)):
+        label = f'{where}: shaft {i} ({s.get("name", "?")})'
         between = _require(s, 'between', label)
         if not isinstance(between, (list, tuple)) or len(between) != 2:
             raise TopologyError(f'{label}: between must list two inertias')
@@ -125,8 +139,8 @@ def parse_topology(data, where='topology'):
         shafts.append(Shaft(str(s.get('name', f'shaft{i}')), a, b, k, c))
 
     gears, inputs = [], set()
-    for i, g in enumerate(data.get('gears') or []):
-        label = f'{where}: gear pair {i} ({g.get("name", "?") if isinstance(g, dict) else g!r})'
+    for i, g in enumerate(_entries(data, 'gears', where)):
+        label = f'{where}: gear pair {i} ({g.get("name", "?")})'
         gin = known(_require(g, 'input', label), label)
         gout = known(_require(g, 'output', label), label)
         ratio = _require(g, 'ratio [-]', label, float)
@@ -147,7 +161,10 @@ def parse_topology(data, where='topology'):
     if driving in inputs or driven in inputs:
         raise TopologyError(f'{where}: the clutch must act on coordinates, not on a gear input')
     engine = known(_require(data, 'engine_torque_on', where), 'engine_torque_on')
-    road = tuple(known(n, 'road_load_on') for n in (data.get('road_load_on') or []))
+    road_names = data.get('road_load_on') or []
+    if not isinstance(road_names, list):
+        raise TopologyError(f'{where}: road_load_on must be a list of inertias')
+    road = tuple(known(n, 'road_load_on') for n in road_names)
 
     topology = Topology(str(data.get('source', '')), inertias, tuple(shafts), tuple(gears),
                         driving, driven, engine, road)
@@ -178,14 +195,7 @@ def _check_connected(topology, where):
 
 def load_topology(path):
     """Read and validate a topology YAML file."""
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise TopologyError(f'{path}: cannot read: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise TopologyError(f'{path}: not valid YAML: {exc}') from None
-    return parse_topology(data, where=str(path))
+    return parse_topology(read_yaml(path, TopologyError), where=str(path))
 
 
 @dataclass(frozen=True)

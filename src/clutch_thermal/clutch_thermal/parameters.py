@@ -67,9 +67,9 @@ class ThermalParameters:
                 f'Eq. 33), got {self.friction_surfaces}')
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
-            if field.name in ('lining', 'friction_surfaces') or value is None:
+            if field.name in ('lining', 'friction_surfaces') or (value is None and field.name in NULLABLE):
                 continue
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ThermalParameterError(f'{field.name} must be a finite number, got {value!r}')
             if not field.name.endswith('_C') and value < 0.0:
                 raise ThermalParameterError(f'{field.name} must be >= 0, got {value}')
@@ -90,6 +90,10 @@ class ThermalParameters:
             if getattr(self, name) <= 0.0:
                 raise ThermalParameterError(f'{name} must be > 0, got {getattr(self, name)}')
         return self
+
+
+#: fields where null selects a rule instead of a number (see the YAML)
+NULLABLE = ('heat_partition_to_lining', 'fixed_convection_W_m2K')
 
 
 def _value(entry):
@@ -113,7 +117,7 @@ def load_parameters(path=None, lining='new', **overrides):
     """
     path = Path(path) if path else DEFAULT_PARAMETERS
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_text(encoding='utf-8'))
         linings = data['linings']
         if lining not in linings:
             raise ThermalParameterError(
@@ -153,6 +157,8 @@ def load_parameters(path=None, lining='new', **overrides):
         )
     except OSError as error:
         raise ThermalParameterError(f'{path}: cannot read: {error.strerror}') from None
+    except UnicodeDecodeError as error:
+        raise ThermalParameterError(f'{path}: not UTF-8 text (byte {error.start})') from None
     except yaml.YAMLError as error:
         raise ThermalParameterError(f'{path}: not valid YAML: {error}') from None
     except (KeyError, TypeError) as error:
