@@ -26,6 +26,7 @@ setup(
         'console_scripts': [
             'run_suite = clutch_bringup.run_suite:main',
             'resimulate = clutch_bringup.resimulate:main',
+            'paper_scenarios = clutch_bringup.paper_scenarios:main',
         ],
     },
 )

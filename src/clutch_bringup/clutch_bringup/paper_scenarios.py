@@ -1,6 +1,6 @@
 """The paper's thermal scenarios on the coupled model, next to the paper's numbers.
 
-    python -m clutch_bringup.paper_scenarios [--cycles 20] [--calibrate]
+    ros2 run clutch_bringup paper_scenarios [--cycles 20] [--calibrate]
 
 Fig. 7 (single engagement): the Fig. 2 reconstruction (shipped profile gkinis2019_fig2:
 Table A1's loads over 0.5 s, then 10 kN held), 1 s of coupled simulation; each body's
@@ -123,7 +123,7 @@ def report(cycles=20, cycle_s=2.0, calibrate=False, out=sys.stdout):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog='python -m clutch_bringup.paper_scenarios',
+    parser = argparse.ArgumentParser(prog='paper_scenarios',
                                      description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--cycles', type=int, default=20, help='engagements in the series (default 20)')

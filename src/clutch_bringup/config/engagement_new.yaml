@@ -1,7 +1,8 @@
 # The paper's single engagement (Gkinis, Rahmani & Rahnejat 2019, Section 5): the Fig. 2
 # clamp-load reconstruction played by the profile player, NEW lining (Table 1), thermal
 # feedback into mu(T) with the documented one-period lag, deterministic lockstep.
-# Expect judder (stick-slip near lock-up) with this lining.
+# Expect take-up judder with this lining: the 12.9 Hz slip mode grows before lock-up (no
+# stick-slip with this profile; the hurried_takeoff profile gives stick-slip, README).
 scenario:
   description: paper engagement (Fig. 2 clamp load), new lining, lockstep
   lining: new
