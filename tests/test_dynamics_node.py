@@ -310,3 +310,56 @@ def test_bad_parameters_exit_2_with_a_one_line_message(parameter, message):
     assert 'Traceback' not in result.stderr
     errors = [line for line in result.stderr.splitlines() if 'error' in line]
     assert len(errors) == 1 and message in errors[0]
+
+
+def test_lockstep_initial_state_waits_for_every_known_subscriber(processes):
+    """Inputs and outputs appear at once (the race of a recorder started with the run): the
+    t = 0 state and /clock still reach every subscriber, run after run."""
+    for _ in range(2):
+        bench = DynamicsBench()
+        try:
+            node = start_node(processes, 'time_mode:=lockstep', 'thermal_coupling:=false',
+                              'duration_s:=0.003')
+            bench.clamp_publisher = bench.node.create_publisher(ClampLoad, 'clamp_load', LOCKSTEP_QOS)
+            assert bench.spin_until(lambda: bench.clamp_publisher.get_subscription_count() >= 1, 30.0), \
+                processes.output(node)
+            for k in range(4):
+                bench.publish_clamp_load(k * PERIOD_NS, 1000.0)
+            assert bench.spin_until(lambda: len(bench.contacts) >= 4 and len(bench.clocks) >= 4
+                                    and len(bench.states) >= 4, 30.0), processes.output(node)
+            assert wait_exit(node, processes) == 0, processes.output(node)
+            for messages in (bench.states, bench.contacts):
+                assert [stamp_ns(m.header) for m in messages] == [k * PERIOD_NS for k in range(4)]
+            assert [c.clock.sec * 10 ** 9 + c.clock.nanosec for c in bench.clocks][0] == 0
+        finally:
+            bench.close()
+
+
+def test_lockstep_future_and_off_grid_temperatures_are_dropped_and_counted(processes, bench):
+    """A hostile clutch_temperatures publisher cannot grow the pending-temperature map."""
+    periods = 5
+    node = start_node(processes, 'time_mode:=lockstep', f'duration_s:={periods / 1000}',
+                      'future_tolerance_s:=0.01')
+
+    def answer(contact):
+        bench.publish_temperature(stamp_ns(contact.header), 20.0)
+    bench.connect(node, processes, temperatures=True)
+    assert bench.spin_until(lambda: bench.contacts, 10.0), processes.output(node)   # t_k = 0
+    for i in range(200):
+        bench.publish_temperature(10 ** 9 + i * PERIOD_NS, 99.0)      # 1 s ahead > 10 ms
+        bench.publish_temperature(i * 1000 + 7, 99.0)                 # between grid points
+    for k in range(1, 8):
+        bench.publish_temperature(k * PERIOD_NS, 99.0)                # 2 of them beyond the end
+    bench.spin_for(0.5)
+    bench.publish_temperature(0, 20.0)
+    bench.contact_callbacks.append(answer)
+    for k in range(periods + 1):
+        bench.publish_clamp_load(k * PERIOD_NS, 6000.0)
+    assert wait_exit(node, processes) == 0, processes.output(node)
+    assert bench.spin_until(lambda: len(bench.contacts) >= periods + 1, 10.0), processes.output(node)
+    assert bench.spin_until(lambda: bench.diagnostics and 'finished' in bench.diagnostics[-1].message, 5.0)
+    status, values = bench.last_diagnostic()
+    assert (values['clutch_temperatures future'], values['clutch_temperatures off_grid']) == ('200', '200')
+    assert values['clutch_temperatures pending'] == '3'      # 5, 6, 7 ms: at and after the end
+    # the grid stamps ahead (99 degC) were kept and used, period by period
+    assert [c.lining_temperature for c in bench.contacts[2:]] == [99.0] * (periods - 1)

@@ -6,10 +6,13 @@ publishes ``driveline_state`` (DrivelineState), ``clutch_contact`` (ClutchContac
 period, ``/clock`` (simulated time, from 0; the node owns it in both modes) and
 ``/diagnostics`` (1 Hz wall clock).
 
-time_mode realtime: a wall-clock timer; each tick advances the model by one period with the
+time_mode realtime: after waiting (at most start_wait_s) for subscribers of the outputs to
+match, a wall-clock timer; each tick advances the model by one period with the
 latest accepted clamp load held; periods that fall behind the wall clock are caught up (at
 most 1 + max_catch_up_periods per tick) and counted as overruns.
-time_mode lockstep (docs/architecture.md): publish /clock = t_k, wait for a clamp_load
+time_mode lockstep (docs/architecture.md): once the input peers are matched and every
+subscriber of the outputs the graph knows of has matched (at most peer_timeout_s), publish
+the initial state; then publish /clock = t_k, wait for a clamp_load
 stamped >= t_k (use the newest stamped <= t_k) and, with thermal_coupling, the
 clutch_temperatures stamped t_k; then advance and publish the sample stamped t_k+1.
 Deterministic: equal to DrivelineSimulator.advance called in a plain loop.
@@ -39,6 +42,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSCompatibility, qos_check_compatible
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
@@ -115,7 +119,8 @@ class DynamicsNode(Node):
         self.error_message = ''
         self.last_source = ''
         self.clamp_load_received = 0        # every clamp_load delivered (flood accounting)
-        self.temperature_counts = dict.fromkeys(('received', 'rejected', 'stale', 'wait_timeouts'), 0)
+        self.temperature_counts = dict.fromkeys(
+            ('received', 'rejected', 'stale', 'future', 'off_grid', 'wait_timeouts'), 0)
         self.temperatures_by_stamp = {}     # lockstep: stamp_ns -> disc temperature [degC]
         self.last_temperature = None        # realtime: (disc temperature [degC], wall ns)
         self.lockstep_last_temperature = None   # lockstep: (disc temperature [degC], stamp ns)
@@ -137,7 +142,9 @@ class DynamicsNode(Node):
         self.diagnostics_timer = self.create_timer(1.0, self.diagnostics_timer_callback,
                                                    clock=self.steady_clock)
         if self.time_mode == 'realtime':
-            self.start_realtime()
+            self.start_deadline_ns = time.monotonic_ns() + round(p['start_wait_s'] * NS_PER_S)
+            self.start_timer = self.create_timer(0.02, self.start_timer_callback,
+                                                 clock=self.steady_clock)
         else:
             self.peer_deadline_ns = time.monotonic_ns() + round(p['peer_timeout_s'] * NS_PER_S)
             self.peers_timer = self.create_timer(0.05, self.peers_timer_callback,
@@ -191,6 +198,11 @@ class DynamicsNode(Node):
         self.declare_parameter('peer_timeout_s', 30.0, _float_range(
             'lockstep: how long to wait for the clamp_load publisher (and the thermal node) [s]',
             0.1, 3600.0))
+        self.declare_parameter('start_wait_s', 1.0, _float_range(
+            'realtime: before the first period wait at most this long [s, wall clock] until '
+            'driveline_state and clutch_contact have a subscriber and every subscriber the '
+            'graph knows of is matched (a recorder started first misses nothing); 0 = start '
+            'at once', 0.0, 60.0))
         self.declare_parameter('accepted_source_id', 'profile_player', ParameterDescriptor(
             description="ClampLoad.source_id taken; others are ignored and reported; '' = any. "
                         'Change at run time to hand control over'))
@@ -283,13 +295,29 @@ class DynamicsNode(Node):
             temperature = self.lockstep_temperature_fallback()   # do not stall lockstep
         if self.thermal_coupling:
             stamp = stamp_ns(msg.header)
-            if stamp < self.now_ns():
-                self.temperature_counts['stale'] += 1
+            problem = self.lockstep_stamp_problem(stamp)
+            if problem:
+                self.temperature_counts[problem] += 1
+                if problem != 'stale':
+                    self.get_logger().warn(f'clutch_temperatures stamped {stamp / NS_PER_S!r} s '
+                                           f'dropped ({problem})', throttle_duration_sec=1.0)
                 return
             self.temperatures_by_stamp[stamp] = temperature
             self.advance_lockstep()
         else:
             self.last_temperature = (temperature, time.monotonic_ns())
+
+    def lockstep_stamp_problem(self, stamp):
+        """Why a clutch_temperatures stamp cannot be kept for a later period ('' = keep).
+        Only grid stamps in [t_k, t_k + future_tolerance_s] are kept, which bounds
+        temperatures_by_stamp to future_tolerance_s / period + 1 entries."""
+        if stamp < self.now_ns():
+            return 'stale'
+        if stamp - self.now_ns() > self.guard.settings.future_tolerance_s * NS_PER_S:
+            return 'future'
+        if stamp % self.period_ns:
+            return 'off_grid'
+        return ''
 
     def lockstep_temperature_fallback(self):
         return self.sample.lining_temperature if self.k > 0 else self.default_temperature_C
@@ -346,6 +374,31 @@ class DynamicsNode(Node):
             self.get_logger().info(f'duration reached at t = {self.sample.t!r} s')
         self.diagnostics_timer_callback()
 
+    def output_publishers(self):
+        return [publisher for publisher in (self.state_publisher, self.contact_publisher,
+                                            self.clock_publisher) if publisher is not None]
+
+    def unmatched_subscribers(self):
+        """Topics of our outputs with a subscriber the graph knows of (QoS-compatible) that
+        has not matched yet: a sample published now would not reach it."""
+        unmatched = []
+        for publisher in self.output_publishers():
+            known = [info for info in self.get_subscriptions_info_by_topic(publisher.topic_name)
+                     if qos_check_compatible(publisher.qos_profile, info.qos_profile)[0]
+                     is not QoSCompatibility.ERROR]
+            if publisher.get_subscription_count() < len(known):
+                unmatched.append(publisher.topic_name)
+        return unmatched
+
+    def start_timer_callback(self):
+        """realtime: start once the outputs have matched subscribers, or after start_wait_s."""
+        subscribed = all(publisher.get_subscription_count() >= 1
+                         for publisher in (self.state_publisher, self.contact_publisher))
+        if (subscribed and not self.unmatched_subscribers()) or time.monotonic_ns() >= self.start_deadline_ns:
+            self.destroy_timer(self.start_timer)
+            self.start_timer = None
+            self.start_realtime()
+
     def start_realtime(self):
         self.publish_sample(self.sample, 0)
         self.start_wall_ns = time.monotonic_ns()
@@ -378,14 +431,19 @@ class DynamicsNode(Node):
                                'thermal_coupling:=false)')
             if self.contact_publisher.get_subscription_count() < 1:
                 missing.append('a clutch_contact subscriber (thermal_node)')
-        if not missing:
+        unmatched = [] if missing else self.unmatched_subscribers()
+        timed_out = time.monotonic_ns() > self.peer_deadline_ns
+        if not missing and (not unmatched or timed_out):
             self.destroy_timer(self.peers_timer)
             self.peers_timer = None
+            if unmatched:
+                self.get_logger().warn(f"lockstep: subscribers of {', '.join(unmatched)} not "
+                                       f'matched after peer_timeout_s; they miss t = 0')
             self.get_logger().info('lockstep: peers matched, publishing the initial state at t = 0')
             self.publish_sample(self.sample, 0)
             self.wait_since_ns = time.monotonic_ns()
             self.advance_lockstep()
-        elif time.monotonic_ns() > self.peer_deadline_ns:
+        elif missing and timed_out:
             self.stop(1, f"lockstep: no {' and no '.join(missing)} after peer_timeout_s = "
                          f"{self.get_parameter('peer_timeout_s').value} s")
 
@@ -438,6 +496,12 @@ class DynamicsNode(Node):
                 temperature = self.default_temperature_C
             self.step(self.guard.held_at(t_k), temperature)
             self.wait_since_ns = time.monotonic_ns()
+            self.prune_temperatures()
+
+    def prune_temperatures(self):
+        """Forget clutch_temperatures stamped before the current period (never used now)."""
+        for stamp in [stamp for stamp in self.temperatures_by_stamp if stamp < self.now_ns()]:
+            del self.temperatures_by_stamp[stamp]
 
     # ---- diagnostics --------------------------------------------------------------------
     def temperature_source_text(self):
@@ -503,12 +567,13 @@ class DynamicsNode(Node):
         values['clamp_load excess over periods'] = str(max(0, self.clamp_load_received - self.k))
         values.update({f'clutch_temperatures {name}': str(n)
                        for name, n in self.temperature_counts.items()})
+        values['clutch_temperatures pending'] = str(len(self.temperatures_by_stamp))
         if self.time_mode == 'realtime':
             values.update({'overruns': str(self.timing.overruns),
                            'late periods': str(self.timing.late_periods),
                            'max lag [periods]': str(self.timing.max_lag_periods),
-                           'lag now [periods]': str(max(0, (time.monotonic_ns() - self.start_wall_ns)
-                                                        // self.period_ns - self.k))})
+                           'lag now [periods]': str(0 if self.start_wall_ns is None else max(
+                               0, (time.monotonic_ns() - self.start_wall_ns) // self.period_ns - self.k))})
             values.update({name: f'{value:.3f}' for name, value in figures.items()})
         else:
             values['waiting for'] = waiting
@@ -553,7 +618,7 @@ def parse_arguments(argv):
                '  (1000), duration_s (0 = until stopped), thermal_coupling (true),\n'
                '  publish_clock (true), default_lining_temperature_C (20), temperature_timeout_s\n'
                '  (0.5), thermal_wait_timeout_s (2, lockstep), max_catch_up_periods (10),\n'
-               '  peer_timeout_s (30), accepted_source_id\n'
+               '  peer_timeout_s (30), start_wait_s (1, realtime), accepted_source_id\n'
                "  (profile_player; '' = any), stale_timeout_s (1), future_tolerance_s (1),\n"
                '  input_timeout_s (0.1), safe_clamp_load_N (0), safe_ramp_rate_N_s (20000),\n'
                '  engine_mean_torque_Nm, initial_engine_speed_rad_s, max_clamp_load_N,\n'
