@@ -32,6 +32,7 @@ from rcl_interfaces.msg import (
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -107,16 +108,19 @@ class ProfilePlayer(Node):
         self._clock_ns = None              # lockstep: latest /clock [ns]
         self._resync_to_clock = False      # lockstep: started again, skip to the clock
 
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if self._time_mode == 'lockstep':
+            # before the clamp_load publisher: the dynamics node publishes /clock = 0 as soon as it
+            # sees that publisher, and this subscription must already be there to receive it
+            self.create_subscription(ClockMsg, '/clock', self.clock_callback, LOCKSTEP_QOS)
         self._clamp_load_publisher = self.create_publisher(ClampLoad, 'clamp_load', LOCKSTEP_QOS)
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         for name, callback in (('start', self.start_callback), ('stop', self.stop_callback),
                                ('pause', self.pause_callback), ('resume', self.resume_callback)):
             self.create_service(Trigger, f'~/{name}', callback)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self._time_mode == 'realtime':
             self.create_timer(self._period_ns / 1e9, self.publish_timer_callback)
         else:
-            self.create_subscription(ClockMsg, '/clock', self.clock_callback, LOCKSTEP_QOS)
             self.create_timer(LOOKAHEAD_RETRY_S, self.lookahead_timer_callback, clock=steady)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.diagnostics_timer_callback, clock=steady)
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
@@ -306,7 +310,12 @@ def main(args=None):
     node, exit_code = None, 0
     try:
         node = ProfilePlayer()
-        rclpy.spin(node)
+        executor = EventsExecutor()
+        executor.add_node(node)
+        # EventsExecutor.spin() hangs in rclpy 7.1.6 without dispatching; spin_once in a loop
+        # works (and is about 2x cheaper than the default executor on the lockstep pipeline)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except StartupError as error:
         print(f'profile_player: error: {error}', file=sys.stderr)
         exit_code = 1

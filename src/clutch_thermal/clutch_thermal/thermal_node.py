@@ -25,6 +25,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParam
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -274,7 +275,12 @@ def main(args=None):
     node = None
     try:
         node = ThermalNode()
-        rclpy.spin(node)
+        executor = EventsExecutor()
+        executor.add_node(node)
+        # EventsExecutor.spin() hangs in rclpy 7.1.6 without dispatching; spin_once in a loop
+        # works (and is about 2x cheaper than the default executor on the lockstep pipeline)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ThermalNodeConfigError, ParameterException) as error:
