@@ -81,3 +81,28 @@ def test_player_missing_bag_is_a_one_line_error(processes, tmp_path):
     assert player.wait(30) == 2
     output = processes.output(player)
     assert 'no such file or directory' in output and 'Traceback' not in output
+
+
+def test_player_waits_for_subscribers_and_delivers_every_message(node, processes, tmp_path):
+    """Publishers exist before the first message; with wait_for_subscribers_s none is lost."""
+    bag = write_bag(tmp_path / 'bag')
+    got = []
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    subscription = node.create_subscription(ClampLoad, '/clamp_load', got.append, qos)
+    player = processes.start('clutch_bag', 'player', '--ros-args', '-p', f'bag:={bag}',
+                             '-p', 'topics_regex:=/clamp_load', '-p', 'wait_for_subscribers_s:=20.0')
+    deadline = time.monotonic() + 30.0
+    while player.poll() is None and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    for _ in range(20):
+        rclpy.spin_once(node, timeout_sec=0.05)
+    node.destroy_subscription(subscription)
+    assert player.returncode == 0, processes.output(player)
+    assert [m.clamp_load for m in got] == [100.0 * k for k in range(COUNT)], processes.output(player)
+
+
+def test_player_help_prints_parameters_and_exits_0(processes):
+    player = processes.start('clutch_bag', 'player', '--help')
+    assert player.wait(30) == 0
+    output = processes.output(player)
+    assert 'wait_for_subscribers_s (default 0.0)' in output and 'example: player' in output

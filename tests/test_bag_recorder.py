@@ -3,6 +3,7 @@
 import math
 import os
 import signal
+import subprocess
 import time
 from pathlib import Path
 
@@ -12,6 +13,9 @@ import yaml
 from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, DrivelineState
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
+
+from conftest import executable
+from ros_bench import TestNode
 
 NAMES = ['engine', 'flywheel', 'clutch_disc', 'gearbox', 'differential', 'left_half_shaft',
          'left_wheel', 'right_half_shaft', 'right_wheel']
@@ -264,3 +268,37 @@ def test_kill_9_then_recover_keeps_flushed_messages(node, processes, tmp_path):
         decoded = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()]
     for want, have in zip(published['/clamp_load'], decoded):
         assert_same(want, have)
+
+
+def test_help_prints_parameters_and_records_nothing(processes, tmp_path):
+    proc = subprocess.Popen([str(executable('clutch_bag', 'recorder')), '--help'], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    output, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, output
+    assert 'include_regex (default' in output and 'example: recorder' in output
+    assert list(tmp_path.iterdir()) == []                   # no bag was started
+
+
+def test_second_ctrl_c_while_closing_still_finalizes_the_bag(processes, tmp_path):
+    bag = tmp_path / 'bag'
+    recorder = start_recorder(processes, bag, 'chunk_size_bytes:=67108864')  # all in one chunk
+    # a participant of its own: the module's one may still be matched to a killed recorder
+    bench = TestNode('impatient_publisher')
+    try:
+        publisher = bench.node.create_publisher(String, 'impatient', QOS)
+        wait_for(lambda: publisher.get_subscription_count() > 0, what='recorder on impatient')
+        for i in range(300):
+            publisher.publish(String(data=str(i)))
+            time.sleep(0.001)
+        time.sleep(1.0)
+        os.killpg(recorder.pid, signal.SIGINT)
+        for _ in range(10):                                       # impatient user
+            time.sleep(0.01)
+            if recorder.poll() is None:
+                os.killpg(recorder.pid, signal.SIGINT)
+        assert recorder.wait(20) == 0
+        output = processes.output(recorder)
+        assert 'Traceback' not in output and 'written' in output, output
+    finally:
+        bench.close()
+    assert recorded_topics(bag)['/impatient'] == 300, output      # finalized: metadata.yaml

@@ -4,7 +4,8 @@ Subscribes to every topic (matching ``include_regex`` and not ``exclude_regex``)
 serialized bytes and writes those exact wire bytes (never re-serialized) with
 :class:`clutch_bag.bag_writer.BagWriter`. The graph is polled every
 ``discovery_period_s``, so topics that appear later are recorded from then on.
-Ctrl-C / SIGTERM finalizes the bag; after ``kill -9`` run ``inspect recover BAG``.
+Ctrl-C / SIGTERM finalizes the bag (further Ctrl-C / SIGTERM are ignored while it closes);
+after ``kill -9`` run ``inspect recover BAG``.
 
 Accounting (on /diagnostics at 1 Hz and at exit, never silent): ``received`` messages
 delivered to the callbacks, ``written`` messages in the bag, ``write_failed`` = received
@@ -12,8 +13,10 @@ delivered to the callbacks, ``written`` messages in the bag, ``write_failed`` = 
 
 Run: ``install/clutch_bag/lib/clutch_bag/recorder --ros-args -p output:=bags/run1``
 """
+import argparse
 import importlib
 import re
+import signal
 import sys
 import time
 from datetime import datetime
@@ -24,6 +27,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -32,6 +36,48 @@ from clutch_bag import qos_ros, qos_yaml, schemas
 from clutch_bag.bag_writer import COMPRESSIONS, BagWriteError, BagWriter
 
 EXECUTORS = ('events', 'single_threaded')
+#: name: (default, description, read_only, range) -- the one list for declaring and --help
+PARAMETERS = {
+    'output': ('', 'Bag directory to create (must not exist); empty = '
+               'bags/rosbag2_<timestamp> relative to the working directory.', True, None),
+    'include_regex': ('.*', 'Record topics whose full name fully matches this regex.', False, None),
+    'exclude_regex': ('', 'Do not record topics in which this regex is found (empty: none).',
+                      False, None),
+    'discovery_period_s': (0.5, 'Period of the graph polling for new topics [s].', True,
+                           FloatingPointRange(from_value=0.05, to_value=60.0)),
+    'queue_depth': (1000, 'Subscription history depth per topic [messages].', True,
+                    IntegerRange(from_value=1, to_value=100000)),
+    'chunk_size_bytes': (262144, 'MCAP chunk size [bytes]: a full chunk is written to disk; it '
+                         'bounds what a hard kill loses.', True,
+                         IntegerRange(from_value=4096, to_value=64 * 1024 * 1024)),
+    'flush_period_s': (1.0, 'Write the chunk in progress at least this often [s]; bounds what '
+                       'a hard kill loses at low data rates.', True,
+                       FloatingPointRange(from_value=0.05, to_value=3600.0)),
+    'compression': ('none', 'MCAP chunk compression: none, zstd or lz4.', True, None),
+    'executor': ('events', "'events' (rclpy.experimental.EventsExecutor, about 3x less CPU) "
+                 "or 'single_threaded'.", True, None),
+}
+
+
+def declare_parameters(node, parameters):
+    """Declare a {name: (default, description, read_only, range)} table on node."""
+    for name, (default, description, read_only, value_range) in parameters.items():
+        descriptor = ParameterDescriptor(description=description, read_only=read_only)
+        if isinstance(value_range, FloatingPointRange):
+            descriptor.floating_point_range = [value_range]
+        elif isinstance(value_range, IntegerRange):
+            descriptor.integer_range = [value_range]
+        node.declare_parameter(name, default, descriptor)
+
+
+def parse_command_line(prog, doc, parameters, example, argv):
+    """--help for a tool configured with ROS parameters (argv without the ROS arguments)."""
+    listing = '\n'.join(f'  {name} (default {default!r}): {description}'
+                        for name, (default, description, _, _) in parameters.items())
+    parser = argparse.ArgumentParser(
+        prog=prog, description=doc, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=f'parameters (--ros-args -p name:=value):\n{listing}\n\nexample: {example}')
+    return parser.parse_args(argv)
 
 
 def default_output(now=None):
@@ -70,33 +116,7 @@ class Recorder(Node):
 
     def __init__(self):
         super().__init__('recorder')
-        self.declare_parameter('output', '', ParameterDescriptor(
-            description='Bag directory to create (must not exist); empty = '
-                        'bags/rosbag2_<timestamp> relative to the working directory.',
-            read_only=True))
-        self.declare_parameter('include_regex', '.*', ParameterDescriptor(
-            description='Record topics whose full name fully matches this regex.'))
-        self.declare_parameter('exclude_regex', '', ParameterDescriptor(
-            description='Do not record topics in which this regex is found (empty: none).'))
-        self.declare_parameter('discovery_period_s', 0.5, ParameterDescriptor(
-            description='Period of the graph polling for new topics [s].', read_only=True,
-            floating_point_range=[FloatingPointRange(from_value=0.05, to_value=60.0)]))
-        self.declare_parameter('queue_depth', 1000, ParameterDescriptor(
-            description='Subscription history depth per topic [messages].', read_only=True,
-            integer_range=[IntegerRange(from_value=1, to_value=100000)]))
-        self.declare_parameter('chunk_size_bytes', 262144, ParameterDescriptor(
-            description='MCAP chunk size [bytes]: a full chunk is written to disk; it '
-                        'bounds what a hard kill loses.', read_only=True,
-            integer_range=[IntegerRange(from_value=4096, to_value=64 * 1024 * 1024)]))
-        self.declare_parameter('flush_period_s', 1.0, ParameterDescriptor(
-            description='Write the chunk in progress at least this often [s]; bounds what '
-                        'a hard kill loses at low data rates.', read_only=True,
-            floating_point_range=[FloatingPointRange(from_value=0.05, to_value=3600.0)]))
-        self.declare_parameter('compression', 'none', ParameterDescriptor(
-            description='MCAP chunk compression: none, zstd or lz4.', read_only=True))
-        self.declare_parameter('executor', 'events', ParameterDescriptor(
-            description="'events' (rclpy.experimental.EventsExecutor, about 3x less CPU) "
-                        "or 'single_threaded'.", read_only=True))
+        declare_parameters(self, PARAMETERS)
         self.add_on_set_parameters_callback(self.parameters_callback)
 
         if self.get_parameter('executor').value not in EXECUTORS:
@@ -233,10 +253,14 @@ def make_executor(name):
 
 
 def main(args=None):
-    rclpy.init(args=args)
+    argv = sys.argv if args is None else args
+    parse_command_line('recorder', __doc__, PARAMETERS,
+                       'recorder --ros-args -p output:=bags/run1 -p exclude_regex:=/rosout',
+                       rclpy.utilities.remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
     try:
         recorder = Recorder()
-    except (ValueError, BagWriteError) as error:
+    except (ValueError, BagWriteError, ParameterException) as error:
         print(f'recorder: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
@@ -250,6 +274,9 @@ def main(args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        # a second Ctrl-C / SIGTERM must not interrupt the bag being finalized
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         recorder.close_bag()
         recorder.destroy_node()
         rclpy.try_shutdown()
