@@ -363,3 +363,40 @@ def test_lockstep_future_and_off_grid_temperatures_are_dropped_and_counted(proce
     assert values['clutch_temperatures pending'] == '3'      # 5, 6, 7 ms: at and after the end
     # the grid stamps ahead (99 degC) were kept and used, period by period
     assert [c.lining_temperature for c in bench.contacts[2:]] == [99.0] * (periods - 1)
+
+
+INSTALLED_PARAMS_FILE = executable('clutch_dynamics', 'dynamics_node').parents[2] / \
+    'share' / 'clutch_dynamics' / 'config' / 'dynamics.yaml'
+
+
+def test_installed_example_params_file_lists_every_parameter_with_the_node_default():
+    import rclpy
+    import yaml
+    from clutch_dynamics.dynamics_node import DynamicsNode, PHYSICS_PARAMETERS
+    listed = yaml.safe_load(INSTALLED_PARAMS_FILE.read_text())['dynamics_node']['ros__parameters']
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = DynamicsNode(context=context)
+        defaults = {name: node.get_parameter(name).value for name in node._parameters}
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    # physics overrides default to parameters_file's values and are listed commented out
+    expected = {name: value for name, value in defaults.items() if name not in (
+        *PHYSICS_PARAMETERS, 'damping_model', 'integration_method', 'use_sim_time',
+        'start_type_description_service')}   # the last two: rclpy's own
+    assert listed == expected
+
+
+@pytest.mark.parametrize('mode', ['realtime', 'lockstep'])
+def test_node_comes_up_with_the_installed_example_params_file(processes, bench, mode):
+    node = processes.start('clutch_dynamics', 'dynamics_node', '--ros-args', '--params-file',
+                           INSTALLED_PARAMS_FILE, '-p', f'time_mode:={mode}', '-p', 'duration_s:=0.05')
+    if mode == 'realtime':
+        assert wait_exit(node, processes) == 0, processes.output(node)
+        assert bench.spin_until(lambda: len(bench.states) >= 51, 10.0), processes.output(node)
+    else:
+        assert bench.spin_until(lambda: any('waiting for peers' in s.message for s in bench.diagnostics),
+                                20.0), processes.output(node)
+        assert node.poll() is None

@@ -9,6 +9,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from clutch_thermal.network import ThermalNetwork
 
+from conftest import executable
 from ros_bench import TestNode, set_stamp
 
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
@@ -136,4 +137,17 @@ def test_realtime_holds_the_last_heat_rate_then_stops_heating_after_the_timeout(
     assert heat[-1] == pytest.approx(8.0 + 2000.0 * 0.05)
     for (t_a, q_a), (t_b, q_b) in zip(zip(stamps, heat), zip(stamps[1:], heat[1:])):
         assert 0.0 <= q_b - q_a <= 2000.0 * (t_b - t_a) / 1e9 + 1e-9     # no jump
+    assert processes.interrupt(node) == 0
+
+
+def test_node_comes_up_with_the_installed_params_file(processes, bench):
+    params_file = executable('clutch_thermal', 'thermal_node').parents[2] / \
+        'share' / 'clutch_thermal' / 'config' / 'thermal_node.yaml'
+    node = processes.start('clutch_thermal', 'thermal_node', '--ros-args', '--params-file', params_file)
+    bench.connect()
+    assert bench.spin_until(lambda: bench.diagnostics, 10.0), processes.output(node)
+    assert bench.diagnostics[-1].message == 'waiting for clutch_contact'
+    bench.publish(0, 0.0, 0.0)
+    assert bench.spin_until(lambda: bench.temperatures, 10.0), processes.output(node)
+    assert bench.temperatures[0].disc_temperature == 20.0          # initial_temperature_C
     assert processes.interrupt(node) == 0

@@ -11,9 +11,13 @@ dynamics_node:
     thermal_coupling: true          # lockstep: wait for clutch_temperatures of each period
     publish_clock: true             # publish /clock (simulated time from 0)
     default_lining_temperature_C: 20.0   # mu(T) without clutch_temperatures [degC]
-    temperature_timeout_s: 0.5      # realtime: fall back to the default after this silence [s]
-    max_catch_up_periods: 10        # realtime: extra periods per tick when behind
-    peer_timeout_s: 30.0            # lockstep: wait this long for input publishers [s]
+    temperature_timeout_s: 0.5      # realtime: fall back to the default after this silence [s];
+                                    # lockstep: hold the last temperature this long [s, simulated]
+    thermal_wait_timeout_s: 2.0     # lockstep: go on without a silent thermal node after [s, wall]
+    max_catch_up_periods: 10        # realtime: extra periods per tick when behind [periods]
+    peer_timeout_s: 30.0            # lockstep: wait this long for input publishers and for
+                                    # subscribers to match [s, wall]
+    start_wait_s: 1.0               # realtime: wait at most this long for subscribers [s, wall]
     # input guard (clamp_load is untrusted)
     accepted_source_id: profile_player   # '' = accept any source
     stale_timeout_s: 1.0            # reject stamps older than t - this [s]
