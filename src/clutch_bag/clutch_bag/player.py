@@ -11,6 +11,7 @@ message waits (bounded) until the subscribers the graph knows of have matched. R
 Run: ``install/clutch_bag/lib/clutch_bag/player --ros-args -p bag:=bags/run1 -p rate:=0.5``
 """
 import re
+import struct
 import sys
 import time
 
@@ -174,8 +175,8 @@ def summary_topics(bag):
         with open(path, 'rb') as stream:
             try:
                 summary = make_reader(stream).get_summary()
-            except (McapError, ValueError, EOFError):
-                summary = None
+            except (McapError, OSError, ValueError, EOFError, KeyError, struct.error):
+                summary = None      # damaged: BagReader scans what is readable
         if summary is None:
             continue
         for channel in summary.channels.values():
