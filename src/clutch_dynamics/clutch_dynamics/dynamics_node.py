@@ -572,8 +572,7 @@ class DynamicsNode(Node):
             values.update({'overruns': str(self.timing.overruns),
                            'late periods': str(self.timing.late_periods),
                            'max lag [periods]': str(self.timing.max_lag_periods),
-                           'lag now [periods]': str(0 if self.start_wall_ns is None else max(
-                               0, (time.monotonic_ns() - self.start_wall_ns) // self.period_ns - self.k))})
+                           'lag now [periods]': str(self.lag_now_periods())})
             values.update({name: f'{value:.3f}' for name, value in figures.items()})
         else:
             values['waiting for'] = waiting
@@ -581,6 +580,15 @@ class DynamicsNode(Node):
         array = DiagnosticArray(status=[status])
         array.header.stamp = time_msg(self.now_ns())
         self.diagnostics_publisher.publish(array)
+
+    def lag_now_periods(self):
+        """realtime: periods due and not computed, beyond the one whose tick is due right now
+        (the 1 s diagnostics timer often runs just before a step tick: that is no lag; like
+        late_periods, lag means more than one period behind the wall clock)."""
+        if self.start_wall_ns is None:
+            return 0
+        due = (time.monotonic_ns() - self.start_wall_ns) // self.period_ns - self.k
+        return max(0, due - 1)
 
     def flush(self, timeout_s=2.0):
         """Wait until subscribers have acknowledged what was published (exit after duration)."""
