@@ -219,13 +219,15 @@ def test_every_bad_clamp_load_gets_its_reaction_and_no_nan_is_published(processe
 
 
 def test_realtime_engagement_from_an_external_controller_after_handover(processes, bench):
-    node = start_node(processes, 'duration_s:=1.5')
+    node = start_node(processes, 'duration_s:=3.0')
     bench.connect(node, processes)
     start = time.monotonic()
+    handover_stamp = []            # the ramp starts at the handover (a loaded machine is slow)
 
     def control(clock):            # a controller: the Table A1 ramp on the node's /clock
         stamp = clock.clock.sec * 10 ** 9 + clock.clock.nanosec
-        bench.publish_clamp_load(stamp, table_a1_ramp(max(stamp / 1e9 - 0.3, 0.0)), 'test_controller')
+        ramp_s = (stamp - handover_stamp[0]) / 1e9 if handover_stamp else 0.0
+        bench.publish_clamp_load(stamp, table_a1_ramp(max(ramp_s, 0.0)), 'test_controller')
     bench.node.create_subscription(Clock, '/clock', control, LOCKSTEP_QOS)
     parameters = AsyncParameterClient(bench.node, 'dynamics_node')
     assert parameters.wait_for_services(10.0)
@@ -236,6 +238,8 @@ def test_realtime_engagement_from_an_external_controller_after_handover(processe
     assert not result.successful and 'safe_clamp_load_N' in result.reason
     handover = parameters.set_parameters([Parameter('accepted_source_id', value='test_controller')])
     assert bench.spin_until(handover.done, 5.0) and handover.result().results[0].successful
+    handover_stamp.append(stamp_ns(bench.states[-1].header) if bench.states else 0)
+    assert handover_stamp[0] < 2.0e9, 'the test was too slow to hand over in time'
     assert bench.spin_until(lambda: node.poll() is not None, 30.0), processes.output(node)
     assert node.returncode == 0
     states = [c.state for c in bench.contacts]
@@ -243,7 +247,7 @@ def test_realtime_engagement_from_an_external_controller_after_handover(processe
     assert bench.contacts[0].clamp_load == 0.0      # before the handover the intruder is ignored
     assert_finite(bench)
     stamps = [stamp_ns(c.header) for c in bench.contacts]
-    assert stamps == sorted(stamps) and stamps[-1] == 1500 * PERIOD_NS
+    assert stamps == sorted(stamps) and stamps[-1] == 3000 * PERIOD_NS
     assert bench.spin_until(lambda: bench.diagnostics, 5.0)
     status, values = bench.last_diagnostic()
     assert int(values['clamp_load wrong_source']) > 0 and int(values['clamp_load accepted']) > 0
