@@ -252,7 +252,9 @@ def test_realtime_engagement_from_an_external_controller_after_handover(processe
     status, values = bench.last_diagnostic()
     assert int(values['clamp_load wrong_source']) > 0 and int(values['clamp_load accepted']) > 0
     assert values['current source'] == 'test_controller'
-    assert {'overruns', 'late periods', 'lateness p99 [ms]', 'tick jitter p99 [ms]'} <= set(values)
+    # the timing figures are in every report whose 1 s window had periods (the final one may not)
+    assert any({'overruns', 'late periods', 'lateness p99 [ms]', 'tick jitter p99 [ms]'}
+               <= {kv.key for kv in status.values} for status in bench.diagnostics)
 
 
 def test_realtime_silence_ramps_the_clamp_load_to_the_safe_value(processes, bench):
