@@ -1,8 +1,10 @@
 """Test isolation for clutch-hil.
 
-Every test session gets a ROS_DOMAIN_ID of its own (an flock on a file per domain id, so
-parallel runs on one machine never share a DDS domain), DDS discovery stays on
-localhost, and every process a test starts is killed with its process group.
+Every test module gets a ROS_DOMAIN_ID of its own (an flock on a file per domain id, so
+parallel runs on one machine never share a DDS domain, and domains are handed out round
+robin, so a module never meets the stale participants or shared-memory ports that a
+kill -9 in an earlier module left behind), DDS discovery stays on localhost, and every
+process a test starts is killed with its process group.
 """
 import fcntl
 import os
@@ -16,30 +18,45 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 _DOMAIN_LOCK_DIR = Path(tempfile.gettempdir())
-_domain_lock_file = None
+_next_domain_offset = os.getpid() % 101
 
 
 def _claim_domain_id():
-    """Return a ROS_DOMAIN_ID in 1..101 that no other test run on this machine holds."""
-    global _domain_lock_file
-    start = os.getpid() % 100
-    for offset in range(101):
-        domain = 1 + (start + offset) % 101
+    """(domain id in 1..101 that no other test run on this machine holds, its lock file).
+
+    The search starts after the last id claimed, so ids are not reused before a wrap."""
+    global _next_domain_offset
+    for step in range(101):
+        offset = (_next_domain_offset + step) % 101
+        domain = 1 + offset
         f = open(_DOMAIN_LOCK_DIR / f'clutch-hil-ros-domain-{domain}.lock', 'w')
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             f.close()
             continue
-        _domain_lock_file = f   # held (and the domain reserved) until the process exits
-        return domain
+        _next_domain_offset = offset + 1
+        return domain, f
     raise RuntimeError('no free ROS_DOMAIN_ID in 1..101 on this machine')
 
 
 def pytest_configure(config):
-    os.environ['ROS_DOMAIN_ID'] = str(_claim_domain_id())
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+
+
+@pytest.fixture(scope='module', autouse=True)
+def ros_domain():
+    """A DDS domain of the module's own (set before any fixture of the module starts ROS)."""
+    domain, lock = _claim_domain_id()
+    previous = os.environ.get('ROS_DOMAIN_ID')
+    os.environ['ROS_DOMAIN_ID'] = str(domain)
+    yield domain
+    if previous is None:
+        os.environ.pop('ROS_DOMAIN_ID', None)
+    else:
+        os.environ['ROS_DOMAIN_ID'] = previous
+    lock.close()        # releases the flock
 
 
 def executable(package, name):
