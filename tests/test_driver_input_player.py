@@ -200,6 +200,6 @@ def test_bad_profile_at_startup_is_one_error_line_and_a_nonzero_exit(processes, 
     bad = tmp_path / 'bad.csv'
     bad.write_text('time [s],pedal_position [1]\n0,0.5\n1,1.5\n')
     player = start_player(processes, f'profile:={bad}')
-    assert player.wait(20) == 1
+    assert player.wait(20) == 2
     assert processes.output(player).strip().splitlines() == \
         [f'profile_player: error: {bad}:3: pedal position 1.5 is outside [0, 1] (0 = released, 1 = fully depressed)']

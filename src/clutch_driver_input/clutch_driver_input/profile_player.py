@@ -318,7 +318,7 @@ def main(args=None):
             executor.spin_once(timeout_sec=0.1)
     except StartupError as error:
         print(f'profile_player: error: {error}', file=sys.stderr)
-        exit_code = 1
+        exit_code = 2      # like every node of the suite: 2 = cannot start with these parameters
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
