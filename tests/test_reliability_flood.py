@@ -59,3 +59,27 @@ def test_flood_of_clamp_load_is_survived_counted_and_memory_stays_bounded(proces
         assert processes.interrupt(node) == 0
     finally:
         bench.close()
+
+
+def test_a_stream_of_rejected_clamp_load_logs_one_warning_a_second_with_the_count(processes):
+    node = start_node(processes)
+    bench = DynamicsBench()
+    try:
+        bench.connect(node, processes)
+        assert bench.spin_until(lambda: len(bench.clocks) > 100, 20.0), processes.output(node)
+        sent, start = 0, time.monotonic()
+        while time.monotonic() - start < 2.5:           # 2 kHz of NaN for 2.5 s
+            msg = ClampLoad(clamp_load=float('nan'), pedal_position=0.5, source_id='profile_player')
+            msg.header.stamp = bench.clocks[-1].clock
+            bench.clamp_publisher.publish(msg)
+            sent += 1
+            bench.executor.spin_once(timeout_sec=0.0)
+            time.sleep(max(0.0, start + sent / 2000 - time.monotonic()))
+        bench.spin_until(lambda: False, 1.2)
+        assert processes.interrupt(node) == 0
+        warnings = [line for line in processes.output(node).splitlines()
+                    if '[WARN]' in line and 'clamp_load' in line]
+        assert 2 <= len(warnings) <= 4, warnings        # one per second of the stream
+        assert any('more rejections since the last warning' in line for line in warnings), warnings
+    finally:
+        bench.close()

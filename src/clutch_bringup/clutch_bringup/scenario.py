@@ -259,7 +259,7 @@ def dynamics_parameters(s):
 def thermal_parameters(s):
     """ROS parameters of thermal_node."""
     params = {'lining': thermal_lining(s), 'time_mode': s.time_mode,
-              'period_s': s.period_s, 'use_sim_time': True}
+              'period_s': s.period_s}
     params.update({k: float(v) for k, v in thermal_overrides(s).items()})
     if s.thermal.get('parameters_file'):
         params['parameters_file'] = s.thermal['parameters_file']

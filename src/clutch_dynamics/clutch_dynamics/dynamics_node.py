@@ -55,6 +55,10 @@ from clutch_dynamics.simulator import DrivelineSimulator
 
 TIME_MODES = ('realtime', 'lockstep')
 CLOCK_REPEAT_S = 0.5     # lockstep: repeat /clock this often [s, wall] while clamp_load is missing
+#: at most one WARN line per this interval [ns, wall] for rejected input (a flood must not
+#: flood the log; rclpy's throttle_duration_sec is not used because it inspects the caller's
+#: frame on every call, which under a 10 kHz flood cost 40 % of the node's CPU)
+WARN_INTERVAL_NS = 1_000_000_000
 #: physics overrides exposed as ROS parameters (DrivelineParameters fields); their defaults
 #: are the values of parameters_file
 PHYSICS_PARAMETERS = {
@@ -129,6 +133,7 @@ class DynamicsNode(Node):
         self.timing = PeriodTiming(self.period_ns)
         self.start_wall_ns = None
         self.wait_since_ns = None           # lockstep: wall time the current wait began
+        self.next_warn_ns, self.warnings_held_back = 0, 0   # warn_throttled: wall ns, count
 
         self.state_publisher = self.create_publisher(DrivelineState, 'driveline_state', LOCKSTEP_QOS)
         self.contact_publisher = self.create_publisher(ClutchContact, 'clutch_contact', LOCKSTEP_QOS)
@@ -273,7 +278,7 @@ class DynamicsNode(Node):
         if reaction in Reaction.TAKEN:
             self.last_source = msg.source_id
         else:
-            self.get_logger().warn(self.guard.last_message, throttle_duration_sec=1.0)
+            self.warn_throttled(self.guard.last_message)
         if self.time_mode == 'lockstep':
             self.advance_lockstep()
 
@@ -288,8 +293,7 @@ class DynamicsNode(Node):
                 self.thermal_lost_at_ns = None
         if not math.isfinite(temperature):
             self.temperature_counts['rejected'] += 1
-            self.get_logger().warn(f'clutch_temperatures disc_temperature {temperature!r} rejected',
-                                   throttle_duration_sec=1.0)
+            self.warn_throttled(f'clutch_temperatures disc_temperature {temperature!r} rejected')
             if not self.thermal_coupling:
                 return
             temperature = self.lockstep_temperature_fallback()   # do not stall lockstep
@@ -299,13 +303,24 @@ class DynamicsNode(Node):
             if problem:
                 self.temperature_counts[problem] += 1
                 if problem != 'stale':
-                    self.get_logger().warn(f'clutch_temperatures stamped {stamp / NS_PER_S!r} s '
-                                           f'dropped ({problem})', throttle_duration_sec=1.0)
+                    self.warn_throttled(f'clutch_temperatures stamped {stamp / NS_PER_S!r} s '
+                                        f'dropped ({problem})')
                 return
             self.temperatures_by_stamp[stamp] = temperature
             self.advance_lockstep()
         else:
             self.last_temperature = (temperature, time.monotonic_ns())
+
+    def warn_throttled(self, text):
+        """WARN at most once per WARN_INTERVAL_NS; the lines held back are counted in the next."""
+        now = time.monotonic_ns()
+        if now < self.next_warn_ns:
+            self.warnings_held_back += 1
+            return
+        if self.warnings_held_back:
+            text += f' ({self.warnings_held_back} more rejections since the last warning)'
+        self.get_logger().warn(text)
+        self.next_warn_ns, self.warnings_held_back = now + WARN_INTERVAL_NS, 0
 
     def lockstep_stamp_problem(self, stamp):
         """Why a clutch_temperatures stamp cannot be kept for a later period ('' = keep).

@@ -2,7 +2,9 @@
 
 Subscribes ``clutch_contact`` (clutch_msgs/ClutchContact), publishes ``clutch_temperatures``
 (clutch_msgs/ClutchTemperatures) stamped with the stamp of the contact consumed, and
-``/diagnostics`` at 1 Hz (wall clock). Simulation time by default (use_sim_time true).
+``/diagnostics`` at 1 Hz (wall clock), stamped with the network's simulation time (the
+stamp of the last contact consumed): the node needs no /clock subscription, which in
+lockstep saves one delivery of every 1 kHz period.
 
 time_mode lockstep: every contact with a new stamp is answered by temperatures of the same
 stamp (RELIABLE, KEEP_LAST 1000); deterministic, equal to the pure network fed the same
@@ -27,7 +29,6 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from clutch_thermal.heat_input import HeatInputTracker
@@ -54,9 +55,6 @@ class ThermalNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__('thermal_node', **node_kwargs)
-        # Simulation time unless the user chose otherwise (the dynamics node owns /clock).
-        if 'use_sim_time' not in self._parameter_overrides:
-            self.set_parameters([Parameter('use_sim_time', value=True)])
         read_only = dict(read_only=True)
         self.declare_parameter('lining', 'new', ParameterDescriptor(
             description="Lining of the thermal network, a key of the parameter file's linings "
@@ -204,12 +202,19 @@ class ThermalNode(Node):
     def report_rejection(self, stamp_ns, problem):
         self.counts['rejected'] += 1
         self.last_problem = f'contact stamped {stamp_ns / NS_PER_S!r} s rejected: {problem}'
-        self.get_logger().warn(self.last_problem, throttle_duration_sec=1.0)
+        # the first rejection of a diagnostics second is logged at once, the rest are counted
+        # and summed up by the diagnostics timer (rclpy's throttle_duration_sec inspects the
+        # caller on every call: too slow for a stream of bad contacts)
+        if self.counts['rejected'] == self.reported_counts['rejected'] + 1:
+            self.get_logger().warn(self.last_problem)
 
     def diagnostics_timer_callback(self):
         status = DiagnosticStatus(name='thermal_node: clutch thermal network', hardware_id='clutch_thermal')
         new = {key: self.counts[key] - self.reported_counts[key] for key in self.counts}
         self.reported_counts = dict(self.counts)
+        if new['rejected'] > 1:
+            self.get_logger().warn(f"{new['rejected']} contacts rejected in the last second; "
+                                   f'last: {self.last_problem}')
         sample = self.network.sample()
         timed_out = (self.time_mode == 'realtime' and self.heat_input.timed_out(self.network.t))
         silence_s = (0.0 if self.last_receive_ns is None
@@ -249,7 +254,8 @@ class ThermalNode(Node):
                        for key, v in self.counts.items()})
         status.values = [KeyValue(key=key, value=value) for key, value in values.items()]
         array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
+        sec, nanosec = divmod(round(self.network.t * NS_PER_S), NS_PER_S)
+        array.header.stamp.sec, array.header.stamp.nanosec = sec, nanosec
         self.diagnostics_publisher.publish(array)
 
 
@@ -262,8 +268,8 @@ def parse_arguments(argv):
                '  lining (new|worn, default new), time_mode (lockstep|realtime, default lockstep),\n'
                '  parameters_file (default: shipped gkinis2019_thermal.yaml),\n'
                '  ambient_temperature_C, engine_compartment_temperature_C, initial_temperature_C\n'
-               '  (default 20), period_s (default 0.001), input_timeout_s (default 0.5),\n'
-               '  use_sim_time (default true).\n'
+               '  (default 20), period_s (default 0.001), input_timeout_s (default 0.5)\n'
+               '  [s]. /diagnostics is stamped with the simulation time of the network.\n'
                'Example: thermal_node --ros-args -p lining:=worn -p time_mode:=realtime')
     return parser.parse_args(argv)
 
