@@ -193,7 +193,8 @@ def test_shutdown_publishes_a_final_message_and_exits_zero(processes, observer, 
     else:
         assert (last.clamp_load, last.pedal_position) == (before.clamp_load, before.pedal_position)
     output = processes.output(player)
-    assert 'published final clamp_load' in output and 'Traceback' not in output
+    assert 'published final clamp_load' in output
+    assert 'Traceback' not in output and 'Error occurred' not in output   # a signal is no error
 
 
 def test_bad_profile_at_startup_is_one_error_line_and_a_nonzero_exit(processes, tmp_path):

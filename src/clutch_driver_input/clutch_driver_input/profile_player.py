@@ -295,8 +295,14 @@ def parse_command_line(argv):
     return parser.parse_args(argv)
 
 
-def _raise_keyboard_interrupt(signum, frame):
-    raise KeyboardInterrupt
+stop_requested = False
+
+
+def _request_stop(signum, frame):
+    """SIGINT / SIGTERM: leave the spin loop (an exception raised inside a callback would be
+    logged by the executor as an error before it reached main)."""
+    global stop_requested
+    stop_requested = True
 
 
 def main(args=None):
@@ -306,7 +312,8 @@ def main(args=None):
         return 0
     # rclpy's own handlers would shut the context down before the final message is sent.
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
+    signal.signal(signal.SIGINT, _request_stop)
+    signal.signal(signal.SIGTERM, _request_stop)
     node, exit_code = None, 0
     try:
         node = ProfilePlayer()
@@ -314,7 +321,7 @@ def main(args=None):
         executor.add_node(node)
         # EventsExecutor.spin() hangs in rclpy 7.1.6 without dispatching; spin_once in a loop
         # works (and is about 2x cheaper than the default executor on the lockstep pipeline)
-        while rclpy.ok():
+        while rclpy.ok() and not stop_requested:
             executor.spin_once(timeout_sec=0.1)
     except StartupError as error:
         print(f'profile_player: error: {error}', file=sys.stderr)
