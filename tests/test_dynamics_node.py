@@ -287,8 +287,9 @@ def test_realtime_lining_temperature_follows_clutch_temperatures_then_falls_back
     bench.spin_until(lambda: False, 0.5)                                  # silence > 0.1 s
     temperatures = [c.lining_temperature for c in bench.contacts]
     assert 80.0 in temperatures[:seen + 20] and temperatures[-1] == 20.0
-    assert bench.spin_until(lambda: bench.diagnostics, 3.0)
-    assert 'silent' in bench.last_diagnostic()[1]['temperature source']
+    # the next 1 Hz diagnostics after the silence (an earlier one may still say 'clutch_temperatures')
+    assert bench.spin_until(lambda: bench.diagnostics and 'silent' in
+                            bench.last_diagnostic()[1]['temperature source'], 3.0)
     assert processes.interrupt(node) == 0                                  # Ctrl-C: exit 0
 
 
@@ -400,8 +401,9 @@ def test_node_comes_up_with_the_installed_example_params_file(processes, bench, 
     node = processes.start('clutch_dynamics', 'dynamics_node', '--ros-args', '--params-file',
                            INSTALLED_PARAMS_FILE, '-p', f'time_mode:={mode}', '-p', 'duration_s:=0.05')
     if mode == 'realtime':
+        # spin while the node runs: samples still in flight when its writer goes away are lost
+        assert bench.spin_until(lambda: len(bench.states) >= 51, 20.0), processes.output(node)
         assert wait_exit(node, processes) == 0, processes.output(node)
-        assert bench.spin_until(lambda: len(bench.states) >= 51, 10.0), processes.output(node)
     else:
         assert bench.spin_until(lambda: any('waiting for peers' in s.message for s in bench.diagnostics),
                                 20.0), processes.output(node)
