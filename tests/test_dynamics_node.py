@@ -221,7 +221,6 @@ def test_every_bad_clamp_load_gets_its_reaction_and_no_nan_is_published(processe
 def test_realtime_engagement_from_an_external_controller_after_handover(processes, bench):
     node = start_node(processes, 'duration_s:=3.0')
     bench.connect(node, processes)
-    start = time.monotonic()
     handover_stamp = []            # the ramp starts at the handover (a loaded machine is slow)
 
     def control(clock):            # a controller: the Table A1 ramp on the node's /clock
@@ -231,7 +230,7 @@ def test_realtime_engagement_from_an_external_controller_after_handover(processe
     bench.node.create_subscription(Clock, '/clock', control, LOCKSTEP_QOS)
     parameters = AsyncParameterClient(bench.node, 'dynamics_node')
     assert parameters.wait_for_services(10.0)
-    bench.spin_until(lambda: time.monotonic() - start > 0.2, 1.0)
+    assert bench.spin_until(lambda: len(bench.clocks) > 200, 10.0)   # the intruder has been heard
     rejected = parameters.set_parameters([Parameter('safe_clamp_load_N', value=20000.0)])
     assert bench.spin_until(rejected.done, 5.0)
     result = rejected.result().results[0]
@@ -398,11 +397,13 @@ def test_installed_example_params_file_lists_every_parameter_with_the_node_defau
 
 @pytest.mark.parametrize('mode', ['realtime', 'lockstep'])
 def test_node_comes_up_with_the_installed_example_params_file(processes, bench, mode):
+    # start_wait_s: the node must wait for this bench to match (discovery in a domain that
+    # earlier tests of the module used can take longer than the 1 s default)
     node = processes.start('clutch_dynamics', 'dynamics_node', '--ros-args', '--params-file',
-                           INSTALLED_PARAMS_FILE, '-p', f'time_mode:={mode}', '-p', 'duration_s:=0.05')
+                           INSTALLED_PARAMS_FILE, '-p', f'time_mode:={mode}', '-p', 'duration_s:=0.05',
+                           '-p', 'start_wait_s:=20.0')
     if mode == 'realtime':
-        # spin while the node runs: samples still in flight when its writer goes away are lost
-        assert bench.spin_until(lambda: len(bench.states) >= 51, 20.0), processes.output(node)
+        assert bench.spin_until(lambda: len(bench.states) >= 51, 30.0), processes.output(node)
         assert wait_exit(node, processes) == 0, processes.output(node)
     else:
         assert bench.spin_until(lambda: any('waiting for peers' in s.message for s in bench.diagnostics),

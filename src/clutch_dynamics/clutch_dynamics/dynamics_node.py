@@ -147,7 +147,9 @@ class DynamicsNode(Node):
         self.diagnostics_timer = self.create_timer(1.0, self.diagnostics_timer_callback,
                                                    clock=self.steady_clock)
         if self.time_mode == 'realtime':
-            self.start_deadline_ns = time.monotonic_ns() + round(p['start_wait_s'] * NS_PER_S)
+            self.start_deadline_ns = time.monotonic_ns() + round(
+                (p['start_wait_s'] + p['start_settle_s']) * NS_PER_S)
+            self.matched_since_ns = None    # wall ns since every output subscriber matched
             self.start_timer = self.create_timer(0.02, self.start_timer_callback,
                                                  clock=self.steady_clock)
         else:
@@ -208,6 +210,11 @@ class DynamicsNode(Node):
             'driveline_state and clutch_contact have a subscriber and every subscriber the '
             'graph knows of is matched (a recorder started first misses nothing); 0 = start '
             'at once', 0.0, 60.0))
+        self.declare_parameter('start_settle_s', 0.5, _float_range(
+            'realtime: once every subscriber has matched, wait this long more before the first '
+            "period [s, wall clock]: the subscriber's side of a DDS match can lag the publisher's "
+            '(hundreds of ms while the suite starts) and what is sent meanwhile is lost to it',
+            0.0, 10.0))
         self.declare_parameter('accepted_source_id', 'profile_player', ParameterDescriptor(
             description="ClampLoad.source_id taken; others are ignored and reported; '' = any. "
                         'Change at run time to hand control over'))
@@ -406,10 +413,18 @@ class DynamicsNode(Node):
         return unmatched
 
     def start_timer_callback(self):
-        """realtime: start once the outputs have matched subscribers, or after start_wait_s."""
+        """realtime: start start_settle_s after the outputs have matched subscribers, or after
+        start_wait_s."""
         subscribed = all(publisher.get_subscription_count() >= 1
                          for publisher in (self.state_publisher, self.contact_publisher))
-        if (subscribed and not self.unmatched_subscribers()) or time.monotonic_ns() >= self.start_deadline_ns:
+        now = time.monotonic_ns()
+        if not (subscribed and not self.unmatched_subscribers()):
+            self.matched_since_ns = None
+        elif self.matched_since_ns is None:
+            self.matched_since_ns = now
+        settle_ns = self.get_parameter('start_settle_s').value * NS_PER_S
+        settled = self.matched_since_ns is not None and now - self.matched_since_ns >= settle_ns
+        if settled or now >= self.start_deadline_ns:
             self.destroy_timer(self.start_timer)
             self.start_timer = None
             self.start_realtime()
@@ -641,7 +656,8 @@ def parse_arguments(argv):
                '  (1000), duration_s (0 = until stopped), thermal_coupling (true),\n'
                '  publish_clock (true), default_lining_temperature_C (20), temperature_timeout_s\n'
                '  (0.5), thermal_wait_timeout_s (2, lockstep), max_catch_up_periods (10),\n'
-               '  peer_timeout_s (30), start_wait_s (1, realtime), accepted_source_id\n'
+               '  peer_timeout_s (30), start_wait_s (1, realtime), start_settle_s (0.5,\n'
+               '  realtime), accepted_source_id\n'
                "  (profile_player; '' = any), stale_timeout_s (1), future_tolerance_s (1),\n"
                '  input_timeout_s (0.1), safe_clamp_load_N (0), safe_ramp_rate_N_s (20000),\n'
                '  engine_mean_torque_Nm, initial_engine_speed_rad_s, max_clamp_load_N,\n'
