@@ -40,3 +40,12 @@ colcon --log-base "$top/log" build --base-paths msg_defs src --symlink-install "
   --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$venv/bin/python" >"$top/log/colcon-build.txt" 2>&1 \
   || { tail -40 "$top/log/colcon-build.txt"; say "colcon build failed (full log: log/colcon-build.txt)"; exit 1; }
 say "workspace built: install/"
+
+# Foxglove's JavaScript MCAP / ROS 2 readers for tests/test_bag_interop_foxglove.py
+js="$top/tests/interop_js"
+if [[ ! -d "$js/node_modules" || "$js/package-lock.json" -nt "$js/node_modules/.package-lock.json" ]]; then
+  command -v npm >/dev/null || { say "npm is missing: install Node.js >= 20 with npm (tests/interop_js needs it), then re-run scripts/setup.sh" >&2; exit 1; }
+  say "installing the pinned npm packages of tests/interop_js (npm ci)"
+  npm ci --no-audit --no-fund --loglevel=error --prefix "$js" >/dev/null \
+    || { say "npm ci in tests/interop_js failed" >&2; exit 1; }
+fi
