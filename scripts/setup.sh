@@ -41,11 +41,15 @@ colcon --log-base "$top/log" build --base-paths msg_defs src --symlink-install "
   || { tail -40 "$top/log/colcon-build.txt"; say "colcon build failed (full log: log/colcon-build.txt)"; exit 1; }
 say "workspace built: install/"
 
-# Foxglove's JavaScript MCAP / ROS 2 readers for tests/test_bag_interop_foxglove.py
+# Foxglove's JavaScript MCAP / ROS 2 readers for tests/test_bag_interop_foxglove.py (tests
+# only: without npm the main job still runs, and that test says what is missing)
 js="$top/tests/interop_js"
 if [[ ! -d "$js/node_modules" || "$js/package-lock.json" -nt "$js/node_modules/.package-lock.json" ]]; then
-  command -v npm >/dev/null || { say "npm is missing: install Node.js >= 20 with npm (tests/interop_js needs it), then re-run scripts/setup.sh" >&2; exit 1; }
-  say "installing the pinned npm packages of tests/interop_js (npm ci)"
-  npm ci --no-audit --no-fund --loglevel=error --prefix "$js" >/dev/null \
-    || { say "npm ci in tests/interop_js failed" >&2; exit 1; }
+  if ! command -v npm >/dev/null; then
+    say "npm not found: skipping tests/interop_js (install Node.js >= 20 with npm for the Foxglove interop test)" >&2
+  else
+    say "installing the pinned npm packages of tests/interop_js (npm ci)"
+    npm ci --no-audit --no-fund --loglevel=error --prefix "$js" >/dev/null \
+      || say "npm ci in tests/interop_js failed: the Foxglove interop test will fail" >&2
+  fi
 fi
