@@ -7,7 +7,7 @@ period, ``/clock`` (simulated time, from 0; the node owns it in both modes) and
 ``/diagnostics`` (1 Hz wall clock).
 
 time_mode realtime: after waiting (at most start_wait_s) for subscribers of the outputs to
-match, a wall-clock timer; each tick advances the model by one period with the
+match, and start_settle_s more for their side of the match, a wall-clock timer; each tick advances the model by one period with the
 latest accepted clamp load held; periods that fall behind the wall clock are caught up (at
 most 1 + max_catch_up_periods per tick) and counted as overruns.
 time_mode lockstep (docs/architecture.md): once the input peers are matched and every
