@@ -246,7 +246,8 @@ class Suite:
         if self.s.time_mode != 'lockstep':
             return counts
         expected = self.s.periods + 1
-        short = {t: counts.get(t, 0) for t in LOCKSTEP_TOPICS if counts.get(t, 0) != expected}
+        # fewer is a loss; /clock may hold more (repeated while the dynamics node waits)
+        short = {t: counts.get(t, 0) for t in LOCKSTEP_TOPICS if counts.get(t, 0) < expected}
         if not self.s.thermal_coupling:
             short.pop('/clutch_temperatures', None)
         if self.s.controller == 'profile_player' and counts.get('/clamp_load', 0) < self.s.periods:

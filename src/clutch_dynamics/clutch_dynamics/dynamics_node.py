@@ -11,8 +11,8 @@ match, and start_settle_s more for their side of the match, a wall-clock timer; 
 latest accepted clamp load held; periods that fall behind the wall clock are caught up (at
 most 1 + max_catch_up_periods per tick) and counted as overruns.
 time_mode lockstep (docs/architecture.md): once the input peers are matched and every
-subscriber of the outputs the graph knows of has matched (at most peer_timeout_s), publish
-the initial state; then publish /clock = t_k, wait for a clamp_load
+subscriber of the outputs the graph knows of has matched (at most peer_timeout_s), and
+start_settle_s more, publish the initial state; then publish /clock = t_k, wait for a clamp_load
 stamped >= t_k (use the newest stamped <= t_k) and, with thermal_coupling, the
 clutch_temperatures stamped t_k; then advance and publish the sample stamped t_k+1.
 Deterministic: equal to DrivelineSimulator.advance called in a plain loop.
@@ -134,6 +134,7 @@ class DynamicsNode(Node):
         self.start_wall_ns = None
         self.wait_since_ns = None           # lockstep: wall time the current wait began
         self.next_warn_ns, self.warnings_held_back = 0, 0   # warn_throttled: wall ns, count
+        self.matched_since_ns = None        # wall ns since the start condition holds
 
         self.state_publisher = self.create_publisher(DrivelineState, 'driveline_state', LOCKSTEP_QOS)
         self.contact_publisher = self.create_publisher(ClutchContact, 'clutch_contact', LOCKSTEP_QOS)
@@ -149,7 +150,6 @@ class DynamicsNode(Node):
         if self.time_mode == 'realtime':
             self.start_deadline_ns = time.monotonic_ns() + round(
                 (p['start_wait_s'] + p['start_settle_s']) * NS_PER_S)
-            self.matched_since_ns = None    # wall ns since every output subscriber matched
             self.start_timer = self.create_timer(0.02, self.start_timer_callback,
                                                  clock=self.steady_clock)
         else:
@@ -211,9 +211,9 @@ class DynamicsNode(Node):
             'graph knows of is matched (a recorder started first misses nothing); 0 = start '
             'at once', 0.0, 60.0))
         self.declare_parameter('start_settle_s', 0.5, _float_range(
-            'realtime: once every subscriber has matched, wait this long more before the first '
-            "period [s, wall clock]: the subscriber's side of a DDS match can lag the publisher's "
-            '(hundreds of ms while the suite starts) and what is sent meanwhile is lost to it',
+            'once every subscriber (and, lockstep, every peer) has matched, wait this long more '
+            "before t = 0 [s, wall clock]: the subscriber's side of a DDS match can lag the "
+            "publisher's while a suite starts, and what is sent meanwhile is lost to it",
             0.0, 10.0))
         self.declare_parameter('accepted_source_id', 'profile_player', ParameterDescriptor(
             description="ClampLoad.source_id taken; others are ignored and reported; '' = any. "
@@ -417,17 +417,21 @@ class DynamicsNode(Node):
         start_wait_s."""
         subscribed = all(publisher.get_subscription_count() >= 1
                          for publisher in (self.state_publisher, self.contact_publisher))
-        now = time.monotonic_ns()
-        if not (subscribed and not self.unmatched_subscribers()):
-            self.matched_since_ns = None
-        elif self.matched_since_ns is None:
-            self.matched_since_ns = now
-        settle_ns = self.get_parameter('start_settle_s').value * NS_PER_S
-        settled = self.matched_since_ns is not None and now - self.matched_since_ns >= settle_ns
-        if settled or now >= self.start_deadline_ns:
+        if (self.held_for_start_settle(subscribed and not self.unmatched_subscribers())
+                or time.monotonic_ns() >= self.start_deadline_ns):
             self.destroy_timer(self.start_timer)
             self.start_timer = None
             self.start_realtime()
+
+    def held_for_start_settle(self, condition):
+        """True once ``condition`` (the start condition) has held for start_settle_s."""
+        now = time.monotonic_ns()
+        if not condition:
+            self.matched_since_ns = None
+            return False
+        if self.matched_since_ns is None:
+            self.matched_since_ns = now
+        return now - self.matched_since_ns >= self.get_parameter('start_settle_s').value * NS_PER_S
 
     def start_realtime(self):
         self.publish_sample(self.sample, 0)
@@ -451,7 +455,8 @@ class DynamicsNode(Node):
             self.timing.published(time.monotonic_ns() - self.start_wall_ns - self.now_ns())
 
     def peers_timer_callback(self):
-        """lockstep: start once the input publishers (and the thermal node) are matched."""
+        """lockstep: start start_settle_s after the input publishers (and the thermal node)
+        and every known output subscriber are matched."""
         missing = []
         if self.clamp_load_subscription.get_publisher_count() < 1:
             missing.append('a clamp_load publisher (profile_player or your controller)')
@@ -463,7 +468,7 @@ class DynamicsNode(Node):
                 missing.append('a clutch_contact subscriber (thermal_node)')
         unmatched = [] if missing else self.unmatched_subscribers()
         timed_out = time.monotonic_ns() > self.peer_deadline_ns
-        if not missing and (not unmatched or timed_out):
+        if self.held_for_start_settle(not missing and (not unmatched or timed_out)):
             self.destroy_timer(self.peers_timer)
             self.peers_timer = None
             if unmatched:
@@ -656,8 +661,8 @@ def parse_arguments(argv):
                '  (1000), duration_s (0 = until stopped), thermal_coupling (true),\n'
                '  publish_clock (true), default_lining_temperature_C (20), temperature_timeout_s\n'
                '  (0.5), thermal_wait_timeout_s (2, lockstep), max_catch_up_periods (10),\n'
-               '  peer_timeout_s (30), start_wait_s (1, realtime), start_settle_s (0.5,\n'
-               '  realtime), accepted_source_id\n'
+               '  peer_timeout_s (30), start_wait_s (1, realtime), start_settle_s (0.5),\n'
+               '  accepted_source_id\n'
                "  (profile_player; '' = any), stale_timeout_s (1), future_tolerance_s (1),\n"
                '  input_timeout_s (0.1), safe_clamp_load_N (0), safe_ramp_rate_N_s (20000),\n'
                '  engine_mean_torque_Nm, initial_engine_speed_rad_s, max_clamp_load_N,\n'

@@ -18,7 +18,7 @@ dynamics_node:
     peer_timeout_s: 30.0            # lockstep: wait this long for input publishers and for
                                     # subscribers to match [s, wall]
     start_wait_s: 1.0               # realtime: wait at most this long for subscribers [s, wall]
-    start_settle_s: 0.5             # realtime: then this long more for the subscribers' side of the match [s, wall]
+    start_settle_s: 0.5             # then this long more for the subscribers' side of the match [s, wall]
     # input guard (clamp_load is untrusted)
     accepted_source_id: profile_player   # '' = accept any source
     stale_timeout_s: 1.0            # reject stamps older than t - this [s]
