@@ -25,15 +25,10 @@ import rclpy
 from clutch_msgs.msg import DrivelineState
 from rclpy.experimental import EventsExecutor
 
+from bench_suite import cpu_s
 from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
 
-TICK_S = 1.0 / os.sysconf('SC_CLK_TCK')
 PUBLISHES_PER_PERIOD, DELIVERIES_PER_PERIOD = 5, 9
-
-
-def cpu_s(pid):
-    fields = open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) * TICK_S
 
 
 def sample_message():
@@ -43,13 +38,13 @@ def sample_message():
     return msg
 
 
-def subscriber(count, raw):
-    """Take count messages (or give up after a quiet 5 s), then exit."""
+def subscriber(count):
+    """Take count messages raw, like the recorder (or give up after a quiet 5 s), then exit."""
     rclpy.init()
     node = rclpy.create_node(f'floor_subscriber_{os.getpid()}')
     taken = [0]
     node.create_subscription(DrivelineState, 'floor', lambda _: taken.__setitem__(0, taken[0] + 1),
-                             LOCKSTEP_QOS, raw=raw)
+                             LOCKSTEP_QOS, raw=True)
     executor = EventsExecutor()
     executor.add_node(node)
     last, last_change = 0, time.monotonic()
@@ -113,7 +108,7 @@ def main():
     parser.add_argument('--subscriber', type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.subscriber is not None:
-        return subscriber(args.subscriber, raw=True)
+        return subscriber(args.subscriber)
     rclpy.init()
     for rate_hz in (args.rate_hz, 0.0):
         floor(rate_hz, args.count)

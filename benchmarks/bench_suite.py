@@ -35,6 +35,12 @@ def run_suite_executable():
     return Path(get_package_prefix('clutch_bringup')) / 'lib' / 'clutch_bringup' / 'run_suite'
 
 
+def cpu_s(pid):
+    """User + system CPU [s] a process has used (/proc/PID/stat)."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICK_S
+
+
 def node_cpu_s(run_dir):
     """{node: user+system CPU [s]} of the live processes of a run (found by their params file)."""
     marker = str(run_dir / 'params.yaml')
@@ -47,8 +53,7 @@ def node_cpu_s(run_dir):
             if marker not in command:
                 continue
             name = re.search(r'lib/\w+/(\w+)', command).group(1)
-            fields = (entry / 'stat').read_text().rsplit(')', 1)[1].split()
-            cpu[name] = (int(fields[11]) + int(fields[12])) / TICK_S
+            cpu[name] = cpu_s(entry.name)
         except (OSError, AttributeError, IndexError):
             pass
     return cpu

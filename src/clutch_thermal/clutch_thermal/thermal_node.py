@@ -2,9 +2,8 @@
 
 Subscribes ``clutch_contact`` (clutch_msgs/ClutchContact), publishes ``clutch_temperatures``
 (clutch_msgs/ClutchTemperatures) stamped with the stamp of the contact consumed, and
-``/diagnostics`` at 1 Hz (wall clock), stamped with the network's simulation time (the
-stamp of the last contact consumed): the node needs no /clock subscription, which in
-lockstep saves one delivery of every 1 kHz period.
+``/diagnostics`` at 1 Hz (wall clock), stamped with the network's simulation time: the node
+needs no /clock subscription, which in lockstep saves one delivery of every 1 kHz period.
 
 time_mode lockstep: every contact with a new stamp is answered by temperatures of the same
 stamp (RELIABLE, KEEP_LAST 1000); deterministic, equal to the pure network fed the same
@@ -254,8 +253,7 @@ class ThermalNode(Node):
                        for key, v in self.counts.items()})
         status.values = [KeyValue(key=key, value=value) for key, value in values.items()]
         array = DiagnosticArray(status=[status])
-        sec, nanosec = divmod(round(self.network.t * NS_PER_S), NS_PER_S)
-        array.header.stamp.sec, array.header.stamp.nanosec = sec, nanosec
+        array.header.stamp.sec, array.header.stamp.nanosec = divmod(round(self.network.t * NS_PER_S), NS_PER_S)
         self.diagnostics_publisher.publish(array)
 
 
