@@ -26,7 +26,7 @@ from clutch_msgs.msg import DrivelineState
 from rclpy.experimental import EventsExecutor
 
 from bench_suite import cpu_s
-from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
+from clutch_common.qos import SUITE_QOS
 
 PUBLISHES_PER_PERIOD, DELIVERIES_PER_PERIOD = 5, 9
 
@@ -44,7 +44,7 @@ def subscriber(count):
     node = rclpy.create_node(f'floor_subscriber_{os.getpid()}')
     taken = [0]
     node.create_subscription(DrivelineState, 'floor', lambda _: taken.__setitem__(0, taken[0] + 1),
-                             LOCKSTEP_QOS, raw=True)
+                             SUITE_QOS, raw=True)
     executor = EventsExecutor()
     executor.add_node(node)
     last, last_change = 0, time.monotonic()
@@ -60,7 +60,7 @@ def measure(subscribers, count, rate_hz):
     children = [subprocess.Popen([sys.executable, __file__, '--subscriber', str(count)],
                                  stdout=subprocess.PIPE, text=True) for _ in range(subscribers)]
     node = rclpy.create_node('floor_publisher')
-    publisher = node.create_publisher(DrivelineState, 'floor', LOCKSTEP_QOS)
+    publisher = node.create_publisher(DrivelineState, 'floor', SUITE_QOS)
     deadline = time.monotonic() + 20.0
     while publisher.get_subscription_count() < subscribers and time.monotonic() < deadline:
         time.sleep(0.05)

@@ -23,7 +23,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 
-from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
+from clutch_common.qos import SUITE_QOS
 
 TABLE_A1_N = (400.0, 900.0, 2250.0, 3750.0, 5000.0, 7000.0, 10000.0)
 
@@ -49,7 +49,7 @@ def main():
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     clocks, diagnostics = [], []
-    publisher = node.create_publisher(ClampLoad, 'clamp_load', LOCKSTEP_QOS)
+    publisher = node.create_publisher(ClampLoad, 'clamp_load', SUITE_QOS)
 
     def on_clock(msg):            # an external controller answering each /clock
         t = msg.clock.sec + msg.clock.nanosec * 1e-9
@@ -58,7 +58,7 @@ def main():
         command.header.stamp = msg.clock
         publisher.publish(command)
         clocks.append(t)
-    node.create_subscription(Clock, '/clock', on_clock, LOCKSTEP_QOS)
+    node.create_subscription(Clock, '/clock', on_clock, SUITE_QOS)
     node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: diagnostics.extend(
         {kv.key: kv.value for kv in s.values} for s in m.status if s.hardware_id == 'clutch_dynamics'), 10)
     cpu_start, wall_start = None, None

@@ -22,7 +22,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 
-from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
+from clutch_common.qos import SUITE_QOS
 
 
 def rss_kib(pid):
@@ -44,10 +44,10 @@ def run_flood(seconds, rate_hz, report=print):
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     clock, diagnostics, contacts = [None], [], [0]
-    node.create_subscription(Clock, '/clock', lambda m: clock.__setitem__(0, m.clock), LOCKSTEP_QOS)
+    node.create_subscription(Clock, '/clock', lambda m: clock.__setitem__(0, m.clock), SUITE_QOS)
     node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: diagnostics.extend(
         {kv.key: kv.value for kv in s.values} for s in m.status if s.hardware_id == 'clutch_dynamics'), 10)
-    publisher = node.create_publisher(ClampLoad, 'clamp_load', LOCKSTEP_QOS)
+    publisher = node.create_publisher(ClampLoad, 'clamp_load', SUITE_QOS)
     try:
         deadline = time.monotonic() + 60.0
         while clock[0] is None and time.monotonic() < deadline:

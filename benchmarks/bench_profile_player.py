@@ -21,7 +21,7 @@ from clutch_msgs.msg import ClampLoad
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 
-from clutch_driver_input.profile_player import LOCKSTEP_QOS
+from clutch_common.qos import SUITE_QOS
 
 
 def main():
@@ -37,7 +37,7 @@ def main():
     rclpy.init()
     node = rclpy.create_node('bench_profile_player')
     arrivals_ns, diagnostics = [], []
-    node.create_subscription(ClampLoad, 'clamp_load', lambda m: arrivals_ns.append(time.monotonic_ns()), LOCKSTEP_QOS)
+    node.create_subscription(ClampLoad, 'clamp_load', lambda m: arrivals_ns.append(time.monotonic_ns()), SUITE_QOS)
     node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
     executor = SingleThreadedExecutor()
     executor.add_node(node)

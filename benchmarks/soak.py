@@ -32,7 +32,7 @@ from rosgraph_msgs.msg import Clock
 
 from clutch_bag.bag_reader import BagReader
 from clutch_driver_input.profiles import shipped
-from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
+from clutch_common.qos import SUITE_QOS
 
 CYCLE_S = 2.0          # one Fig. 8 cycle of gkinis2019_fig8_consecutive.yaml
 TOPICS = {'/clock': Clock, '/driveline_state': DrivelineState, '/clutch_contact': ClutchContact,
@@ -130,7 +130,7 @@ def main():
     watch = DiagnosticsWatch(node)
     try:
         # announce the topics so the recorder subscribes before anything is published
-        announced = [node.create_publisher(cls, topic, LOCKSTEP_QOS) for topic, cls in TOPICS.items()]
+        announced = [node.create_publisher(cls, topic, SUITE_QOS) for topic, cls in TOPICS.items()]
         procs.start('recorder', 'clutch_bag', 'recorder', f'output:={bag}', 'discovery_period_s:=0.1')
         if not spin_until(executor, lambda: all(p.get_subscription_count() for p in announced), 30.0):
             raise SystemExit('soak: the recorder did not subscribe:\n' + procs.log('recorder'))

@@ -11,6 +11,11 @@ def set_stamp(stamp, ns):
     stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
 
 
+def stamp_ns(header):
+    """Integer nanoseconds of a std_msgs/Header stamp."""
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
 class TestNode:
     """Owns a context, a node and a SingleThreadedExecutor; close() tears all down."""
 
@@ -39,3 +44,33 @@ class TestNode:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+
+
+class OrdinaryController(TestNode):
+    """A clamp-load controller written the ordinary way: a timer at rate_hz publishing
+    load_of(t) [N] (t [s] since its first tick), stamped with its node's clock (the system
+    clock: no use_sim_time), RELIABLE depth 10 like `ros2 topic pub`."""
+
+    def __init__(self, source_id, load_of, rate_hz=1000.0, name='my_clutch_controller'):
+        import math
+        from clutch_msgs.msg import ClampLoad
+        super().__init__(name)
+        self.publisher = self.node.create_publisher(ClampLoad, 'clamp_load', 10)
+        self.sent = []
+        start = []
+
+        def tick():
+            now = self.node.get_clock().now()
+            if not start:
+                start.append(now)
+            t_s = (now - start[0]).nanoseconds * 1e-9
+            message = ClampLoad(clamp_load=float(load_of(t_s)), pedal_position=math.nan,
+                                source_id=source_id)
+            message.header.stamp = now.to_msg()
+            self.publisher.publish(message)
+            self.sent.append((now.nanoseconds, message.clamp_load))
+        self.node.create_timer(1.0 / rate_hz, tick)
+
+    def spin_while(self, condition, period_s=0.005):
+        while condition():
+            self.executor.spin_once(timeout_sec=period_s)

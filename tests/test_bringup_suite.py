@@ -18,8 +18,9 @@ from rosbags.highlevel import AnyReader
 from clutch_bag.bag_reader import BagReader, MessageDecoder
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
-from clutch_bringup.suite_messages import SUITE_TOPICS, CdrSerializer, expected_messages, fields
+from clutch_bringup.suite_messages import expected_bytes
 from conftest import executable
+from ros_bench import OrdinaryController
 
 MODEL_TOPICS = ('/clock', '/driveline_state', '/clutch_contact', '/clutch_temperatures')
 
@@ -130,16 +131,10 @@ def test_lockstep_bag_equals_the_offline_simulation_exactly(lockstep_runs):
     result = lockstep_runs[1]
     assert f'bag {bag}' in output
     recorded = raw_messages(bag, MODEL_TOPICS)
-    serializer = CdrSerializer()
-    decoder = MessageDecoder()
-    for topic, messages in expected_messages(result).items():
+    for topic, messages in expected_bytes(result).items():
         assert len(recorded[topic]) == len(messages) == 301, topic
-        for k, (data, msg) in enumerate(zip(recorded[topic], messages)):
-            if data != serializer.serialize(msg, SUITE_TOPICS[topic]):
-                raw = next(m for i, m in enumerate(BagReader(bag, progress=False).messages({topic}))
-                           if i == k)
-                assert fields(decoder.decode(raw)) == fields(msg), f'{topic}[{k}]'
-                pytest.fail(f'{topic}[{k}]: equal fields but different CDR bytes')
+        for k, (data, expected) in enumerate(zip(recorded[topic], messages)):
+            assert data == expected, f'{topic}[{k}]: the recorded CDR bytes differ'
 
 
 def test_two_lockstep_runs_record_identical_messages(lockstep_runs):
@@ -159,46 +154,15 @@ def test_lockstep_bag_is_readable_by_rosbags(lockstep_runs):
     assert stamps[:3] == [0, 1_000_000, 2_000_000]
 
 
-class ExternalController:
-    """A controller in the test: answers each /clock with a clamp_load stamped with it."""
-
-    def __init__(self, clamp_load_N, source_id):
-        import rclpy
-        from clutch_msgs.msg import ClampLoad
-        from rosgraph_msgs.msg import Clock
-
-        from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
-        self.rclpy = rclpy
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('test_controller', context=self.context)
-        self.publisher = self.node.create_publisher(ClampLoad, 'clamp_load', LOCKSTEP_QOS)
-        self.message = ClampLoad(clamp_load=clamp_load_N, pedal_position=float('nan'),
-                                 source_id=source_id)
-
-        def clock_callback(clock):
-            self.message.header.stamp = clock.clock
-            self.publisher.publish(self.message)
-        self.node.create_subscription(Clock, '/clock', clock_callback, 10)
-        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin_while(self, proc):
-        while proc.poll() is None:
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self):
-        self.node.destroy_node()
-        self.rclpy.try_shutdown(context=self.context)
-
-
-def test_realtime_runs_at_wall_clock_pace_with_an_external_controller(tmp_path):
+def test_realtime_runs_at_wall_clock_pace_with_an_ordinary_controller(tmp_path):
+    """A controller written the ordinary way (a timer, stamps from its node's clock, no
+    use_sim_time) drives the realtime suite: its commands are accepted, not 'future'."""
     path = write_scenario(tmp_path, 'rt', duration_s=3.0, time_mode='realtime',
                           controller='external', controller_source_id='test_controller')
-    controller = ExternalController(2500.0, 'test_controller')
+    controller = OrdinaryController('test_controller', lambda t_s: 2500.0, rate_hz=100.0)
     try:
         proc = start_runner(path, 'rt')
-        controller.spin_while(proc)
+        controller.spin_while(lambda: proc.poll() is None)
     finally:
         controller.close()
     code, output = finish(proc)
@@ -206,11 +170,12 @@ def test_realtime_runs_at_wall_clock_pace_with_an_external_controller(tmp_path):
     decoder = MessageDecoder()
     contacts = [(m.log_time_ns, decoder.decode(m))
                 for m in BagReader(tmp_path / 'rt', progress=False).messages({'/clutch_contact'})]
-    assert len(contacts) > 200, 'the recorder should hold most of the 3 s run'
+    assert len(contacts) == 3001, 'every period of the 3 s run is in the bag'
     (wall0, first), (wall1, last) = contacts[0], contacts[-1]
     sim_span = (last.header.stamp.sec + last.header.stamp.nanosec * 1e-9) - (
         first.header.stamp.sec + first.header.stamp.nanosec * 1e-9)
-    assert 0.5 < sim_span / ((wall1 - wall0) * 1e-9) < 1.5, 'realtime: simulated ~ wall time'
+    assert 0.8 < sim_span / ((wall1 - wall0) * 1e-9) < 1.25, 'realtime: simulated ~ wall time'
+    assert abs(first.header.stamp.sec - time.time()) < 60, 'stamps are on the system clock'
     assert last.clamp_load == 2500.0, "the controller's clamp load is in use"
 
 

@@ -22,12 +22,12 @@ class Observer(TestNode):
         from clutch_msgs.msg import ClampLoad
         from diagnostic_msgs.msg import DiagnosticArray
         from rosgraph_msgs.msg import Clock
-        from clutch_driver_input.profile_player import LOCKSTEP_QOS
+        from clutch_common.qos import SUITE_QOS
         super().__init__('player_observer')
         self.messages, self.diagnostics = [], []
-        self.clamp_load = self.node.create_subscription(ClampLoad, 'clamp_load', self.messages.append, LOCKSTEP_QOS)
+        self.clamp_load = self.node.create_subscription(ClampLoad, 'clamp_load', self.messages.append, SUITE_QOS)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
-        self.clock = self.node.create_publisher(Clock, '/clock', LOCKSTEP_QOS)
+        self.clock = self.node.create_publisher(Clock, '/clock', SUITE_QOS)
         self._clock_type = Clock
 
     def wait(self, predicate, timeout=10.0):

@@ -14,11 +14,11 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rosgraph_msgs.msg import Clock
 
-from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS, stamp_ns
+from clutch_common.qos import SUITE_QOS
 from clutch_dynamics.simulator import DrivelineSimulator
 
 from conftest import executable
-from ros_bench import TestNode, set_stamp
+from ros_bench import TestNode, set_stamp, stamp_ns
 
 PERIOD_NS = 1_000_000
 TABLE_A1_N = (400.0, 900.0, 2250.0, 3750.0, 5000.0, 7000.0, 10000.0)
@@ -41,9 +41,9 @@ class DynamicsBench(TestNode):
         self.states, self.contacts, self.clocks, self.diagnostics = [], [], [], []
         self.contact_callbacks = []
         self.subscriptions = [
-            self.node.create_subscription(DrivelineState, 'driveline_state', self.states.append, LOCKSTEP_QOS),
-            self.node.create_subscription(ClutchContact, 'clutch_contact', self.contact_callback, LOCKSTEP_QOS),
-            self.node.create_subscription(Clock, '/clock', self.clocks.append, LOCKSTEP_QOS)]
+            self.node.create_subscription(DrivelineState, 'driveline_state', self.states.append, SUITE_QOS),
+            self.node.create_subscription(ClutchContact, 'clutch_contact', self.contact_callback, SUITE_QOS),
+            self.node.create_subscription(Clock, '/clock', self.clocks.append, SUITE_QOS)]
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics_callback, 10)
         self.clamp_publisher = None
         self.temperature_publisher = None
@@ -62,14 +62,15 @@ class DynamicsBench(TestNode):
 
     def connect(self, proc, processes, temperatures=False):
         """Outputs matched first, then the inputs (so lockstep starts with everything matched)."""
-        assert self.spin_until(lambda: all(s.get_publisher_count() >= 1 for s in self.subscriptions)
+        outputs = self.subscriptions[:2]           # driveline_state, clutch_contact (/clock: lockstep)
+        assert self.spin_until(lambda: all(s.get_publisher_count() >= 1 for s in outputs)
                                or proc.poll() is not None, 30.0), processes.output(proc)
         assert proc.poll() is None, processes.output(proc)
-        self.clamp_publisher = self.node.create_publisher(ClampLoad, 'clamp_load', LOCKSTEP_QOS)
+        self.clamp_publisher = self.node.create_publisher(ClampLoad, 'clamp_load', SUITE_QOS)
         publishers = [self.clamp_publisher]
         if temperatures:
             self.temperature_publisher = self.node.create_publisher(
-                ClutchTemperatures, 'clutch_temperatures', LOCKSTEP_QOS)
+                ClutchTemperatures, 'clutch_temperatures', SUITE_QOS)
             publishers.append(self.temperature_publisher)
         assert self.spin_until(lambda: all(p.get_subscription_count() >= 1 for p in publishers), 20.0)
 
@@ -105,6 +106,10 @@ def wait_exit(proc, processes, timeout_s=30.0):
         pytest.fail(f'dynamics_node did not exit:\n{processes.output(proc)}')
 
 
+def clock_ns(clock):
+    return clock.clock.sec * 10 ** 9 + clock.clock.nanosec
+
+
 def assert_finite(bench):
     for msg in bench.states:
         assert np.isfinite(msg.angle).all() and np.isfinite(msg.angular_velocity).all()
@@ -131,9 +136,10 @@ def run_lockstep_table_a1(processes, bench, periods):
     bench.connect(node, processes)
     for k in range(periods + 1):
         bench.publish_clamp_load(k * PERIOD_NS, table_a1_ramp(k * PERIOD_NS / 1e9))
+    end_ns = periods * PERIOD_NS
     assert bench.spin_until(lambda: len(bench.contacts) >= periods + 1
-                            and len(bench.states) >= periods + 1
-                            and len(bench.clocks) >= periods + 1, 30.0), processes.output(node)
+                            and len(bench.states) >= periods + 1 and bench.clocks
+                            and clock_ns(bench.clocks[-1]) == end_ns, 30.0), processes.output(node)
     assert wait_exit(node, processes) == 0, processes.output(node)
     return list(bench.states), list(bench.contacts), list(bench.clocks)
 
@@ -155,8 +161,10 @@ def test_lockstep_equals_the_pure_simulator_loop_bit_for_bit_run_after_run(proce
     for states, contacts, clocks in runs:
         assert [stamp_ns(m.header) for m in states] == [k * PERIOD_NS for k in range(periods + 1)]
         assert [stamp_ns(m.header) for m in contacts] == [k * PERIOD_NS for k in range(periods + 1)]
-        assert [c.clock.sec * 10 ** 9 + c.clock.nanosec for c in clocks] == \
-            [k * PERIOD_NS for k in range(periods + 1)]
+        # /clock: the time up to which the node has computed, whenever it stops to wait
+        clock_stamps = [clock_ns(c) for c in clocks]
+        assert clock_stamps[0] == 0 and clock_stamps[-1] == periods * PERIOD_NS
+        assert clock_stamps == sorted(set(clock_stamps))
         for state, contact, sample in zip(states, contacts, expected):
             assert_equal_to_sample(state, contact, sample)
     assert any(c.state == ClutchContact.STATE_LOCKED for c in runs[0][1])   # engagement happens
@@ -219,34 +227,36 @@ def test_every_bad_clamp_load_gets_its_reaction_and_no_nan_is_published(processe
 
 
 def test_realtime_engagement_from_an_external_controller_after_handover(processes, bench):
-    node = start_node(processes, 'duration_s:=3.0')
+    """An intruder is ignored until accepted_source_id hands control to it at run time."""
+    node = start_node(processes, 'duration_s:=3.0', 'controller_wait_s:=0.0')
     bench.connect(node, processes)
-    handover_stamp = []            # the ramp starts at the handover (a loaded machine is slow)
+    handover_at = []               # the ramp starts at the handover (a loaded machine is slow)
 
-    def control(clock):            # a controller: the Table A1 ramp on the node's /clock
-        stamp = clock.clock.sec * 10 ** 9 + clock.clock.nanosec
-        ramp_s = (stamp - handover_stamp[0]) / 1e9 if handover_stamp else 0.0
-        bench.publish_clamp_load(stamp, table_a1_ramp(max(ramp_s, 0.0)), 'test_controller')
-    bench.node.create_subscription(Clock, '/clock', control, LOCKSTEP_QOS)
+    def control():                 # a controller: the Table A1 ramp, system-clock stamps
+        now = time.time_ns()
+        ramp_s = (now - handover_at[0]) / 1e9 if handover_at else 0.0
+        bench.publish_clamp_load(now, table_a1_ramp(max(ramp_s, 0.0)), 'test_controller')
+    bench.node.create_timer(0.002, control)
     parameters = AsyncParameterClient(bench.node, 'dynamics_node')
     assert parameters.wait_for_services(10.0)
-    assert bench.spin_until(lambda: len(bench.clocks) > 200, 10.0)   # the intruder has been heard
+    assert bench.spin_until(lambda: len(bench.states) > 200, 10.0)   # the intruder has been heard
     rejected = parameters.set_parameters([Parameter('safe_clamp_load_N', value=20000.0)])
     assert bench.spin_until(rejected.done, 5.0)
     result = rejected.result().results[0]
     assert not result.successful and 'safe_clamp_load_N' in result.reason
     handover = parameters.set_parameters([Parameter('accepted_source_id', value='test_controller')])
     assert bench.spin_until(handover.done, 5.0) and handover.result().results[0].successful
-    handover_stamp.append(stamp_ns(bench.states[-1].header) if bench.states else 0)
-    assert handover_stamp[0] < 2.0e9, 'the test was too slow to hand over in time'
+    handover_at.append(time.time_ns())
+    origin = stamp_ns(bench.states[0].header)
+    assert handover_at[0] - origin < 2.0e9, 'the test was too slow to hand over in time'
     assert bench.spin_until(lambda: node.poll() is not None, 30.0), processes.output(node)
     assert node.returncode == 0
     states = [c.state for c in bench.contacts]
     assert ClutchContact.STATE_LOCKED in states, processes.output(node)
     assert bench.contacts[0].clamp_load == 0.0      # before the handover the intruder is ignored
     assert_finite(bench)
-    stamps = [stamp_ns(c.header) for c in bench.contacts]
-    assert stamps == sorted(stamps) and stamps[-1] == 3000 * PERIOD_NS
+    stamps = [stamp_ns(c.header) - origin for c in bench.contacts]
+    assert stamps == [k * PERIOD_NS for k in range(3001)], 'every period, on the grid from t = 0'
     assert bench.spin_until(lambda: bench.diagnostics, 5.0)
     status, values = bench.last_diagnostic()
     assert int(values['clamp_load wrong_source']) > 0 and int(values['clamp_load accepted']) > 0
@@ -256,13 +266,29 @@ def test_realtime_engagement_from_an_external_controller_after_handover(processe
                <= {kv.key for kv in status.values} for status in bench.diagnostics)
 
 
+def test_realtime_time_starts_at_the_first_command_of_the_controller(processes, bench):
+    """t = 0 of a realtime run is the stamp of the accepted source's first clamp_load: a
+    controller started late finds the engine at the start, not revved up."""
+    node = start_node(processes, 'duration_s:=0.2', "accepted_source_id:=ecu")
+    bench.connect(node, processes)
+    bench.spin_for(1.0)
+    assert not bench.states, 'no period before the controller is there'
+    bench.publish_clamp_load(time.time_ns(), 123.0, 'intruder')
+    bench.spin_for(0.2)
+    assert not bench.states, 'another source does not start the time'
+    first = time.time_ns()
+    bench.publish_clamp_load(first, 2000.0, 'ecu')
+    assert bench.spin_until(lambda: node.poll() is not None, 20.0), processes.output(node)
+    assert stamp_ns(bench.states[0].header) == first
+    assert [stamp_ns(m.header) - first for m in bench.contacts] == [k * PERIOD_NS for k in range(201)]
+    assert bench.contacts[1].clamp_load == 2000.0
+
+
 def test_realtime_silence_ramps_the_clamp_load_to_the_safe_value(processes, bench):
     node = start_node(processes, 'duration_s:=0.6', "accepted_source_id:=''", 'input_timeout_s:=0.05',
                       'safe_ramp_rate_N_s:=25000.0')
     bench.connect(node, processes)
-    assert bench.spin_until(lambda: bench.clocks, 10.0)
-    stamp = bench.clocks[-1].clock.sec * 10 ** 9 + bench.clocks[-1].clock.nanosec
-    bench.publish_clamp_load(stamp, 5000.0, 'anyone')
+    bench.publish_clamp_load(time.time_ns(), 5000.0, 'anyone')
     assert bench.spin_until(lambda: node.poll() is not None, 30.0), processes.output(node)
     loads = [c.clamp_load for c in bench.contacts]
     first = loads.index(5000.0)
@@ -275,7 +301,7 @@ def test_realtime_silence_ramps_the_clamp_load_to_the_safe_value(processes, benc
 
 
 def test_realtime_lining_temperature_follows_clutch_temperatures_then_falls_back(processes, bench):
-    node = start_node(processes, 'temperature_timeout_s:=0.1')
+    node = start_node(processes, 'temperature_timeout_s:=0.1', 'controller_wait_s:=0.0')
     bench.connect(node, processes, temperatures=True)
     assert bench.spin_until(lambda: len(bench.contacts) > 50, 10.0)
     assert {c.lining_temperature for c in bench.contacts} == {20.0}       # default before any
@@ -326,13 +352,14 @@ def test_lockstep_initial_state_waits_for_every_known_subscriber(processes):
         try:
             node = start_node(processes, 'time_mode:=lockstep', 'thermal_coupling:=false',
                               'duration_s:=0.003')
-            bench.clamp_publisher = bench.node.create_publisher(ClampLoad, 'clamp_load', LOCKSTEP_QOS)
+            bench.clamp_publisher = bench.node.create_publisher(ClampLoad, 'clamp_load', SUITE_QOS)
             assert bench.spin_until(lambda: bench.clamp_publisher.get_subscription_count() >= 1, 30.0), \
                 processes.output(node)
             for k in range(4):
                 bench.publish_clamp_load(k * PERIOD_NS, 1000.0)
-            assert bench.spin_until(lambda: len(bench.contacts) >= 4 and len(bench.clocks) >= 4
-                                    and len(bench.states) >= 4, 30.0), processes.output(node)
+            assert bench.spin_until(lambda: len(bench.contacts) >= 4 and len(bench.states) >= 4
+                                    and bench.clocks and clock_ns(bench.clocks[-1]) == 3 * PERIOD_NS,
+                                    30.0), processes.output(node)
             assert wait_exit(node, processes) == 0, processes.output(node)
             for messages in (bench.states, bench.contacts):
                 assert [stamp_ns(m.header) for m in messages] == [k * PERIOD_NS for k in range(4)]
@@ -375,33 +402,13 @@ INSTALLED_PARAMS_FILE = executable('clutch_dynamics', 'dynamics_node').parents[2
     'share' / 'clutch_dynamics' / 'config' / 'dynamics.yaml'
 
 
-def test_installed_example_params_file_lists_every_parameter_with_the_node_default():
-    import rclpy
-    import yaml
-    from clutch_dynamics.dynamics_node import DynamicsNode, PHYSICS_PARAMETERS
-    listed = yaml.safe_load(INSTALLED_PARAMS_FILE.read_text())['dynamics_node']['ros__parameters']
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    try:
-        node = DynamicsNode(context=context)
-        defaults = {name: node.get_parameter(name).value for name in node._parameters}
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
-    # physics overrides default to parameters_file's values and are listed commented out
-    expected = {name: value for name, value in defaults.items() if name not in (
-        *PHYSICS_PARAMETERS, 'damping_model', 'integration_method', 'use_sim_time',
-        'start_type_description_service')}   # the last two: rclpy's own
-    assert listed == expected
-
-
 @pytest.mark.parametrize('mode', ['realtime', 'lockstep'])
 def test_node_comes_up_with_the_installed_example_params_file(processes, bench, mode):
     # start_wait_s: the node must wait for this bench to match (discovery in a domain that
     # earlier tests of the module used can take longer than the 1 s default)
     node = processes.start('clutch_dynamics', 'dynamics_node', '--ros-args', '--params-file',
                            INSTALLED_PARAMS_FILE, '-p', f'time_mode:={mode}', '-p', 'duration_s:=0.05',
-                           '-p', 'start_wait_s:=20.0')
+                           '-p', 'start_wait_s:=20.0', '-p', 'controller_wait_s:=0.0')
     if mode == 'realtime':
         assert bench.spin_until(lambda: len(bench.states) >= 51, 30.0), processes.output(node)
         assert wait_exit(node, processes) == 0, processes.output(node)

@@ -14,7 +14,7 @@ from clutch_msgs.msg import ClutchContact, ClutchTemperatures
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
 from clutch_bag.bag_reader import BagReader, MessageDecoder
-from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
+from clutch_common.qos import SUITE_QOS
 
 from conftest import executable
 from ros_bench import TestNode
@@ -29,9 +29,9 @@ class SuiteObserver(TestNode):
         super().__init__('reliability_observer')
         self.contacts, self.temperatures = [], []
         self.status = {}                       # hardware_id -> latest DiagnosticStatus
-        self.node.create_subscription(ClutchContact, 'clutch_contact', self.contacts.append, LOCKSTEP_QOS)
+        self.node.create_subscription(ClutchContact, 'clutch_contact', self.contacts.append, SUITE_QOS)
         self.node.create_subscription(ClutchTemperatures, 'clutch_temperatures',
-                                      self.temperatures.append, LOCKSTEP_QOS)
+                                      self.temperatures.append, SUITE_QOS)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics_callback, 100)
 
     def diagnostics_callback(self, msg):

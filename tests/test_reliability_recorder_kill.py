@@ -15,7 +15,7 @@ from clutch_msgs.msg import ClampLoad, ClutchContact, DrivelineState
 from rclpy.serialization import serialize_message
 
 from clutch_bag.bag_reader import BagReader
-from clutch_dynamics.dynamics_ros import LOCKSTEP_QOS
+from clutch_common.qos import SUITE_QOS
 
 from conftest import executable
 from ros_bench import TestNode, set_stamp
@@ -46,7 +46,7 @@ def test_recorder_killed_mid_write_loses_at_most_one_chunk(processes, tmp_path):
     bench = TestNode('recorder_kill_publisher')
     try:
         types = {'/driveline_state': DrivelineState, '/clutch_contact': ClutchContact, '/clamp_load': ClampLoad}
-        publishers = {t: bench.node.create_publisher(cls, t, LOCKSTEP_QOS) for t, cls in types.items()}
+        publishers = {t: bench.node.create_publisher(cls, t, SUITE_QOS) for t, cls in types.items()}
         assert bench.spin_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 20.0), \
             processes.output(recorder)
         published = dict.fromkeys(types, 0)

@@ -18,65 +18,69 @@ import time
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
-import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, SetParametersResult
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock
 
 from clutch_bag import qos_ros, qos_yaml
 from clutch_bag.bag_reader import BagError, BagReader
-from clutch_bag.recorder import declare_parameters, message_class, parse_command_line
+from clutch_bag.recorder import message_class
+from clutch_common import cdr
+from clutch_common.node_main import SuiteNode, run_nodes
+from clutch_common.parameters import Parameter, ParameterTable, StartupError
 
-_NS_PER_S = 1_000_000_000
-WAIT_POLL_S = 0.02          # wait_for_subscribers_s: graph polling period [s]
-#: name: (default, description, read_only, range) -- the one list for declaring and --help
-PARAMETERS = {
-    'bag': ('', 'Bag to play: rosbag2 directory or .mcap file (required).', True, None),
-    'rate': (1.0, 'Playback speed factor [-] (2.0 = twice as fast).', True,
-             FloatingPointRange(from_value=0.01, to_value=100.0)),
-    'loop': (False, 'Play the bag again and again until interrupted.', True, None),
-    'start_offset_s': (0.0, 'Skip this much recorded time from the start of the bag [s].', True,
-                       FloatingPointRange(from_value=0.0, to_value=1e9)),
-    'topics_regex': ('.*', 'Play only topics whose name fully matches this regex.', True, None),
-    'clock': (False, 'Publish /clock with the recorded log time.', True, None),
-    'queue_depth': (1000, 'History depth of each publisher [messages].', True,
-                    IntegerRange(from_value=1, to_value=100000)),
-    'wait_for_subscribers_s': (0.0, 'Before the first message wait at most this long [s] until '
-                               'every subscription the graph knows of on the played topics has '
-                               'matched (and there is at least one); 0 = do not wait.', True,
-                               FloatingPointRange(from_value=0.0, to_value=3600.0)),
-}
+NS_PER_S = 1_000_000_000
+PARAMETERS = ParameterTable(
+    Parameter('bag', '', 'bag to play: rosbag2 directory or .mcap file (required)'),
+    Parameter('rate', 1.0, 'playback speed factor [-] (2.0 = twice as fast)', 0.01, 100.0),
+    Parameter('loop', False, 'play the bag again and again until interrupted'),
+    Parameter('start_offset_s', 0.0, 'skip this much recorded time from the start of the bag [s]',
+              0.0, 1e9),
+    Parameter('topics_regex', '.*', 'play only topics whose name fully matches this regex'),
+    Parameter('clock', False, 'publish /clock with the recorded log time'),
+    Parameter('queue_depth', 1000, 'history depth of each publisher [messages]', 1, 100000),
+    Parameter('wait_for_subscribers_s', 0.0, 'before the first message wait at most this long [s] '
+              'until every subscription the graph knows of on the played topics has matched (and '
+              'there is at least one); 0 = do not wait', 0.0, 3600.0),
+)
 
 
-class Player(Node):
-    """Plays one bag; ``play()`` blocks until done (or the context shuts down)."""
+class Player(SuiteNode):
+    """Plays one bag with its recorded timing: each message at its own steady-clock deadline."""
+
+    NODE_NAME = 'player'
+    PARAMETERS = PARAMETERS
 
     def __init__(self):
-        super().__init__('player')
-        declare_parameters(self, PARAMETERS)
+        super().__init__(self.NODE_NAME)
+        p = PARAMETERS.declare(self)
         self.add_on_set_parameters_callback(self.parameters_callback)
-        bag = self.get_parameter('bag').value
-        if not bag:
-            raise BagError('parameter bag is required (-p bag:=PATH)')
-        pattern = self.get_parameter('topics_regex').value
+        if not p['bag']:
+            raise StartupError('parameter bag is required (-p bag:=PATH)')
         try:
-            self.topics_regex = re.compile(pattern)
+            self.topics_regex = re.compile(p['topics_regex'])
         except re.error as error:
-            raise BagError(f'topics_regex {pattern!r} is not a valid regex: {error}') from error
-        self.bag = bag
-        BagReader(bag)              # fails now, with a clear message, if it is not a bag
-        self.rate = self.get_parameter('rate').value
-        self.depth = self.get_parameter('queue_depth').value
-        self.start_offset_ns = round(self.get_parameter('start_offset_s').value * _NS_PER_S)
-        self.clock_publisher = (self.create_publisher(Clock, '/clock', 10)
-                                if self.get_parameter('clock').value else None)
+            raise StartupError(f"topics_regex {p['topics_regex']!r} is not a valid regex: {error}") from None
+        self.bag = p['bag']
+        try:
+            BagReader(self.bag)          # fails now, with a clear message, if it is not a bag
+            topics = summary_topics(self.bag)
+        except BagError as error:
+            raise StartupError(str(error)) from None
+        self.rate = p['rate']
+        self.loop = p['loop']
+        self.depth = p['queue_depth']
+        self.start_offset_ns = round(p['start_offset_s'] * NS_PER_S)
+        self.clock_publisher = self.create_publisher(Clock, '/clock', 10) if p['clock'] else None
         self.publishers_by_topic = {}
         self.published = 0
         self.skipped_topics = {}
-        for topic, type_name, metadata in summary_topics(bag):
+        for topic, type_name, metadata in topics:
             self._publisher(topic, type_name, metadata)
+        self.wait_deadline_ns = time.monotonic_ns() + round(p['wait_for_subscribers_s'] * NS_PER_S)
+        self.waiting = p['wait_for_subscribers_s'] > 0
+        self.pass_ = None           # (message iterator, reader) of the pass being played
+        self.pending = None         # the next message and its publisher
+        self.first_ns = self.wall_start_ns = None
 
     def parameters_callback(self, parameters):
         return SetParametersResult(
@@ -111,59 +115,72 @@ class Player(Node):
             unmatched += max(0, count - publisher.get_subscription_count())
         return known, unmatched
 
-    def wait_for_subscribers(self):
-        """Bounded by wait_for_subscribers_s: until every known subscription has matched."""
-        timeout_s = self.get_parameter('wait_for_subscribers_s').value
-        deadline = time.monotonic() + timeout_s
-        while timeout_s > 0 and rclpy.ok() and time.monotonic() < deadline:
-            known, unmatched = self.unmatched_subscriptions()
-            if known and not unmatched:
-                return
-            time.sleep(WAIT_POLL_S)
-        if timeout_s > 0:
-            known, unmatched = self.unmatched_subscriptions()
-            self.get_logger().warning(f'wait_for_subscribers_s = {timeout_s} s passed with '
-                                      f'{unmatched} of {known} subscriptions not matched; playing')
+    def still_waiting(self, now_ns):
+        """wait_for_subscribers_s: True until every known subscription has matched (bounded)."""
+        if not self.waiting:
+            return False
+        known, unmatched = self.unmatched_subscriptions()
+        if known and not unmatched:
+            self.waiting = False
+        elif now_ns >= self.wait_deadline_ns:
+            self.waiting = False
+            self.get_logger().warning(
+                f"wait_for_subscribers_s = {self.get_parameter('wait_for_subscribers_s').value} s "
+                f'passed with {unmatched} of {known} subscriptions not matched; playing')
+        return self.waiting
 
-    def play_once(self):
-        """Publish the bag once with its timing; returns the scan's note of what was skipped."""
-        reader = BagReader(self.bag, progress=False)
-        first_ns = None
-        wall_start = None
-        for raw in reader.messages():
-            if not rclpy.ok():
-                break
-            if first_ns is None:
-                first_ns = raw.log_time_ns
-            offset_ns = raw.log_time_ns - first_ns - self.start_offset_ns
-            if offset_ns < 0:
+    def _next_message(self):
+        """The next playable message of the bag (a new pass when looping), or None at the end."""
+        while True:
+            if self.pass_ is None:
+                reader = BagReader(self.bag, progress=False)
+                self.pass_ = (reader.messages(), reader)
+                self.first_ns = self.wall_start_ns = None
+            raw = next(self.pass_[0], None)
+            if raw is None:
+                skipped = self.pass_[1].report.summary()
+                if skipped:
+                    self.get_logger().warning(f'{self.bag}: {skipped}')
+                self.pass_ = None
+                if not self.loop or not self.published:
+                    return None
+                continue
+            if self.first_ns is None:
+                self.first_ns = raw.log_time_ns
+            if raw.log_time_ns - self.first_ns < self.start_offset_ns:
                 continue
             channel = raw.channel
             publisher = self._publisher(channel.topic, channel.type_name, channel.metadata)
-            if publisher is None:
-                continue
-            if wall_start is None:
-                wall_start = time.monotonic()
-            delay = wall_start + offset_ns * 1e-9 / self.rate - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            if self.clock_publisher is not None:
-                clock = Clock()
-                clock.clock.sec, clock.clock.nanosec = divmod(raw.log_time_ns, _NS_PER_S)
-                self.clock_publisher.publish(clock)
-            publisher.publish(raw.data)
-            self.published += 1
-        return reader.report.summary()
+            if publisher is not None:
+                return raw, publisher
 
-    def play(self):
-        self.wait_for_subscribers()
-        while True:
-            skipped = self.play_once()
-            if skipped:
-                self.get_logger().warning(f'{self.bag}: {skipped}')
-            if not self.get_parameter('loop').value or not rclpy.ok():
-                break
-        self.get_logger().info(f'played {self.published} messages from {self.bag}')
+    def deadline_ns(self):
+        if self.done:
+            return None
+        now = time.monotonic_ns()
+        if self.still_waiting(now):
+            return now + 20_000_000          # look at the graph again in 20 ms
+        if self.pending is None:
+            self.pending = self._next_message()
+            if self.pending is None:
+                self.get_logger().info(f'played {self.published} messages from {self.bag}')
+                self.done = True
+                return None
+        if self.wall_start_ns is None:
+            self.wall_start_ns = now
+        offset_ns = self.pending[0].log_time_ns - self.first_ns - self.start_offset_ns
+        return self.wall_start_ns + round(offset_ns / self.rate)
+
+    def deadline_callback(self, now_ns):
+        """Publish the pending message (its deadline has come)."""
+        if self.pending is None or self.waiting:
+            return
+        raw, publisher = self.pending
+        self.pending = None
+        if self.clock_publisher is not None:
+            self.clock_publisher.publish(cdr.write_clock(raw.log_time_ns))
+        publisher.publish(raw.data)
+        self.published += 1
 
 
 def summary_topics(bag):
@@ -186,25 +203,9 @@ def summary_topics(bag):
 
 
 def main(args=None):
-    argv = sys.argv if args is None else args
-    parse_command_line('player', __doc__, PARAMETERS,
-                       'player --ros-args -p bag:=bags/run1 -p rate:=0.5 -p wait_for_subscribers_s:=2',
-                       rclpy.utilities.remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
-    player = None
-    try:
-        player = Player()
-        player.play()
-    except (BagError, ParameterException) as error:
-        print(f'player: error: {error}', file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if player is not None:
-            player.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_nodes([Player], args, prog='player', description=__doc__,
+                     epilog='example: player --ros-args -p bag:=bags/run1 -p rate:=0.5 '
+                            '-p wait_for_subscribers_s:=2')
 
 
 if __name__ == '__main__':

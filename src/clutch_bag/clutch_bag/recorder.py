@@ -13,71 +13,38 @@ delivered to the callbacks, ``written`` messages in the bag, ``write_failed`` = 
 
 Run: ``install/clutch_bag/lib/clutch_bag/recorder --ros-args -p output:=bags/run1``
 """
-import argparse
 import importlib
 import re
-import signal
 import sys
 import time
 from datetime import datetime
 from pathlib import Path
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.experimental import EventsExecutor
-from rclpy.node import Node
 
 from clutch_bag import qos_ros, qos_yaml, schemas
 from clutch_bag.bag_writer import COMPRESSIONS, BagWriteError, BagWriter
+from clutch_common.node_main import SuiteNode, run_nodes
+from clutch_common.parameters import Parameter, ParameterTable, StartupError
+from clutch_common.qos import DIAGNOSTICS_QOS
 
-EXECUTORS = ('events', 'single_threaded')
-#: name: (default, description, read_only, range) -- the one list for declaring and --help
-PARAMETERS = {
-    'output': ('', 'Bag directory to create (must not exist); empty = '
-               'bags/rosbag2_<timestamp> relative to the working directory.', True, None),
-    'include_regex': ('.*', 'Record topics whose full name fully matches this regex.', False, None),
-    'exclude_regex': ('', 'Do not record topics in which this regex is found (empty: none).',
-                      False, None),
-    'discovery_period_s': (0.5, 'Period of the graph polling for new topics [s].', True,
-                           FloatingPointRange(from_value=0.05, to_value=60.0)),
-    'queue_depth': (1000, 'Subscription history depth per topic [messages].', True,
-                    IntegerRange(from_value=1, to_value=100000)),
-    'chunk_size_bytes': (262144, 'MCAP chunk size [bytes]: a full chunk is written to disk; it '
-                         'bounds what a hard kill loses.', True,
-                         IntegerRange(from_value=4096, to_value=64 * 1024 * 1024)),
-    'flush_period_s': (1.0, 'Write the chunk in progress at least this often [s]; bounds what '
-                       'a hard kill loses at low data rates.', True,
-                       FloatingPointRange(from_value=0.05, to_value=3600.0)),
-    'compression': ('none', 'MCAP chunk compression: none, zstd or lz4.', True, None),
-    'executor': ('events', "'events' (rclpy.experimental.EventsExecutor, about 3x less CPU) "
-                 "or 'single_threaded'.", True, None),
-}
-
-
-def declare_parameters(node, parameters):
-    """Declare a {name: (default, description, read_only, range)} table on node."""
-    for name, (default, description, read_only, value_range) in parameters.items():
-        descriptor = ParameterDescriptor(description=description, read_only=read_only)
-        if isinstance(value_range, FloatingPointRange):
-            descriptor.floating_point_range = [value_range]
-        elif isinstance(value_range, IntegerRange):
-            descriptor.integer_range = [value_range]
-        node.declare_parameter(name, default, descriptor)
-
-
-def parse_command_line(prog, doc, parameters, example, argv):
-    """--help for a tool configured with ROS parameters (argv without the ROS arguments)."""
-    listing = '\n'.join(f'  {name} (default {default!r}): {description}'
-                        for name, (default, description, _, _) in parameters.items())
-    parser = argparse.ArgumentParser(
-        prog=prog, description=doc, formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog=f'parameters (--ros-args -p name:=value):\n{listing}\n\nexample: {example}')
-    return parser.parse_args(argv)
+PARAMETERS = ParameterTable(
+    Parameter('output', '', 'bag directory to create (must not exist); empty = '
+              'bags/rosbag2_<timestamp> relative to the working directory'),
+    Parameter('include_regex', '.*', 'record topics whose full name fully matches this regex',
+              read_only=False),
+    Parameter('exclude_regex', '', 'do not record topics in which this regex is found (empty: none)',
+              read_only=False),
+    Parameter('discovery_period_s', 0.5, 'period of the graph polling for new topics [s]', 0.05, 60.0),
+    Parameter('queue_depth', 1000, 'subscription history depth per topic [messages]', 1, 100000),
+    Parameter('chunk_size_bytes', 262144, 'MCAP chunk size [bytes]: a full chunk is written to '
+              'disk; it bounds what a hard kill loses', 4096, 64 * 1024 * 1024),
+    Parameter('flush_period_s', 1.0, 'write the chunk in progress at least this often [s]; bounds '
+              'what a hard kill loses at low data rates', 0.05, 3600.0),
+    Parameter('compression', 'none', 'MCAP chunk compression', choices=tuple(sorted(COMPRESSIONS))),
+)
 
 
 def default_output(now=None):
@@ -111,33 +78,33 @@ class TopicFilter:
             self.exclude and self.exclude.search(topic))
 
 
-class Recorder(Node):
+class Recorder(SuiteNode):
     """Records the graph's topics into one bag; see the module docstring."""
 
-    def __init__(self):
-        super().__init__('recorder')
-        declare_parameters(self, PARAMETERS)
-        self.add_on_set_parameters_callback(self.parameters_callback)
+    NODE_NAME = 'recorder'
+    PARAMETERS = PARAMETERS
+    FINISH_LAST = True          # it records the last messages of the others
 
-        if self.get_parameter('executor').value not in EXECUTORS:
-            raise ValueError(f'executor must be one of {EXECUTORS}')
-        compression = self.get_parameter('compression').value
-        if compression not in COMPRESSIONS:
-            raise ValueError(f'compression must be one of {sorted(COMPRESSIONS)}, '
-                             f'not {compression!r}')
-        self.filter = TopicFilter(self.get_parameter('include_regex').value,
-                                  self.get_parameter('exclude_regex').value)
-        self.queue_depth = self.get_parameter('queue_depth').value
-        output = self.get_parameter('output').value or default_output()
-        self.writer = BagWriter(output,
-                                chunk_size_bytes=self.get_parameter('chunk_size_bytes').value,
-                                compression=compression)
+    def __init__(self):
+        super().__init__(self.NODE_NAME)
+        p = PARAMETERS.declare(self)
+        self.add_on_set_parameters_callback(self.parameters_callback)
+        try:
+            self.filter = TopicFilter(p['include_regex'], p['exclude_regex'])
+            self.queue_depth = p['queue_depth']
+            self.writer = BagWriter(p['output'] or default_output(),
+                                    chunk_size_bytes=p['chunk_size_bytes'],
+                                    compression=p['compression'])
+        except (ValueError, BagWriteError) as error:
+            raise StartupError(str(error)) from None
+        self.closed = False
         self.received = {}          # topic -> messages delivered to the callback
         self.dds_lost = {}          # topic -> samples the middleware reported lost
         self.ignored = {}           # topic -> why it is not recorded (reported once)
         self.subscriptions_by_topic = {}
         self.written_at_last_flush = 0
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
+                                                           DIAGNOSTICS_QOS)
         self.discovery_timer = self.create_timer(
             self.get_parameter('discovery_period_s').value, self.discovery_timer_callback)
         self.flush_timer = self.create_timer(
@@ -153,9 +120,6 @@ class Recorder(Node):
                     _compile(parameter.value, parameter.name)
                 except ValueError as error:
                     return SetParametersResult(successful=False, reason=str(error))
-            if parameter.name == 'executor' and parameter.value not in EXECUTORS:
-                return SetParametersResult(
-                    successful=False, reason=f'executor must be one of {EXECUTORS}')
         values = {p.name: p.value for p in parameters}
         if hasattr(self, 'filter') and values.keys() & {'include_regex', 'exclude_regex'}:
             # applies to topics discovered from now on; recorded topics stay recorded
@@ -234,8 +198,14 @@ class Recorder(Node):
         array.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_publisher.publish(array)
 
+    def finish(self, reason):
+        self.close_bag()
+
     def close_bag(self):
         """Finalize the bag and report the accounting; returns True when nothing was lost."""
+        if self.closed:
+            return True
+        self.closed = True
         self.writer.close()
         counts = self.accounting()
         lost = counts['write_failed'] + counts['dds_lost']
@@ -247,40 +217,9 @@ class Recorder(Node):
         return lost == 0
 
 
-def make_executor(name):
-    """'events' (rclpy.experimental.EventsExecutor, ≈3x cheaper) or 'single_threaded'."""
-    return EventsExecutor() if name == 'events' else SingleThreadedExecutor()
-
-
 def main(args=None):
-    argv = sys.argv if args is None else args
-    parse_command_line('recorder', __doc__, PARAMETERS,
-                       'recorder --ros-args -p output:=bags/run1 -p exclude_regex:=/rosout',
-                       rclpy.utilities.remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
-    try:
-        recorder = Recorder()
-    except (ValueError, BagWriteError, ParameterException) as error:
-        print(f'recorder: {error}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = make_executor(recorder.get_parameter('executor').value)
-    executor.add_node(recorder)
-    try:
-        # EventsExecutor.spin() in rclpy 7.1.6 hangs without dispatching anything (measured
-        # here); spin_once in a loop works with both executors.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        # a second Ctrl-C / SIGTERM must not interrupt the bag being finalized
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        recorder.close_bag()
-        recorder.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_nodes([Recorder], args, prog='recorder', description=__doc__,
+                     epilog='example: recorder --ros-args -p output:=bags/run1 -p exclude_regex:=/rosout')
 
 
 if __name__ == '__main__':

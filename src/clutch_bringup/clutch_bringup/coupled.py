@@ -1,29 +1,28 @@
 """The offline coupled simulation: clamp-load input -> dynamics <-> thermal, no ROS.
 
-Exactly the coupling and time semantics of `lockstep` (docs/architecture.md), written
-once: the offline run, the re-simulation of a log, the lockstep-equivalence tests, the
-paper's thermal scenarios and the benchmarks all call it.
-
-Period k covers [t_k, t_k+1), t_k = k * period_ns / 1e9 [s]:
-  1. F_k = clamp load commanded for t_k (zero-order hold over the period), limited to the
-     dynamics' max_clamp_load_N like the dynamics node's input guard does;
-  2. T_k = lining (disc) temperature of the thermal state at t_k (the initial temperature
-     for k = 0): the one-period coupling lag of the thermal feedback into mu(v, T);
-  3. the dynamics advance to t_k+1 with F_k and T_k held;
-  4. the thermal network advances to t_k+1 with the friction work and face speeds at t_k+1.
-Row 0 of every result array is the initial state at t_0 = 0.
+Exactly the coupling and time semantics of `lockstep`, because it drives the same period
+protocol as the dynamics node (clutch_dynamics.period_protocol.LockstepCoupling: the
+clamp load held over the period, limited by the node's input guard, and the lining
+temperature held over each thermal coupling block); the thermal network answers every
+period like the thermal node does. The offline run, the re-simulation of a log, the
+lockstep-equivalence tests, the paper's thermal scenarios and the benchmarks call it.
+Row 0 of every result array is the initial state at t_0.
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from clutch_common.cdr import TEMPERATURE_FIELDS
 from clutch_dynamics import kernel
+from clutch_dynamics.input_guard import ClampLoadGuard, GuardSettings
+from clutch_dynamics.period_protocol import (CouplingSettings, LockstepCoupling,
+                                             advance_period)
 from clutch_dynamics.simulator import DrivelineSimulator
 from clutch_thermal.network import ThermalNetwork
 
-#: Columns of CoupledResult.thermal.
-THERMAL_FIELDS = ('disc_temperature', 'flywheel_temperature', 'pressure_plate_temperature',
-                  'heat_generated', 'heat_stored', 'heat_convected', 'heat_conducted_out')
+#: Columns of CoupledResult.thermal: the float64 fields of ClutchTemperatures, in order.
+THERMAL_FIELDS = TEMPERATURE_FIELDS
 
 
 @dataclass
@@ -60,19 +59,30 @@ def thermal_row(sample):
     return tuple(getattr(sample, name) for name in THERMAL_FIELDS)
 
 
+def offline_guard(max_clamp_load_N):
+    """The dynamics node's input guard as the offline run uses it: every command accepted
+    from any source, loads above the maximum clamped, no silence ramp."""
+    return ClampLoadGuard(GuardSettings(max_clamp_load_N=max_clamp_load_N, accepted_source_id='',
+                                        input_timeout_s=math.inf))
+
+
 def simulate(clamp_loads_N, *, lining='new', period_ns=1_000_000, thermal_coupling=True,
-             topology=None, dynamics_parameters=None, dynamics_overrides=None,
-             thermal_parameters=None, thermal_overrides=None, lining_temperature_C=20.0,
-             simulator=None, network=None):
+             coupling_periods=1, topology=None, dynamics_parameters=None,
+             dynamics_overrides=None, thermal_parameters=None, thermal_overrides=None,
+             lining_temperature_C=20.0, simulator=None, network=None):
     """Run len(clamp_loads_N) coupled periods (module doc) and return a CoupledResult.
 
-    clamp_loads_N : shape (K,), the clamp load [N] commanded for the start of each period
-                    (a profile: profile_loads(); a log: the latest recorded command stamped
-                    at or before each period start).
+    clamp_loads_N : shape (K,), finite and >= 0, the clamp load [N] commanded for the start
+                    of each period (a profile: profile_loads(); a log: the latest recorded
+                    command stamped at or before each period start).
+    coupling_periods : the thermal coupling period in periods (the node's
+                    thermal_coupling_period_s / period): the lining temperature is held
+                    over blocks of this many periods.
     lining_temperature_C : the temperature used for mu while thermal_coupling is off, and
                     the initial temperature otherwise (from the thermal parameters).
     simulator, network : continue from existing models instead of building new ones
-                    (consecutive engagements); their times must equal 0 or be continued.
+                    (consecutive engagements); their time must be a whole number of periods.
+    Raises period_protocol.Divergence if the dynamics state becomes non-finite.
     """
     sim = simulator or DrivelineSimulator.from_config(
         topology=topology, parameters=dynamics_parameters, lining=lining,
@@ -82,31 +92,38 @@ def simulate(clamp_loads_N, *, lining='new', period_ns=1_000_000, thermal_coupli
         net = ThermalNetwork.from_config(parameters=thermal_parameters, lining=lining,
                                          **(thermal_overrides or {}))
     commanded = np.asarray(clamp_loads_N, dtype=float)
+    if not np.all(np.isfinite(commanded) & (commanded >= 0.0)):
+        raise ValueError('clamp loads must be finite and >= 0 N')
     periods = commanded.size
-    width = kernel.record_width(len(sim.names))
-    stamps = np.arange(periods + 1, dtype=np.int64) * int(period_ns)
-    t0_ns = int(round(sim.t * 1e9))
-    stamps += t0_ns
-    dynamics = np.empty((periods + 1, width))
+    period_ns = int(period_ns)
+    first_period = round(sim.t * 1e9 / period_ns)
+    stamps = (np.arange(periods + 1, dtype=np.int64) + first_period) * period_ns
+    dynamics = np.empty((periods + 1, kernel.record_width(len(sim.names))))
     thermal = np.full((periods + 1, len(THERMAL_FIELDS)), np.nan)
     loads = np.zeros(periods + 1)
     dynamics[0] = sim.record()
-    i_fw, i_disc = sim.names.index(sim.topology.clutch_driving), sim.names.index(sim.topology.clutch_driven)
-    omega = kernel.R_SCALARS + len(sim.names)
     if net is not None:
         thermal[0] = thermal_row(net.sample())
-    temperature = thermal[0, 0] if net is not None else float(lining_temperature_C)
-    max_load = sim.params.max_clamp_load_N
+    settings = CouplingSettings(period_ns=period_ns, coupling_periods=coupling_periods,
+                                thermal_coupling=net is not None,
+                                default_temperature_C=float(lining_temperature_C))
+    coupling = LockstepCoupling(settings, offline_guard(sim.params.max_clamp_load_N),
+                                initial_temperature_C=thermal[0, 0] if net is not None else None,
+                                first_period=first_period)
+    coupling.start(0)
+    i_fw, i_disc = sim.names.index(sim.topology.clutch_driving), sim.names.index(sim.topology.clutch_driven)
+    omega = kernel.R_SCALARS + len(sim.names)
     for k in range(periods):
-        load = min(float(commanded[k]), max_load)
-        loads[k + 1] = load
-        t_end = stamps[k + 1] / 1e9
-        sim.advance_record(t_end, load, temperature, dynamics[k + 1])
+        coupling.offer_clamp_load(int(stamps[k]), float(commanded[k]), '')
+        inputs = coupling.next_period(0)
+        loads[k + 1] = inputs.clamp_load_N
+        row = dynamics[k + 1]
+        advance_period(sim, inputs, row)
         if net is not None:
-            row = dynamics[k + 1]
-            th = net.advance(t_end, row[kernel.R_W_FRICTION], row[omega + i_fw], row[omega + i_disc])
+            th = net.advance(inputs.t_end_ns / 1e9, row[kernel.R_W_FRICTION], row[omega + i_fw],
+                             row[omega + i_disc])
             thermal[k + 1] = thermal_row(th)
-            temperature = th.disc_temperature
+            coupling.offer_temperature(inputs.t_end_ns, th.disc_temperature)
     return CoupledResult(stamps, dynamics, thermal, loads, sim, net)
 
 

@@ -25,20 +25,17 @@ from pathlib import Path
 
 import numpy as np
 
-from clutch_bag import qos_yaml, schemas
+from clutch_bag import qos_ros, qos_yaml, schemas
 from clutch_bag.bag_reader import BagError, BagReader, DecodeError, MessageDecoder
 from clutch_bag.bag_writer import BagWriteError, BagWriter
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
-from clutch_bringup.suite_messages import SUITE_TOPICS, CdrSerializer, expected_messages
+from clutch_bringup.suite_messages import SUITE_TOPICS, expected_bytes
+from clutch_common.qos import SUITE_QOS as SUITE_QOS_PROFILE
 
 NS_PER_S = 1_000_000_000
-#: lockstep QoS of the suite's topics (docs/architecture.md) in the rosbag2 v9 form
-SUITE_QOS = {'history': 'keep_last', 'depth': 1000, 'reliability': 'reliable',
-             'durability': 'volatile', 'deadline': {'sec': 0, 'nsec': 0},
-             'lifespan': {'sec': 0, 'nsec': 0}, 'liveliness': 'automatic',
-             'liveliness_lease_duration': {'sec': 0, 'nsec': 0},
-             'avoid_ros_namespace_conventions': False}
+#: the suite's QoS in the rosbag2 v9 form
+SUITE_QOS = qos_ros.qos_to_dict(SUITE_QOS_PROFILE)
 
 
 class ResimulationError(RuntimeError):
@@ -85,16 +82,15 @@ def held_loads(commands, stamps_ns, source_id):
 
 def write_bag(out, result, commands):
     """The suite's topics for a CoupledResult (and the source's commands) into a new bag."""
-    serializer = CdrSerializer()
     writer = BagWriter(out)
     qos_text = qos_yaml.dump_profiles([SUITE_QOS])
     channels = {topic: writer.add_topic(topic, type_name, schemas.full_definition(type_name),
                                         qos_text, [SUITE_QOS], schemas.installed_type_hash(type_name))
                 for topic, type_name in SUITE_TOPICS.items()}
     items = [(stamp, 0, '/clamp_load', bytes(raw.data)) for stamp, _, _, raw in commands]
-    for order, (topic, messages) in enumerate(expected_messages(result).items(), start=1):
-        for stamp, msg in zip(result.stamp_ns, messages):
-            items.append((int(stamp), order, topic, serializer.serialize(msg, SUITE_TOPICS[topic])))
+    for order, (topic, messages) in enumerate(expected_bytes(result).items(), start=1):
+        for stamp, data in zip(result.stamp_ns, messages):
+            items.append((int(stamp), order, topic, data))
     items.sort(key=lambda item: (item[0], item[1]))
     try:
         for stamp, _, topic, data in items:

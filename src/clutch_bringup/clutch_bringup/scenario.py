@@ -15,7 +15,8 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
                                    # to the working directory, like ros2 bag record)
       controller: profile_player   # profile_player | external (your own clamp_load publisher)
       controller_source_id: profile_player   # ClampLoad.source_id accepted ('' = any)
-      thermal_coupling: true       # temperature -> mu(T) feedback (one-period lag)
+      thermal_coupling: true       # temperature -> mu(T) feedback
+      thermal_coupling_period_s: 0.001   # the temperature is held over blocks this long [s]
       lining_temperature_C: 20.0   # mu(T) temperature while thermal_coupling is off [degC]
       dynamics: {engine_mean_torque_Nm: 250.0}   # dynamics_node physics parameters
       thermal: {ambient_temperature_C: 20.0}     # thermal_node parameters
@@ -40,6 +41,13 @@ DYNAMICS_KEYS = ('engine_mean_torque_Nm', 'initial_engine_speed_rad_s', 'max_cla
                  'vehicle_mass_kg', 'grade_rad', 'step_s', 'damping_model',
                  'topology_file', 'parameters_file')
 DYNAMICS_FILE_KEYS = ('topology_file', 'parameters_file')
+#: dynamics_node parameters of the node alone (start, real-time scheduling, input guard):
+#: they change how the node runs, not the physics the offline simulation computes
+DYNAMICS_NODE_KEYS = ('realtime_priority', 'controller_wait_s', 'start_wait_s', 'start_settle_s',
+                      'max_catch_up_periods', 'temperature_timeout_s', 'thermal_wait_timeout_s',
+                      'input_timeout_s', 'safe_clamp_load_N', 'safe_ramp_rate_N_s',
+                      'stale_timeout_s', 'future_tolerance_s')
+INTEGER_KEYS = ('realtime_priority', 'max_catch_up_periods')
 #: thermal_node parameters that are ThermalParameters overrides, with the node's defaults
 #: (the node always passes them, so the offline run must too)
 THERMAL_DEFAULTS = {'ambient_temperature_C': 20.0, 'engine_compartment_temperature_C': 20.0,
@@ -48,8 +56,8 @@ THERMAL_KEYS = tuple(THERMAL_DEFAULTS) + ('parameters_file',)
 RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_regex')
 TOP_KEYS = ('description', 'lining', 'profile', 'time_mode', 'duration_s', 'publish_rate_hz',
             'lookahead_periods', 'output_dir', 'controller', 'controller_source_id',
-            'thermal_coupling', 'lining_temperature_C', 'peer_timeout_s', 'dynamics',
-            'thermal', 'recorder')
+            'thermal_coupling', 'thermal_coupling_period_s', 'lining_temperature_C',
+            'peer_timeout_s', 'dynamics', 'thermal', 'recorder')
 #: where shipped scenarios live inside the package (installed to share/clutch_bringup/config)
 SOURCE_CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 
@@ -80,6 +88,7 @@ class Scenario:
     controller: str = 'profile_player'
     controller_source_id: str = 'profile_player'
     thermal_coupling: bool = True
+    thermal_coupling_period_s: float = 0.001
     lining_temperature_C: float = 20.0
     peer_timeout_s: float = 60.0
     dynamics: dict = field(default_factory=dict)
@@ -93,6 +102,11 @@ class Scenario:
     @property
     def period_s(self):
         return self.period_ns / NS_PER_S
+
+    @property
+    def coupling_periods(self):
+        """The thermal coupling period in publish periods."""
+        return round(self.thermal_coupling_period_s * NS_PER_S / self.period_ns)
 
     @property
     def periods(self):
@@ -204,6 +218,11 @@ def validate(s):
         raise ScenarioError(p, 'publish_rate_hz', f'{s.publish_rate_hz} Hz gives no whole number of '
                             'nanoseconds per period')
     _number(p, 'lookahead_periods', s.lookahead_periods, 1, 1000, integer=True)
+    _number(p, 'thermal_coupling_period_s', s.thermal_coupling_period_s, 1e-5, 10.0)
+    if abs(s.coupling_periods * s.period_ns - s.thermal_coupling_period_s * NS_PER_S) > 1.0 \
+            or s.coupling_periods < 1:
+        raise ScenarioError(p, 'thermal_coupling_period_s', f'{s.thermal_coupling_period_s!r} s is '
+                            f'not a whole number of periods ({s.period_s!r} s)')
     _number(p, 'lining_temperature_C', s.lining_temperature_C, -60.0, 400.0)
     _number(p, 'peer_timeout_s', s.peer_timeout_s, 0.1, 3600.0)
     if not isinstance(s.thermal_coupling, bool):
@@ -217,7 +236,7 @@ def validate(s):
         if not Path(s.profile).is_file():
             raise ScenarioError(p, 'profile', f'no such file: {s.profile}')
     s.output_dir = Path(str(s.output_dir)).expanduser().absolute()
-    s.dynamics = _section(p, 'dynamics', s.dynamics, DYNAMICS_KEYS)
+    s.dynamics = _section(p, 'dynamics', s.dynamics, DYNAMICS_KEYS + DYNAMICS_NODE_KEYS)
     s.thermal = _section(p, 'thermal', s.thermal, THERMAL_KEYS)
     s.recorder = _section(p, 'recorder', s.recorder, RECORDER_KEYS)
     for key in DYNAMICS_FILE_KEYS:
@@ -226,7 +245,9 @@ def validate(s):
     if s.thermal.get('parameters_file'):
         s.thermal['parameters_file'] = str(_relative(p, s.thermal['parameters_file']))
     for key, value in {**s.dynamics, **s.thermal}.items():
-        if key.endswith(('_C', '_N', '_Nm', '_kg', '_rad', '_s', '_rad_s')):
+        if key in INTEGER_KEYS:
+            _number(p, key, value, 0, 1000, integer=True)
+        elif key.endswith(('_C', '_N', '_Nm', '_kg', '_rad', '_s', '_rad_s')):
             _number(p, key, value, -1e9, 1e9)
     return s
 
@@ -247,19 +268,20 @@ def dynamics_parameters(s):
     """ROS parameters of dynamics_node."""
     params = {'lining': s.lining, 'time_mode': s.time_mode,
               'publish_rate_hz': float(s.publish_rate_hz), 'duration_s': float(s.duration_s),
-              'thermal_coupling': s.thermal_coupling, 'publish_clock': True,
+              'thermal_coupling': s.thermal_coupling,
+              'thermal_coupling_period_s': float(s.thermal_coupling_period_s),
               'default_lining_temperature_C': float(s.lining_temperature_C),
               'accepted_source_id': s.controller_source_id,
-              'peer_timeout_s': float(s.peer_timeout_s)}
+              'peer_timeout_s': float(s.peer_timeout_s),
+              'wait_for_subscribers': 'recorder,thermal_node' if s.thermal_coupling else 'recorder'}
     for key, value in s.dynamics.items():
-        params[key] = value if isinstance(value, str) else float(value)
+        params[key] = value if isinstance(value, str) or key in INTEGER_KEYS else float(value)
     return params
 
 
 def thermal_parameters(s):
     """ROS parameters of thermal_node."""
-    params = {'lining': thermal_lining(s), 'time_mode': s.time_mode,
-              'period_s': s.period_s}
+    params = {'lining': thermal_lining(s), 'period_s': s.period_s}
     params.update({k: float(v) for k, v in thermal_overrides(s).items()})
     if s.thermal.get('parameters_file'):
         params['parameters_file'] = s.thermal['parameters_file']
@@ -280,8 +302,7 @@ def profile_player_parameters(s):
     """ROS parameters of profile_player."""
     return {'profile': s.profile, 'time_mode': s.time_mode, 'period_s': s.period_s,
             'lookahead_periods': int(s.lookahead_periods),
-            'source_id': s.controller_source_id or 'profile_player',
-            'use_sim_time': s.time_mode == 'realtime'}
+            'source_id': s.controller_source_id or 'profile_player'}
 
 
 def recorder_parameters(s, bag_dir):
@@ -303,8 +324,10 @@ def node_parameters(s, bag_dir):
 
 def simulate_arguments(s):
     """Keyword arguments of clutch_bringup.coupled.simulate for scenario s (no loads)."""
-    overrides = {k: v for k, v in s.dynamics.items() if k not in DYNAMICS_FILE_KEYS}
+    overrides = {k: v for k, v in s.dynamics.items()
+                 if k not in DYNAMICS_FILE_KEYS + DYNAMICS_NODE_KEYS}
     return dict(lining=s.lining, period_ns=s.period_ns, thermal_coupling=s.thermal_coupling,
+                coupling_periods=s.coupling_periods,
                 topology=s.dynamics.get('topology_file') or None,
                 dynamics_parameters=s.dynamics.get('parameters_file') or None,
                 dynamics_overrides=overrides,

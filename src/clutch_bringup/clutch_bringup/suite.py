@@ -1,16 +1,11 @@
-"""The node suite of one scenario as processes: start in order, watch, stop, finalize.
+"""The node suite of one scenario as processes: start, watch, stop, finalize.
 
-Start order (so that the recorder misses nothing, and nothing a lockstep node publishes
-once is missed by its peers):
-  1. the runner announces /clock, /driveline_state and /clutch_contact (publishers that
-     never publish), so the recorder subscribes to them before the dynamics node exists;
-  2. recorder, thermal_node and the controller (profile player; or your own, controller:
-     external) — all their subscriptions exist before step 3;
-  3. once the graph shows the recorder subscribed to every suite topic (plus a settling
-     time for the match), dynamics_node: in lockstep it starts when its peers match; in
-     realtime it starts stepping as soon as it is up.
-End: the dynamics node exits 0 at duration_s; then the others get SIGINT (the profile
-player publishes its final message), the recorder last, which finalizes the bag.
+Start: recorder, thermal_node, the controller (profile player; or your own, controller:
+external) and dynamics_node, all at once, like a launch file does. The dynamics node
+itself holds t = 0 until the recorder has subscribed to its outputs and matched
+(wait_for_subscribers: recorder) and its peers are there, so nothing is lost to a start
+order. End: the dynamics node exits 0 at duration_s; then the others get SIGINT (the
+profile player publishes its final message), the recorder last, which finalizes the bag.
 Failure: any node that exits early or non-zero ends the run; the runner names it.
 """
 import signal
@@ -23,14 +18,11 @@ import yaml
 from clutch_bringup import scenario as scn
 from clutch_bringup.node_process import NodeProcess, exit_description
 
-LOCKSTEP_TOPICS = ('/driveline_state', '/clutch_contact', '/clock', '/clutch_temperatures')
+#: topics of which a lockstep bag holds one message per period (+ the initial state)
+PERIOD_TOPICS = ('/driveline_state', '/clutch_contact', '/clutch_temperatures')
 SETTLE_S = 0.5              # after the dynamics node's exit: last answers reach the recorder
 STOP_TIMEOUT_S = 10.0       # per node, SIGINT -> exit; then SIGKILL
 RECORDER_STOP_TIMEOUT_S = 60.0
-STARTUP_TIMEOUT_S = 120.0   # first start compiles the numba kernel
-#: after the graph shows the recorder's subscription, the publisher's side of the match can
-#: lag (measured: ~10 ms, up to 60 messages lost); no node reports its matches, so wait
-MATCH_SETTLE_S = 1.0
 STALL_TIMEOUT_S = 20.0      # lockstep: no progress for this long is a failure
 
 
@@ -43,9 +35,7 @@ class SuiteFailure(RuntimeError):
 
 
 class IncompleteBag(SuiteFailure):
-    """Every node finished, but the recorder missed some of the first messages: a start-up
-    race the runner cannot close from outside (dynamics_node publishes its initial state as
-    soon as its input peers match, whether or not the recorder has matched yet)."""
+    """Every node finished, but the bag misses some of a lockstep run's messages."""
 
 
 def run_names(s, name=None, now=None):
@@ -118,28 +108,6 @@ class Suite:
             raise SuiteFailure(name, f'{name} stopped unexpectedly ({exit_description(code)}); '
                                      f'log {node.log_path}:\n{tail}')
 
-    def wait_until(self, condition, what, timeout_s=STARTUP_TIMEOUT_S):
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            if self.stop_requested:
-                return False
-            self.check_nodes()
-            if time.monotonic() > deadline:
-                raise SuiteFailure('', f'timed out after {timeout_s:g} s waiting for {what}')
-            self.spin()
-        return True
-
-    def recorder_has(self, topics):
-        return lambda: all(self.monitor.subscribed(t) for t in topics)
-
-    def wait_for_recorder(self, topics):
-        """Until the recorder is subscribed to topics (plus MATCH_SETTLE_S); False on Ctrl-C."""
-        if not self.wait_until(self.recorder_has(topics),
-                               f"the recorder to subscribe to {', '.join(topics)}"):
-            return False
-        deadline = time.monotonic() + MATCH_SETTLE_S
-        return self.wait_until(lambda: time.monotonic() > deadline, 'the recorder')
-
     def show_progress(self):
         t = self.monitor.sim_time_s
         if t is None:
@@ -154,21 +122,12 @@ class Suite:
 
     # ---- the run ----------------------------------------------------------------------
     def start(self):
-        """Start every node in order (module doc); returns False if interrupted meanwhile."""
-        from clutch_msgs.msg import ClutchContact, DrivelineState
-        from rosgraph_msgs.msg import Clock
-        self.monitor.announce({'/clock': Clock, '/driveline_state': DrivelineState,
-                               '/clutch_contact': ClutchContact})
+        """Start every node (module doc); returns False if interrupted meanwhile."""
         self.start_node('clutch_bag', 'recorder')
         self.start_node('clutch_thermal', 'thermal_node')
-        topics = LOCKSTEP_TOPICS
         if self.s.controller == 'profile_player':
             self.start_node('clutch_driver_input', 'profile_player')
-            topics += ('/clamp_load',)
-        self.progress('starting: waiting for the recorder to subscribe to ' + ', '.join(topics))
-        if not self.wait_for_recorder(topics):
-            return False
-        if self.s.controller == 'external':
+        else:
             self.progress('waiting for your controller: publish clutch_msgs/ClampLoad on '
                           f'clamp_load with source_id {self.s.controller_source_id!r}')
         self.start_node('clutch_dynamics', 'dynamics_node')
@@ -246,13 +205,12 @@ class Suite:
         if self.s.time_mode != 'lockstep':
             return counts
         expected = self.s.periods + 1
-        # fewer is a loss; /clock may hold more (repeated while the dynamics node waits)
-        short = {t: counts.get(t, 0) for t in LOCKSTEP_TOPICS if counts.get(t, 0) < expected}
+        short = {t: counts.get(t, 0) for t in PERIOD_TOPICS if counts.get(t, 0) < expected}
         if not self.s.thermal_coupling:
             short.pop('/clutch_temperatures', None)
         if self.s.controller == 'profile_player' and counts.get('/clamp_load', 0) < self.s.periods:
             short['/clamp_load'] = counts.get('/clamp_load', 0)
         if short:
             raise IncompleteBag('recorder', f'the bag misses messages: expected {expected} per '
-                                            f'topic, got {short} (start-up race; run again)')
+                                            f'topic, got {short}')
         return counts

@@ -1,156 +1,193 @@
 """profile_player: publishes a clamp-load profile on `clamp_load` (clutch_msgs/ClampLoad).
 
-Time modes (parameter time_mode):
-- realtime: a timer of period_s on the node clock (wall time, or /clock with
-  use_sim_time:=true) publishes the profile value at the current time, stamped now;
-  publish intervals are measured on the steady clock and reported on /diagnostics.
+One command per period of the grid, stamped on the grid, in both time modes:
+- realtime: stamps are this machine's system clock (the dynamics node's realtime time
+  base). Playback starts once the node named in wait_for_subscriber (the dynamics node)
+  has subscribed to clamp_load and start_settle_s has passed, so that its first command is
+  the dynamics node's t = 0; then every grid stamp origin + k * period_s is published when
+  the steady clock reaches it (an absolute deadline), and stamps a busy moment delayed are
+  all published at once with their own stamps (catch-up), never skipped.
 - lockstep: follows /clock (from the dynamics node). For each clock value it publishes
-  every command on the period grid t0 + k·period_s (t0 = the first clock received) up to
-  clock + lookahead_periods·period_s, without gaps (after ~/start it resumes at the clock's
-  grid point), so the dynamics node never waits for its input. It
-  publishes only once `clamp_load` has a subscriber (a message sent before the dynamics
-  node's subscription matched would be lost and lockstep would deadlock).
+  every command on the period grid t0 + k * period_s (t0 = the first clock received) up to
+  clock + lookahead_periods * period_s, without gaps (after ~/start it resumes at the
+  clock's grid point), so the dynamics node never waits for its input. It publishes only
+  once clamp_load has a subscriber (a message sent before the dynamics node's subscription
+  matched would be lost, and lockstep would wait for it).
 
 Services (std_srvs/Trigger): ~/start, ~/stop, ~/pause, ~/resume. Pause freezes profile
 time while publishing continues (the clamp load holds); stop publishes the on_shutdown
 message and then nothing. Setting the `profile` parameter loads another profile (a bad
 file is rejected with the loader's message) and plays it from its t = 0 at the next period.
+A profile may also be a recorded bag: its clamp_load commands replayed on the grid.
 On Ctrl-C / SIGTERM the last message is the on_shutdown one (release: 0 N, pedal 1;
 hold: the last value again), then the node exits 0.
 """
-import argparse
-import signal
 import sys
 import time
 
-import rclpy
-from builtin_interfaces.msg import Time as TimeMsg
 from clutch_msgs.msg import ClampLoad
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import (
-    FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
-from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
+from clutch_common import cdr
+from clutch_common.node_main import SuiteNode, run_nodes
+from clutch_common.parameters import Parameter, ParameterTable, StartupError
+from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS
+from clutch_common.stamps import NS_PER_S, split_ns
 from clutch_driver_input.interval_stats import IntervalStats
 from clutch_driver_input.playhead import Playhead, PlayerState
 from clutch_driver_input.profiles import ProfileError, find_profile, load_profile, shipped_names
 
 TIME_MODES = ('realtime', 'lockstep')
 ON_SHUTDOWN = ('release', 'hold')
-# Lockstep contract (docs/architecture.md): RELIABLE, KEEP_LAST >= 1000, VOLATILE.
-LOCKSTEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                          depth=1000, durability=DurabilityPolicy.VOLATILE)
 LOOKAHEAD_RETRY_S = 0.01     # lockstep: how often a blocked look-ahead is retried [s]
+START_POLL_S = 0.02          # realtime: how often the start condition is looked at [s]
 DIAGNOSTICS_PERIOD_S = 1.0   # /diagnostics on the steady clock [s]
-RATE_WARN_FRACTION = 0.9     # realtime: WARN when the achieved rate is below this × 1/period_s
+RATE_WARN_FRACTION = 0.9     # realtime: WARN when the achieved rate is below this x 1/period_s
 
-# name: (default, description, read-only, range) — the one list for declaring and --help
-PARAMETERS = {
-    'profile': ('gkinis2019_fig2', 'profile to play: a shipped profile name or a .csv/.yaml path; '
-                'setting it at run time loads and plays the new profile from its t = 0', False, None),
-    'time_mode': ('realtime', "'realtime' (timer on the node clock) or 'lockstep' (publish ahead of /clock)",
-                  True, None),
-    'period_s': (0.001, 'publish period [s] (0.001 = 1 kHz); in lockstep the grid spacing, equal to '
-                 "the dynamics node's period_s", True, FloatingPointRange(from_value=1e-5, to_value=1.0)),
-    'lookahead_periods': (50, 'lockstep: commands published ahead of /clock [periods] (<= QoS depth 1000)',
-                          True, IntegerRange(from_value=1, to_value=1000, step=1)),
-    'source_id': ('profile_player', 'ClampLoad.source_id of every message', False, None),
-    'on_shutdown': ('release', "last message on stop / Ctrl-C / SIGTERM: 'release' (0 N, pedal 1) or "
-                    "'hold' (the last value again)", False, None),
-    'autostart': (True, 'start playing at once (otherwise wait for ~/start)', True, None),
-}
+PARAMETERS = ParameterTable(
+    Parameter('profile', 'gkinis2019_fig2', 'profile to play: a shipped profile name, a '
+              '.csv/.yaml path, or a recorded bag (its clamp_load); setting it at run time loads '
+              'and plays the new profile from its t = 0', read_only=False),
+    Parameter('time_mode', 'realtime', "'realtime' (system-clock stamps, steady-clock deadlines) "
+              "or 'lockstep' (publish ahead of /clock)", choices=TIME_MODES),
+    Parameter('period_s', 0.001, "publish period and grid spacing [s] (0.001 = 1 kHz), equal to "
+              "the dynamics node's period", 1e-5, 1.0),
+    Parameter('lookahead_periods', 50, 'lockstep: commands published ahead of /clock [periods] '
+              '(<= the QoS depth 1000)', 1, 1000),
+    Parameter('source_id', 'profile_player', 'ClampLoad.source_id of every message', read_only=False),
+    Parameter('on_shutdown', 'release', "last message on stop / Ctrl-C / SIGTERM: 'release' (0 N, "
+              "pedal 1) or 'hold' (the last value again)", choices=ON_SHUTDOWN, read_only=False),
+    Parameter('autostart', True, 'start playing at once (otherwise wait for ~/start)'),
+    Parameter('wait_for_subscriber', 'dynamics_node', "realtime: start playing once this node "
+              "(name in this node's namespace, or /fully/qualified) subscribes to clamp_load; "
+              "'' = at once"),
+    Parameter('start_settle_s', 0.3, "realtime: after that subscriber has matched, wait this long "
+              "[s] before the first command (the subscriber's side of a DDS match lags)", 0.0, 10.0),
+)
 
 
-class StartupError(Exception):
-    """A parameter or profile that prevents the node from starting (one line, no traceback)."""
+class ProfilePlayer(SuiteNode):
+    NODE_NAME = 'profile_player'
+    PARAMETERS = PARAMETERS
 
-
-class ProfilePlayer(Node):
     def __init__(self):
-        super().__init__('profile_player')
-        for name, (default, description, read_only, value_range) in PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=description, read_only=read_only)
-            if isinstance(value_range, FloatingPointRange):
-                descriptor.floating_point_range = [value_range]
-            elif isinstance(value_range, IntegerRange):
-                descriptor.integer_range = [value_range]
-            self.declare_parameter(name, default, descriptor)
-        self._time_mode = self.get_parameter('time_mode').value
-        self._on_shutdown = self.get_parameter('on_shutdown').value
-        self._source_id = self.get_parameter('source_id').value
-        for name, value, allowed in (('time_mode', self._time_mode, TIME_MODES),
-                                     ('on_shutdown', self._on_shutdown, ON_SHUTDOWN)):
-            if value not in allowed:
-                raise StartupError(f"parameter {name} is '{value}'; expected one of: {', '.join(allowed)}")
-        self._period_ns = round(self.get_parameter('period_s').value * 1e9)
-        self._lookahead_ns = self.get_parameter('lookahead_periods').value * self._period_ns
+        super().__init__(self.NODE_NAME)
+        p = PARAMETERS.declare(self)
+        self._time_mode = p['time_mode']
+        self._on_shutdown = p['on_shutdown']
+        self._source_id = p['source_id']
+        self._period_ns = round(p['period_s'] * NS_PER_S)
+        self._lookahead_ns = p['lookahead_periods'] * self._period_ns
+        self._wait_for = p['wait_for_subscriber'].strip()
         try:
-            self._profile_name = self.get_parameter('profile').value
+            self._profile_name = p['profile']
             self._profile = load_profile(find_profile(self._profile_name))
         except ProfileError as error:
             raise StartupError(str(error)) from None
         self._validated_profiles = {}
         self._playhead = Playhead()
         self._stats = IntervalStats(self._period_ns)
-        self._last_message = None          # the last ClampLoad published, and its stamp [ns]
+        self._last_load_pedal = None       # (clamp load [N], pedal) last published, and its stamp
         self._last_stamp_ns = None
-        self._grid_origin_ns = None        # lockstep: first /clock [ns]
-        self._next_stamp_ns = None         # lockstep: next grid stamp to publish [ns]
+        self._grid_origin_ns = None        # first grid stamp [ns] (lockstep: first /clock)
+        self._next_stamp_ns = None         # next grid stamp to publish [ns]
         self._clock_ns = None              # lockstep: latest /clock [ns]
         self._resync_to_clock = False      # lockstep: started again, skip to the clock
+        self._start_wall_ns = None         # realtime: steady clock of the first grid stamp
+        self._matched_since_ns = None
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self._time_mode == 'lockstep':
             # before the clamp_load publisher: the dynamics node publishes /clock = 0 as soon as it
             # sees that publisher, and this subscription must already be there to receive it
-            self.create_subscription(ClockMsg, '/clock', self.clock_callback, LOCKSTEP_QOS)
-        self._clamp_load_publisher = self.create_publisher(ClampLoad, 'clamp_load', LOCKSTEP_QOS)
-        self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+            self.create_subscription(ClockMsg, '/clock', self.clock_callback, SUITE_QOS, raw=True)
+        self._clamp_load_publisher = self.create_publisher(ClampLoad, 'clamp_load', SUITE_QOS)
+        self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
+                                                            DIAGNOSTICS_QOS)
         for name, callback in (('start', self.start_callback), ('stop', self.stop_callback),
                                ('pause', self.pause_callback), ('resume', self.resume_callback)):
             self.create_service(Trigger, f'~/{name}', callback)
         if self._time_mode == 'realtime':
-            self.create_timer(self._period_ns / 1e9, self.publish_timer_callback)
+            self._start_timer = self.create_timer(START_POLL_S, self.start_timer_callback, clock=steady)
         else:
             self.create_timer(LOOKAHEAD_RETRY_S, self.lookahead_timer_callback, clock=steady)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.diagnostics_timer_callback, clock=steady)
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
         self.add_post_set_parameters_callback(self.apply_parameters_callback)
-        if self.get_parameter('autostart').value:
+        if p['autostart']:
             self._playhead.start()
+        waiting = (f", starting when {self._wait_for} subscribes"
+                   if self._time_mode == 'realtime' and self._wait_for else '')
         self.get_logger().info(
             f"{self._playhead.state.value} '{self._profile_name}' ({self._profile.signal}, "
-            f'{self._profile.duration:.3f} s) every {self._period_ns / 1e6:g} ms, {self._time_mode}')
+            f'{self._profile.duration:.3f} s) every {self._period_ns / 1e6:g} ms, '
+            f'{self._time_mode}{waiting}')
 
     # --- publishing ------------------------------------------------------------------
     def _publish_at(self, stamp_ns):
-        """Publish the profile value for a stamp [ns] (the held value while paused)."""
+        """Publish the profile value for a grid stamp [ns] (the held value while paused)."""
         t_s = self._playhead.profile_time_s(stamp_ns)
         self._publish(stamp_ns, self._profile.clamp_load(t_s), self._profile.pedal_position(t_s))
 
     def _publish(self, stamp_ns, clamp_load_N, pedal_position):
-        message = ClampLoad(clamp_load=clamp_load_N, pedal_position=pedal_position, source_id=self._source_id)
-        message.header.stamp = TimeMsg(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
-        # bookkeeping first: a Ctrl-C between the two lines must not let the final message repeat a stamp
-        self._last_message, self._last_stamp_ns = message, stamp_ns
-        self._clamp_load_publisher.publish(message)
+        # bookkeeping first: a stop between the two lines must not let the final message repeat a stamp
+        self._last_load_pedal, self._last_stamp_ns = (clamp_load_N, pedal_position), stamp_ns
+        self._clamp_load_publisher.publish(
+            cdr.write_clamp_load(stamp_ns, clamp_load_N, pedal_position, self._source_id))
         self._stats.record(time.monotonic_ns())
 
-    def publish_timer_callback(self):
-        if self._playhead.state is not PlayerState.STOPPED:
-            self._publish_at(self.get_clock().now().nanoseconds)
+    # realtime ------------------------------------------------------------------------
+    def subscriber_ready(self):
+        """True when the wait_for_subscriber node has subscribed to clamp_load and every
+        subscriber the graph knows of has matched our publisher."""
+        if not self._wait_for:
+            return True
+        infos = self.get_subscriptions_info_by_topic(self._clamp_load_publisher.topic_name)
+        own = self.get_namespace().rstrip('/')
+        names = {info.node_name for info in infos if info.node_namespace.rstrip('/') == own}
+        names |= {f"{info.node_namespace.rstrip('/')}/{info.node_name}" for info in infos}
+        return self._wait_for in names and self._clamp_load_publisher.get_subscription_count() >= len(infos)
 
-    def clock_callback(self, message):
-        self._clock_ns = message.clock.sec * 1_000_000_000 + message.clock.nanosec
+    def start_timer_callback(self):
+        now = time.monotonic_ns()
+        if not self.subscriber_ready():
+            self._matched_since_ns = None
+            return
+        if self._matched_since_ns is None:
+            self._matched_since_ns = now
+        if now - self._matched_since_ns < self.get_parameter('start_settle_s').value * NS_PER_S:
+            return
+        self.destroy_timer(self._start_timer)
+        self._grid_origin_ns = self._next_stamp_ns = time.time_ns()
+        self._start_wall_ns = time.monotonic_ns()
+        self.get_logger().info(f'playing from {self._grid_origin_ns / NS_PER_S:.6f} s system time')
+
+    def deadline_ns(self):
+        """realtime: the steady-clock time of the next grid stamp."""
+        if self._start_wall_ns is None:
+            return None
+        return self._start_wall_ns + (self._next_stamp_ns - self._grid_origin_ns)
+
+    def deadline_callback(self, now_ns):
+        """realtime: publish every grid stamp due by now (catch-up keeps every command)."""
+        due_ns = self._grid_origin_ns + (now_ns - self._start_wall_ns)
+        while self._next_stamp_ns <= due_ns:
+            stamp_ns = self._next_stamp_ns
+            self._next_stamp_ns += self._period_ns
+            if self._playhead.state is not PlayerState.STOPPED:
+                self._publish_at(stamp_ns)
+
+    # lockstep ------------------------------------------------------------------------
+    def clock_callback(self, data):
+        try:
+            self._clock_ns = cdr.read_clock(data)
+        except cdr.CdrError:
+            return
         if self._grid_origin_ns is None:
             self._grid_origin_ns = self._clock_ns
         self._publish_lookahead()
@@ -178,30 +215,35 @@ class ProfilePlayer(Node):
             stamp_ns += self._period_ns
 
     def _control_stamp_ns(self):
-        """The stamp at which a service request takes effect: now (realtime) or the next
-        unpublished grid stamp (lockstep)."""
+        """The stamp at which a service request takes effect: the next grid stamp (None
+        before the grid exists)."""
+        if self._grid_origin_ns is None:
+            return None
         if self._time_mode == 'realtime':
-            return self.get_clock().now().nanoseconds
-        if self._clock_ns is None:
-            return 0
+            return self._next_stamp_ns
         return self._next_grid_stamp_ns()
 
     def publish_final(self, reason):
         """The last message: release (0 N, pedal 1) or hold (the last value), per on_shutdown."""
-        if self._time_mode == 'lockstep' and self._clock_ns is None:
-            return     # no grid yet: nothing was published, and no stamp would be right
         stamp_ns = self._control_stamp_ns()
-        if self._last_message is not None:
-            stamp_ns = max(stamp_ns, self._last_stamp_ns + (self._period_ns if self._time_mode == 'lockstep' else 1))
-        if self._on_shutdown == 'release' or self._last_message is None:
+        if stamp_ns is None:
+            return     # no grid yet: nothing was published, and no stamp would be right
+        if self._last_stamp_ns is not None:
+            stamp_ns = max(stamp_ns, self._last_stamp_ns + self._period_ns)
+        if self._on_shutdown == 'release' or self._last_load_pedal is None:
             load_N, pedal = 0.0, 1.0
         else:
-            load_N, pedal = self._last_message.clamp_load, self._last_message.pedal_position
+            load_N, pedal = self._last_load_pedal
         self._publish(stamp_ns, load_N, pedal)
         self._next_stamp_ns = stamp_ns + self._period_ns
         acked = self._clamp_load_publisher.wait_for_all_acked(Duration(seconds=1.0))
         self.get_logger().info(f'{reason}: published final clamp_load {load_N:g} N, pedal {pedal:g} '
                                f'(on_shutdown={self._on_shutdown}){"" if acked else ", not acknowledged"}')
+
+    def finish(self, reason):
+        if self._playhead.state is not PlayerState.STOPPED:
+            self.publish_final(reason)
+        self.publish_diagnostics('shut down')
 
     # --- services -----------------------------------------------------------------------
     def _answer(self, response, accepted_message):
@@ -221,10 +263,16 @@ class ProfilePlayer(Node):
         return self._answer(response, self._playhead.stop())
 
     def pause_callback(self, request, response):
-        return self._answer(response, self._playhead.pause(self._control_stamp_ns()))
+        stamp = self._control_stamp_ns()
+        if stamp is None:
+            return self._answer(response, (False, 'not playing yet'))
+        return self._answer(response, self._playhead.pause(stamp))
 
     def resume_callback(self, request, response):
-        return self._answer(response, self._playhead.resume(self._control_stamp_ns()))
+        stamp = self._control_stamp_ns()
+        if stamp is None:
+            return self._answer(response, (False, 'not playing yet'))
+        return self._answer(response, self._playhead.resume(stamp))
 
     # --- parameters ---------------------------------------------------------------------
     def validate_parameters_callback(self, parameters):
@@ -234,8 +282,6 @@ class ProfilePlayer(Node):
                     self._validated_profiles[parameter.value] = load_profile(find_profile(parameter.value))
                 except ProfileError as error:
                     return SetParametersResult(successful=False, reason=str(error))
-            elif parameter.name == 'on_shutdown' and parameter.value not in ON_SHUTDOWN:
-                return SetParametersResult(successful=False, reason=f"on_shutdown must be one of: {', '.join(ON_SHUTDOWN)}")
             elif parameter.name == 'source_id' and not str(parameter.value).strip():
                 return SetParametersResult(successful=False, reason='source_id must not be empty')
         return SetParametersResult(successful=True)
@@ -263,81 +309,38 @@ class ProfilePlayer(Node):
         status = DiagnosticStatus(name=self.get_fully_qualified_name(), hardware_id='clutch_driver_input',
                                   level=DiagnosticStatus.OK, message=state)
         playing = self._playhead.state is PlayerState.PLAYING
-        if (self._time_mode == 'realtime' and playing and stats['count'] > 0
-                and stats['rate_hz'] < RATE_WARN_FRACTION * 1e9 / self._period_ns):
+        if self._time_mode == 'realtime' and self._grid_origin_ns is None and playing:
+            status.message = f'{state}, waiting for {self._wait_for} to subscribe'
+        elif (self._time_mode == 'realtime' and playing and stats['count'] > 0
+                and stats['rate_hz'] < RATE_WARN_FRACTION * NS_PER_S / self._period_ns):
             status.level, status.message = DiagnosticStatus.WARN, f'{state}, publish rate below target'
         values = {'state': state, 'profile': self._profile_name, 'profile_duration_s': f'{self._profile.duration:g}',
-                  'time_mode': self._time_mode, 'target_rate_hz': f'{1e9 / self._period_ns:g}',
+                  'time_mode': self._time_mode, 'target_rate_hz': f'{NS_PER_S / self._period_ns:g}',
                   'published_count': str(self._stats.total), 'rate_achieved_hz': f'{stats["rate_hz"]:.1f}'}
         if self._time_mode == 'realtime':
             values.update({key: f'{value:.3f}' for key, value in stats.items() if key.startswith(('interval', 'jitter'))})
-        if self._last_message is not None:
-            values['last_clamp_load_N'] = f'{self._last_message.clamp_load:g}'
-            values['last_stamp_s'] = f'{self._last_stamp_ns / 1e9:.9f}'
+        if self._last_load_pedal is not None:
+            values['last_clamp_load_N'] = f'{self._last_load_pedal[0]:g}'
+            values['last_stamp_s'] = f'{self._last_stamp_ns / NS_PER_S:.9f}'
         status.values = [KeyValue(key=key, value=value) for key, value in values.items()]
         array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
+        stamp = self._last_stamp_ns if self._last_stamp_ns is not None else time.time_ns()
+        array.header.stamp.sec, array.header.stamp.nanosec = split_ns(stamp)
         self._diagnostics_publisher.publish(array)
-
-
-def parse_command_line(argv):
-    """--help and --list-profiles; everything after --ros-args belongs to ROS."""
-    parameters = '\n'.join(f'  {name} (default {default!r}): {description}'
-                           for name, (default, description, _, _) in PARAMETERS.items())
-    parser = argparse.ArgumentParser(
-        prog='profile_player', formatter_class=argparse.RawDescriptionHelpFormatter,
-        description='Publish a clutch clamp-load profile on clamp_load (clutch_msgs/ClampLoad).',
-        epilog=f'parameters (--ros-args -p name:=value):\n{parameters}\n\n'
-               'services (std_srvs/Trigger): ~/start ~/stop ~/pause ~/resume; state on /diagnostics (1 Hz)\n'
-               f'shipped profiles: {", ".join(shipped_names())}\n\n'
-               'example: profile_player --ros-args -p profile:=hurried_takeoff -p on_shutdown:=hold')
-    parser.add_argument('--list-profiles', action='store_true', help='print the shipped profile names and exit')
-    return parser.parse_args(argv)
-
-
-stop_requested = False
-
-
-def _request_stop(signum, frame):
-    """SIGINT / SIGTERM: leave the spin loop (an exception raised inside a callback would be
-    logged by the executor as an error before it reached main)."""
-    global stop_requested
-    stop_requested = True
 
 
 def main(args=None):
     argv = sys.argv if args is None else args
-    if parse_command_line(remove_ros_args(argv)[1:]).list_profiles:
+    if '--list-profiles' in argv:
         print('\n'.join(shipped_names()))
         return 0
-    # rclpy's own handlers would shut the context down before the final message is sent.
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _request_stop)
-    signal.signal(signal.SIGTERM, _request_stop)
-    node, exit_code = None, 0
-    try:
-        node = ProfilePlayer()
-        executor = EventsExecutor()
-        executor.add_node(node)
-        # EventsExecutor.spin() hangs in rclpy 7.1.6 without dispatching; spin_once in a loop
-        # works (and is about 2x cheaper than the default executor on the lockstep pipeline)
-        while rclpy.ok() and not stop_requested:
-            executor.spin_once(timeout_sec=0.1)
-    except StartupError as error:
-        print(f'profile_player: error: {error}', file=sys.stderr)
-        exit_code = 2      # like every node of the suite: 2 = cannot start with these parameters
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            signal.signal(signal.SIGINT, signal.SIG_IGN)    # a second Ctrl-C must not cut the final message
-            signal.signal(signal.SIGTERM, signal.SIG_IGN)
-            if rclpy.ok():
-                node.publish_final('shutdown')
-                node.publish_diagnostics('shut down')
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return exit_code
+    return run_nodes([ProfilePlayer], argv, prog='profile_player',
+                     description='Publish a clutch clamp-load profile on clamp_load '
+                                 '(clutch_msgs/ClampLoad).\n\n' + __doc__,
+                     epilog='services (std_srvs/Trigger): ~/start ~/stop ~/pause ~/resume; state on '
+                            '/diagnostics (1 Hz)\n'
+                            f'shipped profiles: {", ".join(shipped_names())} (--list-profiles)\n'
+                            'example: profile_player --ros-args -p profile:=hurried_takeoff -p on_shutdown:=hold')
 
 
 if __name__ == '__main__':

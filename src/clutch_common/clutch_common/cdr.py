@@ -1,0 +1,305 @@
+"""CDR bytes of the suite's messages, written and read without rclpy message objects.
+
+The nodes publish serialized bytes and take raw bytes on their per-period paths: building
+an rclpy message object and having rclpy convert it costs more than the physics of a
+period (measured: 23 us to build and publish a DrivelineState against 13 us for the same
+bytes published raw). These are exactly the bytes rclpy and Fast DDS put on the wire for
+the same message (tests compare them byte for byte): XCDR1 plain CDR, little endian
+(encapsulation ``00 01 00 00``), every primitive aligned to its size counted from the
+end of the 4-byte encapsulation header, strings as uint32 length (with the NUL) + UTF-8
++ NUL, sequences as uint32 count + elements, no trailing padding.
+
+Writers are `struct.Struct` layouts built once per fixed shape (a lining name, a list of
+inertia names); readers walk the bytes with `CdrReader` and raise `CdrError` on anything
+malformed, so a hostile publisher's bytes cost a rejection, never an exception elsewhere.
+The field tuples below name the float64 fields in message order; the models' record
+mappings use them, so the message layout is written down once.
+"""
+import struct
+from typing import NamedTuple
+
+from clutch_common.stamps import split_ns
+
+ENCAPSULATION = b'\x00\x01\x00\x00'      # CDR_LE, no options
+
+#: ClutchContact float64 fields after ``state``, in message order
+CONTACT_FIELDS = ('friction_torque', 'flywheel_speed', 'disc_speed', 'slip_speed',
+                  'sliding_speed', 'friction_coefficient', 'clamp_load', 'lining_temperature',
+                  'friction_power', 'friction_work')
+#: ClutchTemperatures float64 fields, in message order
+TEMPERATURE_FIELDS = ('disc_temperature', 'flywheel_temperature', 'pressure_plate_temperature',
+                      'heat_generated', 'heat_stored', 'heat_convected', 'heat_conducted_out')
+#: DrivelineState float64 fields after the three per-inertia arrays
+STATE_SCALARS = ('engine_torque', 'resistive_torque', 'vehicle_speed')
+
+
+class CdrError(ValueError):
+    """Bytes that are not a well-formed CDR message of the expected type."""
+
+
+class _Layout:
+    """Builds one struct format of a message whose shape is fixed, padding included."""
+
+    def __init__(self):
+        self.parts = ['<4s']
+        self.pos = 0                     # offset in the payload (after the encapsulation)
+
+    def _align(self, size):
+        pad = (-self.pos) % size
+        if pad:
+            self.parts.append(f'{pad}x')
+            self.pos += pad
+
+    def primitive(self, code, count=1):
+        size = struct.calcsize('<' + code)
+        self._align(size)
+        self.parts.append(f'{count}{code}' if count != 1 else code)
+        self.pos += size * count
+
+    def fixed_string(self, encoded):
+        self.primitive('I')
+        self.parts.append(f'{len(encoded)}sx')
+        self.pos += len(encoded) + 1
+
+    def header(self):
+        """std_msgs/Header with an empty frame_id: sec, nanosec (arguments), then '' ."""
+        self.primitive('i')
+        self.primitive('I')
+        self.primitive('I')              # frame_id length 1 (argument)
+        self.parts.append('x')           # its NUL
+        self.pos += 1
+
+    def struct(self):
+        return struct.Struct(''.join(self.parts))
+
+
+def _encoded(text):
+    return str(text).encode('utf-8')
+
+
+class ClutchContactWriter:
+    """clutch_msgs/ClutchContact bytes for one lining name."""
+
+    def __init__(self, lining):
+        self.lining = _encoded(lining)
+        layout = _Layout()
+        layout.header()
+        layout.primitive('B')
+        layout.primitive('d', len(CONTACT_FIELDS))
+        layout.fixed_string(self.lining)
+        self._struct = layout.struct()
+
+    def write(self, stamp_ns, state, values):
+        """values: the CONTACT_FIELDS in order [SI units, see the .msg]."""
+        sec, nanosec = split_ns(stamp_ns)
+        return self._struct.pack(ENCAPSULATION, sec, nanosec, 1, state, *values,
+                                 len(self.lining) + 1, self.lining)
+
+
+class ClutchTemperaturesWriter:
+    """clutch_msgs/ClutchTemperatures bytes for one lining name."""
+
+    def __init__(self, lining):
+        self.lining = _encoded(lining)
+        layout = _Layout()
+        layout.header()
+        layout.primitive('d', len(TEMPERATURE_FIELDS))
+        layout.fixed_string(self.lining)
+        self._struct = layout.struct()
+
+    def write(self, stamp_ns, values):
+        """values: the TEMPERATURE_FIELDS in order [degC, J]."""
+        sec, nanosec = split_ns(stamp_ns)
+        return self._struct.pack(ENCAPSULATION, sec, nanosec, 1, *values,
+                                 len(self.lining) + 1, self.lining)
+
+
+class DrivelineStateWriter:
+    """clutch_msgs/DrivelineState bytes for one list of inertia names."""
+
+    def __init__(self, names):
+        self.names = tuple(_encoded(name) for name in names)
+        n = len(self.names)
+        layout = _Layout()
+        layout.header()
+        layout.primitive('I')                        # inertia_names count
+        for name in self.names:
+            layout.fixed_string(name)
+        for _ in range(3):                           # angle, angular_velocity, angular_acceleration
+            layout.primitive('I')
+            if n:
+                layout.primitive('d', n)
+        layout.primitive('d', len(STATE_SCALARS))
+        self._struct = layout.struct()
+        self._names_args = [n]
+        for name in self.names:
+            self._names_args += [len(name) + 1, name]
+
+    def write(self, stamp_ns, angle, angular_velocity, angular_acceleration, scalars):
+        """Per-inertia sequences [rad, rad/s, rad/s^2] (length = len(names)) and the
+        STATE_SCALARS [N m, N m, m/s]."""
+        n = len(self.names)
+        sec, nanosec = split_ns(stamp_ns)
+        return self._struct.pack(ENCAPSULATION, sec, nanosec, 1, *self._names_args,
+                                 n, *angle, n, *angular_velocity, n, *angular_acceleration,
+                                 *scalars)
+
+
+_CLOCK = struct.Struct('<4siI')
+
+
+def write_clock(stamp_ns):
+    """rosgraph_msgs/Clock bytes."""
+    sec, nanosec = split_ns(stamp_ns)
+    return _CLOCK.pack(ENCAPSULATION, sec, nanosec)
+
+
+def write_clamp_load(stamp_ns, clamp_load_N, pedal_position, source_id):
+    """clutch_msgs/ClampLoad bytes (frame_id empty)."""
+    source = _encoded(source_id)
+    sec, nanosec = split_ns(stamp_ns)
+    layout = struct.Struct(f'<4siIIx3xddI{len(source)}sx')   # header ends at 13: pad to 16
+    return layout.pack(ENCAPSULATION, sec, nanosec, 1, clamp_load_N, pedal_position,
+                       len(source) + 1, source)
+
+
+class CdrReader:
+    """Walks CDR bytes field by field; every read raises CdrError when the bytes end early
+    or hold something impossible (a string without its NUL, not UTF-8)."""
+
+    __slots__ = ('data', 'pos')
+
+    def __init__(self, data):
+        if len(data) < 4 or data[:2] != ENCAPSULATION[:2]:
+            raise CdrError('not little-endian plain CDR (encapsulation header missing)')
+        self.data = data
+        self.pos = 4
+
+    def _take(self, fmt, size):
+        self.pos += (-(self.pos - 4)) % size
+        end = self.pos + size
+        if end > len(self.data):
+            raise CdrError(f'message ends at byte {len(self.data)}, expected at least {end}')
+        value = struct.unpack_from(fmt, self.data, self.pos)[0]
+        self.pos = end
+        return value
+
+    def uint8(self):
+        return self._take('<B', 1)
+
+    def int32(self):
+        return self._take('<i', 4)
+
+    def uint32(self):
+        return self._take('<I', 4)
+
+    def float64(self):
+        return self._take('<d', 8)
+
+    def float64s(self, count):
+        if count:
+            self.pos += (-(self.pos - 4)) % 8
+        end = self.pos + 8 * count
+        if end > len(self.data):
+            raise CdrError(f'message ends at byte {len(self.data)}, expected at least {end}')
+        values = struct.unpack_from(f'<{count}d', self.data, self.pos)
+        self.pos = end
+        return values
+
+    def float64_sequence(self):
+        return self.float64s(self.uint32())
+
+    def string(self):
+        length = self.uint32()
+        end = self.pos + length
+        if length < 1 or end > len(self.data) or self.data[end - 1] != 0:
+            raise CdrError('malformed string (length, or no NUL at its end)')
+        try:
+            text = bytes(self.data[self.pos:end - 1]).decode('utf-8')
+        except UnicodeDecodeError as error:
+            raise CdrError(f'string is not UTF-8: {error}') from None
+        self.pos = end
+        return text
+
+    def string_sequence(self):
+        count = self.uint32()
+        if count > len(self.data):
+            raise CdrError(f'sequence of {count} strings cannot fit in {len(self.data)} bytes')
+        return [self.string() for _ in range(count)]
+
+    def header_stamp_ns(self):
+        """A std_msgs/Header: its stamp [ns] (frame_id read and dropped)."""
+        sec = self.int32()
+        nanosec = self.uint32()
+        self.string()
+        return sec * 1_000_000_000 + nanosec
+
+
+class ClampLoadCommand(NamedTuple):
+    stamp_ns: int
+    clamp_load: float        # [N]
+    pedal_position: float    # [0..1] or NaN
+    source_id: str
+
+
+def read_clamp_load(data):
+    """A ClampLoadCommand from clutch_msgs/ClampLoad bytes (CdrError if malformed)."""
+    reader = CdrReader(data)
+    stamp = reader.header_stamp_ns()
+    load, pedal = reader.float64s(2)
+    return ClampLoadCommand(stamp, load, pedal, reader.string())
+
+
+class ContactReading(NamedTuple):
+    stamp_ns: int
+    state: int
+    values: tuple            # CONTACT_FIELDS
+    lining: str
+
+    def field(self, name):
+        return self.values[CONTACT_FIELDS.index(name)]
+
+
+def read_clutch_contact(data):
+    reader = CdrReader(data)
+    stamp = reader.header_stamp_ns()
+    state = reader.uint8()
+    values = reader.float64s(len(CONTACT_FIELDS))
+    return ContactReading(stamp, state, values, reader.string())
+
+
+class TemperaturesReading(NamedTuple):
+    stamp_ns: int
+    values: tuple            # TEMPERATURE_FIELDS
+    lining: str
+
+
+def read_clutch_temperatures(data):
+    reader = CdrReader(data)
+    stamp = reader.header_stamp_ns()
+    values = reader.float64s(len(TEMPERATURE_FIELDS))
+    return TemperaturesReading(stamp, values, reader.string())
+
+
+class StateReading(NamedTuple):
+    stamp_ns: int
+    names: list
+    angle: tuple
+    angular_velocity: tuple
+    angular_acceleration: tuple
+    scalars: tuple           # STATE_SCALARS
+
+
+def read_driveline_state(data):
+    reader = CdrReader(data)
+    stamp = reader.header_stamp_ns()
+    names = reader.string_sequence()
+    arrays = [reader.float64_sequence() for _ in range(3)]
+    return StateReading(stamp, names, *arrays, reader.float64s(len(STATE_SCALARS)))
+
+
+def read_clock(data):
+    """Stamp [ns] of rosgraph_msgs/Clock bytes."""
+    reader = CdrReader(data)
+    sec = reader.int32()
+    return sec * 1_000_000_000 + reader.uint32()

@@ -1,0 +1,228 @@
+"""The one main() of every node of the suite, and of the composed suite.
+
+    def main(args=None):
+        return run_nodes([ThermalNode], args, prog='thermal_node', description=__doc__)
+
+What every node gets from it:
+- ``--help`` from the node classes' parameter tables (``PARAMETERS``) and exit 0;
+- rclpy initialised without rclpy's own signal handlers: SIGINT and SIGTERM, any number of
+  times and at any moment (a terminal's Ctrl-C reaches the whole process group, and
+  ``ros2 launch`` adds its own SIGINT), only set a flag. The spin loop sees it within
+  MAX_WAIT_S, every node finishes what it was doing (`SuiteNode.finish`), and the process
+  exits 0. Nothing ever raises KeyboardInterrupt inside a callback or inside rclpy's C++;
+- one EventsExecutor for all nodes of the process, spun with spin_once and woken for the
+  absolute steady-clock deadlines nodes ask for (`SuiteNode.deadline_ns`): a period tick
+  never accumulates drift and never waits behind a timer queue;
+- exit codes: 0 done or stopped, 1 a node failed (named on stderr, with the traceback of
+  the bug), 2 the node cannot start with these parameters (one line, no traceback).
+The process ends when any node is done (the dynamics node at duration_s) or on a signal.
+"""
+import argparse
+import sys
+import time
+import traceback
+
+import rclpy
+from rclpy.exceptions import NameValidationException, ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+
+from clutch_common.entry import stop_request
+from clutch_common.parameters import StartupError
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+MAX_WAIT_S = 0.1            # the loop looks at the stop flag at least this often [s]
+DRAIN_S = 0.3               # after the producers finished: their last messages reach the recorder [s]
+NS_PER_S = 1_000_000_000
+
+
+class SuiteNode(Node):
+    """Base of every node of the suite: what run_nodes() asks of a node, and its small
+    shared habits (a throttled warning)."""
+
+    #: the node's default name
+    NODE_NAME = None
+    #: clutch_common.parameters.ParameterTable of the node (declares, --help, example file)
+    PARAMETERS = None
+    #: finish after every other node of the process (the recorder: it records their ends)
+    FINISH_LAST = False
+    #: at most one throttled WARN line per this interval [ns, steady clock]
+    WARN_INTERVAL_NS = NS_PER_S
+
+    def __init__(self, name, **kwargs):
+        super().__init__(name, **kwargs)
+        if self.PARAMETERS is not None:
+            self.add_on_set_parameters_callback(self.PARAMETERS.set_parameters_callback)
+        self.done = False           # the node's job is over: its process ends
+        self.exit_code = EXIT_OK
+        self._next_warn_ns = 0
+        self._warnings_held_back = 0
+
+    @classmethod
+    def example_defaults(cls):
+        """Defaults the example params file shows for parameters with computed defaults."""
+        return None
+
+    def deadline_ns(self):
+        """Next absolute deadline [ns, time.monotonic_ns] at which deadline_callback must run,
+        or None. Asked after every event the executor dispatches."""
+        return None
+
+    def deadline_callback(self, now_ns):
+        """Called by the spin loop once now_ns >= deadline_ns()."""
+
+    def finish(self, reason):
+        """Called once when the process stops (reason: 'done', 'SIGINT', 'SIGTERM' or
+        'failure'), before the node is destroyed: finish what the node was doing."""
+
+    def warn_throttled(self, text):
+        """WARN at most once per WARN_INTERVAL_NS; lines held back are counted in the next.
+        (rclpy's throttle_duration_sec inspects the caller's frame on every call, also when
+        it prints nothing: too slow for a 10 kHz stream of rejected input.)"""
+        now = time.monotonic_ns()
+        if now < self._next_warn_ns:
+            self._warnings_held_back += 1
+            return
+        if self._warnings_held_back:
+            text += f' ({self._warnings_held_back} more since the last warning)'
+        self.get_logger().warn(text)
+        self._next_warn_ns, self._warnings_held_back = now + self.WARN_INTERVAL_NS, 0
+
+
+class NodeFailure(Exception):
+    """A node raised inside a callback (a bug): the process exits 1 naming it."""
+
+    def __init__(self, node_name, error):
+        self.node_name = node_name
+        self.error = error
+        super().__init__(f'{node_name}: {type(error).__name__}: {error}')
+
+
+def parse_help(argv, prog, description, node_classes, epilog=''):
+    """--help for executables configured with ROS parameters (exits 0 after printing), and
+    --example-params: print an example --params-file with every parameter at its default."""
+    tables = [cls for cls in node_classes if cls.PARAMETERS is not None]
+    sections = [f'parameters of {cls.NODE_NAME} '
+                f'(--ros-args -p name:=value, or --params-file FILE):\n{cls.PARAMETERS.help_text()}'
+                for cls in tables]
+    sections.append('exit codes: 0 done or stopped (Ctrl-C / SIGTERM, any number of times), '
+                    '1 a node failed, 2 invalid parameters')
+    if epilog:
+        sections.append(epilog)
+    parser = argparse.ArgumentParser(prog=prog, description=description,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog='\n\n'.join(sections))
+    parser.add_argument('--example-params', action='store_true',
+                        help='print an example --params-file (every parameter at its default) and exit')
+    if parser.parse_args(remove_ros_args(argv)[1:]).example_params:
+        for cls in tables:
+            print(cls.PARAMETERS.example_yaml(
+                cls.NODE_NAME, f'Example parameters of {cls.NODE_NAME} (generated by '
+                f'{prog} --example-params); load with --ros-args --params-file <this file>',
+                cls.example_defaults()), end='')
+        sys.exit(0)
+
+
+def node_of_traceback(error, nodes):
+    """The node whose code raised error: the innermost frame that belongs to one of nodes."""
+    found = None
+    tb = error.__traceback__
+    while tb is not None:
+        owner = tb.tb_frame.f_locals.get('self')
+        if any(owner is node for node in nodes):
+            found = owner
+        tb = tb.tb_next
+    return found
+
+
+def _spin(executor, nodes, stop):
+    while stop.reason is None and not any(node.done for node in nodes):
+        now = time.monotonic_ns()
+        wait_ns = MAX_WAIT_S * NS_PER_S
+        for node in nodes:
+            deadline = node.deadline_ns()
+            if deadline is None:
+                continue
+            if deadline <= now:
+                node.deadline_callback(now)
+                now = time.monotonic_ns()
+                deadline = node.deadline_ns()
+                if deadline is None:
+                    continue
+            wait_ns = min(wait_ns, deadline - now)
+        executor.spin_once(timeout_sec=max(0.0, wait_ns / NS_PER_S))
+
+
+def spin_nodes(executor, nodes, stop):
+    """The spin loop; raises NodeFailure naming the node whose callback raised."""
+    try:
+        _spin(executor, nodes, stop)
+    except ExternalShutdownException:
+        pass
+    except Exception as error:      # a bug in a callback: name the node, keep the traceback
+        node = node_of_traceback(error, nodes)
+        raise NodeFailure(node.get_name() if node is not None else 'unknown node', error) from error
+
+
+def finish_nodes(executor, nodes, reason, prog):
+    """finish() every node (FINISH_LAST ones after the others had DRAIN_S to deliver);
+    returns the exit code its failures give."""
+    code = EXIT_OK
+    first = [node for node in nodes if not node.FINISH_LAST]
+    last = [node for node in nodes if node.FINISH_LAST]
+    for group in (first, last):
+        for node in group:
+            try:
+                node.finish(reason)
+            except Exception:        # report, and still finish the others (the bag!)
+                print(f'{prog}: FAILED {node.get_name()} while finishing:\n{traceback.format_exc()}',
+                      file=sys.stderr, flush=True)
+                code = EXIT_FAILED
+        if group is first and last and executor is not None:
+            deadline = time.monotonic() + DRAIN_S
+            while time.monotonic() < deadline:
+                try:
+                    executor.spin_once(timeout_sec=0.02)
+                except Exception:     # a callback failing now must not cost the bag
+                    break
+    return code
+
+
+def run_nodes(node_classes, args=None, *, prog, description, epilog=''):
+    """Run the nodes of node_classes in one process (module doc); returns the exit code."""
+    argv = list(sys.argv if args is None else args)
+    parse_help(argv, prog, description, node_classes, epilog)
+    stop = stop_request()
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as error:          # e.g. an unreadable --params-file
+        print(f'{prog}: error: {str(error).splitlines()[0]}', file=sys.stderr)
+        return EXIT_USAGE
+    nodes, executor, code, reason = [], None, EXIT_OK, None
+    try:
+        for node_class in node_classes:
+            if stop.reason is not None:
+                break
+            nodes.append(node_class())
+        executor = EventsExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        spin_nodes(executor, nodes, stop)
+        reason = stop.reason or 'done'
+        code = max([EXIT_OK] + [node.exit_code for node in nodes if node.done])
+    except (StartupError, ParameterException, NameValidationException) as error:
+        print(f'{prog}: error: {error}', file=sys.stderr)
+        code, reason = EXIT_USAGE, 'failure'
+    except NodeFailure as failure:
+        traceback.print_exception(failure.error, file=sys.stderr)
+        print(f'{prog}: FAILED {failure}', file=sys.stderr, flush=True)
+        code, reason = EXIT_FAILED, 'failure'
+    finally:
+        code = max(code, finish_nodes(executor, nodes, reason or stop.reason or 'failure', prog))
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

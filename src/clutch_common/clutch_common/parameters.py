@@ -1,0 +1,124 @@
+"""One parameter table per node: it declares the ROS parameters (with descriptor, unit and
+range), validates choices, prints the node's --help and writes its example params file.
+
+    TABLE = ParameterTable(
+        Parameter('lining', 'new', "lining: 'new' | 'worn' | CSV table path"),
+        Parameter('publish_rate_hz', 1000.0, 'periods per second [Hz]', low=1.0, high=1e5),
+        Parameter('time_mode', 'realtime', 'time base', choices=('realtime', 'lockstep')),
+    )
+    values = TABLE.declare(node)            # {name: value}; StartupError on a bad choice
+
+The unit of a parameter is in its name (``_s``, ``_N``, ``_hz``...) and in its description.
+"""
+from dataclasses import dataclass
+from typing import Optional
+
+import yaml
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+
+
+class StartupError(Exception):
+    """Parameters (or files they name) a node cannot start with; str() is one line."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    default: object                  # bool, int, float, str (its type is the parameter's)
+    description: str                 # what it does, with the unit
+    low: Optional[float] = None      # range (both or neither)
+    high: Optional[float] = None
+    read_only: bool = True
+    choices: Optional[tuple] = None  # allowed values of a string parameter
+    default_text: Optional[str] = None   # --help's default when it is computed (e.g. from a file)
+
+    def descriptor(self):
+        descriptor = ParameterDescriptor(description=self.description, read_only=self.read_only)
+        if self.low is not None:
+            if isinstance(self.default, int) and not isinstance(self.default, bool):
+                descriptor.integer_range = [IntegerRange(
+                    from_value=int(self.low), to_value=int(self.high), step=1)]
+            else:
+                descriptor.floating_point_range = [FloatingPointRange(
+                    from_value=float(self.low), to_value=float(self.high), step=0.0)]
+        if self.choices:
+            descriptor.additional_constraints = f"one of: {', '.join(self.choices)}"
+        return descriptor
+
+    def problem(self, value):
+        """Why value is not allowed ('' when it is): the choices; ROS checks the ranges."""
+        if self.choices and value not in self.choices:
+            return f"parameter {self.name} is {value!r}; expected one of: {', '.join(self.choices)}"
+        return ''
+
+
+class ParameterTable:
+    """The parameters of one node, in the order of its --help and example file."""
+
+    def __init__(self, *parameters):
+        self.parameters = {p.name: p for p in parameters}
+
+    def __iter__(self):
+        return iter(self.parameters.values())
+
+    def __getitem__(self, name):
+        return self.parameters[name]
+
+    def declare(self, node, defaults=None, names=None):
+        """Declare the parameters (all, or those of names) on node; defaults overrides some
+        defaults (e.g. ones read from a file). Returns {name: value} of every parameter
+        declared so far. Raises StartupError for a value outside its choices; ROS raises
+        ParameterException for a wrong type or a value out of range. The node registers
+        set_parameters_callback once (SuiteNode does)."""
+        defaults = defaults or {}
+        for parameter in self:
+            if names is not None and parameter.name not in names:
+                continue
+            node.declare_parameter(parameter.name, defaults.get(parameter.name, parameter.default),
+                                   parameter.descriptor())
+            problem = parameter.problem(node.get_parameter(parameter.name).value)
+            if problem:
+                raise StartupError(problem)
+        return {name: node.get_parameter(name).value for name in self.parameters
+                if node.has_parameter(name)}
+
+    def set_parameters_callback(self, parameters):
+        """Reject run-time changes outside the choices (ROS checks read_only and ranges)."""
+        for parameter in parameters:
+            if parameter.name in self.parameters:
+                problem = self.parameters[parameter.name].problem(parameter.value)
+                if problem:
+                    return SetParametersResult(successful=False, reason=problem)
+        return SetParametersResult(successful=True)
+
+    def help_text(self):
+        """The parameter list of --help."""
+        lines = []
+        for p in self:
+            limits = ''
+            if p.low is not None:
+                limits = f', {p.low:g}..{p.high:g}'
+            if p.choices:
+                limits = f", {' | '.join(p.choices)}"
+            changeable = '' if p.read_only else ', settable at run time'
+            default = p.default_text or repr(p.default)
+            lines.append(f'  {p.name} (default {default}{limits}{changeable})\n'
+                         f'      {p.description}')
+        return '\n'.join(lines)
+
+    def example_yaml(self, node_name, header, defaults=None):
+        """An example --params-file for node_name with every parameter at its default, the
+        description as a comment."""
+        defaults = defaults or {}
+        lines = [f'# {line}'.rstrip() for line in header.splitlines()]
+        lines += [f'{node_name}:', '  ros__parameters:']
+        for p in self:
+            value = yaml.safe_dump(defaults.get(p.name, p.default), default_flow_style=True)
+            value = value.strip().removesuffix('...').strip()
+            # a computed default (e.g. from a file) is shown commented out, so that the
+            # example file does not override its source
+            comment = '# ' if p.default_text else ''
+            note = f'; default {p.default_text}' if p.default_text else ''
+            lines.append(f'    {comment}{p.name}: {value}    # {p.description}{note}')
+        return '\n'.join(lines) + '\n'

@@ -1,0 +1,62 @@
+"""Optional real-time scheduling of a node's process (Linux): SCHED_FIFO and memory locking.
+
+Never a requirement: a HIL user switches it on (parameter realtime_priority > 0); without
+the permission (CAP_SYS_NICE / RLIMIT_RTPRIO, CAP_IPC_LOCK / RLIMIT_MEMLOCK) the node says
+so in one line and runs with the normal scheduler. The priority is applied to every thread
+the process has (the DDS threads included: they carry the samples the node waits for) and
+is inherited by threads created later. Memory locking (mlockall MCL_CURRENT | MCL_FUTURE)
+keeps page faults out of the periods.
+"""
+import ctypes
+import ctypes.util
+import os
+
+MCL_CURRENT, MCL_FUTURE = 1, 2
+MAX_PRIORITY = 98          # leave 99 to the kernel's own watchdogs
+
+
+def process_thread_ids():
+    """Thread ids of this process (Linux /proc)."""
+    try:
+        return [int(tid) for tid in os.listdir('/proc/self/task')]
+    except OSError:
+        return [0]
+
+
+def set_fifo_priority(priority):
+    """SCHED_FIFO at priority (1..MAX_PRIORITY) for every thread; returns '' or the reason
+    it could not be done (one line)."""
+    if not 1 <= priority <= MAX_PRIORITY:
+        return f'realtime_priority must be within 1..{MAX_PRIORITY}, got {priority}'
+    try:
+        for tid in process_thread_ids():
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+    except PermissionError:
+        return ('SCHED_FIFO refused by the OS (needs root, CAP_SYS_NICE or an RLIMIT_RTPRIO '
+                f'of at least {priority}, e.g. limits.conf rtprio); running with the normal scheduler')
+    except (OSError, AttributeError) as error:
+        return f'SCHED_FIFO not available here ({error}); running with the normal scheduler'
+    return ''
+
+
+def lock_memory():
+    """mlockall(MCL_CURRENT | MCL_FUTURE); returns '' or the reason it failed (one line)."""
+    libc = ctypes.CDLL(ctypes.util.find_library('c'), use_errno=True)
+    if libc.mlockall(MCL_CURRENT | MCL_FUTURE) != 0:
+        errno = ctypes.get_errno()
+        return (f'mlockall refused ({os.strerror(errno)}; needs CAP_IPC_LOCK or a large '
+                'enough RLIMIT_MEMLOCK); memory not locked')
+    return ''
+
+
+def apply(priority, logger):
+    """Switch real-time scheduling on for this process when priority > 0: FIFO priority and
+    locked memory, each refusal one WARN line. Returns True when both took effect."""
+    if priority <= 0:
+        return False
+    problems = [problem for problem in (set_fifo_priority(priority), lock_memory()) if problem]
+    for problem in problems:
+        logger.warn(problem)
+    if not problems:
+        logger.info(f'real-time scheduling: SCHED_FIFO priority {priority}, memory locked')
+    return not problems

@@ -1,0 +1,157 @@
+"""The wire contract (clutch_common): CDR bytes written without rclpy messages equal the
+bytes of the same rclpy message on the wire, byte for byte, readers give back every field and reject malformed bytes
+with CdrError, the friction-mode enum equals the message constants, and the record ->
+message mapping gives the numbers of DrivelineSimulator.sample_from_record."""
+import math
+import struct
+
+import numpy as np
+import pytest
+from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, DrivelineState
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rclpy.serialization import deserialize_message, serialize_message
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosgraph_msgs.msg import Clock
+
+from clutch_bag import schemas
+from clutch_common import cdr
+from clutch_common.stamps import split_ns
+from clutch_dynamics.dynamics_messages import SampleWriters
+from clutch_dynamics.friction import FrictionMode
+from clutch_dynamics.simulator import DrivelineSimulator
+
+finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+stamps = st.integers(min_value=0, max_value=2**31 * 10**9 - 1)
+names = st.text(st.characters(blacklist_characters='\x00'), max_size=12)   # ROS strings: no NUL
+
+
+def stamped(msg, stamp_ns):
+    msg.header.stamp.sec, msg.header.stamp.nanosec = split_ns(stamp_ns)
+    return msg
+
+
+STORE = get_typestore(Stores.EMPTY)
+for _type in ('clutch_msgs/msg/ClampLoad', 'clutch_msgs/msg/ClutchContact',
+              'clutch_msgs/msg/ClutchTemperatures', 'clutch_msgs/msg/DrivelineState',
+              'rosgraph_msgs/msg/Clock'):
+    STORE.register({k: v for k, v in get_types_from_msg(schemas.full_definition(_type), _type).items()
+                    if k not in STORE.fielddefs})
+
+
+def reference_bytes(msg):
+    """The CDR bytes of an rclpy message as Fast DDS puts them on the wire: rclpy's
+    serialization (which can leave uninitialised padding) read back, then written by
+    rosbags' independent CDR writer (zero padding, exact size)."""
+    type_name = type(msg).__module__.split('.')[0] + '/msg/' + type(msg).__name__
+    return bytes(STORE.serialize_cdr(STORE.deserialize_cdr(serialize_message(msg), type_name),
+                                     type_name))
+
+
+@settings(max_examples=60, deadline=None)
+@given(stamps, st.integers(0, 3), st.lists(finite, min_size=10, max_size=10), names)
+def test_clutch_contact_bytes_equal_the_wire_bytes(stamp, state, values, lining):
+    msg = stamped(ClutchContact(state=state, lining=lining,
+                                **dict(zip(cdr.CONTACT_FIELDS, values))), stamp)
+    data = cdr.ClutchContactWriter(lining).write(stamp, state, values)
+    assert data == reference_bytes(msg)
+    reading = cdr.read_clutch_contact(data)
+    assert (reading.stamp_ns, reading.state, list(reading.values), reading.lining) == \
+        (stamp, state, values, lining)
+
+
+@settings(max_examples=60, deadline=None)
+@given(stamps, st.lists(finite, min_size=7, max_size=7), names)
+def test_clutch_temperatures_bytes_equal_the_wire_bytes(stamp, values, lining):
+    msg = stamped(ClutchTemperatures(lining=lining, **dict(zip(cdr.TEMPERATURE_FIELDS, values))),
+                  stamp)
+    data = cdr.ClutchTemperaturesWriter(lining).write(stamp, values)
+    assert data == reference_bytes(msg)
+    assert cdr.read_clutch_temperatures(data) == (stamp, tuple(values), lining)
+
+
+@settings(max_examples=40, deadline=None)
+@given(stamps, st.lists(names, min_size=1, max_size=11), st.data())
+def test_driveline_state_bytes_equal_the_wire_bytes(stamp, inertia_names, data):
+    n = len(inertia_names)
+    arrays = [data.draw(st.lists(finite, min_size=n, max_size=n)) for _ in range(3)]
+    scalars = data.draw(st.lists(finite, min_size=3, max_size=3))
+    msg = stamped(DrivelineState(inertia_names=inertia_names, angle=arrays[0],
+                                 angular_velocity=arrays[1], angular_acceleration=arrays[2],
+                                 **dict(zip(cdr.STATE_SCALARS, scalars))), stamp)
+    data_bytes = cdr.DrivelineStateWriter(inertia_names).write(stamp, *arrays, scalars)
+    assert data_bytes == reference_bytes(msg)
+    reading = cdr.read_driveline_state(data_bytes)
+    assert reading.names == inertia_names and list(reading.angular_velocity) == arrays[1]
+
+
+@settings(max_examples=60, deadline=None)
+@given(stamps, finite, st.one_of(finite, st.just(math.nan)), names)
+def test_clamp_load_and_clock_bytes_equal_the_wire_bytes(stamp, load, pedal, source):
+    msg = stamped(ClampLoad(clamp_load=load, pedal_position=pedal, source_id=source), stamp)
+    data = cdr.write_clamp_load(stamp, load, pedal, source)
+    assert data == reference_bytes(msg)
+    command = cdr.read_clamp_load(data)
+    assert (command.stamp_ns, command.clamp_load, command.source_id) == (stamp, load, source)
+    clock = Clock()
+    clock.clock.sec, clock.clock.nanosec = split_ns(stamp)
+    assert cdr.write_clock(stamp) == reference_bytes(clock)
+    assert cdr.read_clock(cdr.write_clock(stamp)) == stamp
+
+
+def test_a_clamp_load_with_a_frame_id_is_read_like_rclpy_reads_it():
+    msg = stamped(ClampLoad(clamp_load=5.0, pedal_position=0.5, source_id='ecu'), 7)
+    msg.header.frame_id = 'clutch_actuator'
+    command = cdr.read_clamp_load(serialize_message(msg))
+    assert command == (7, 5.0, 0.5, 'ecu')
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.binary(max_size=120))
+def test_malformed_bytes_are_a_cdr_error_never_another_exception(data):
+    for reader in (cdr.read_clamp_load, cdr.read_clutch_contact, cdr.read_clutch_temperatures,
+                   cdr.read_driveline_state, cdr.read_clock):
+        try:
+            reader(data)
+        except cdr.CdrError:
+            pass
+
+
+def test_truncated_and_unterminated_messages_are_rejected():
+    data = cdr.write_clamp_load(1, 2.0, 0.0, 'abc')
+    with pytest.raises(cdr.CdrError):
+        cdr.read_clamp_load(data[:-3])
+    with pytest.raises(cdr.CdrError, match='NUL'):
+        cdr.read_clamp_load(data[:-1] + b'x')
+    with pytest.raises(cdr.CdrError, match='encapsulation'):
+        cdr.read_clamp_load(b'\x00\x00' + data[2:])
+    huge = bytearray(cdr.write_clamp_load(1, 2.0, 0.0, ''))
+    struct.pack_into('<I', huge, len(huge) - 5, 2**31)     # source_id length far too big
+    with pytest.raises(cdr.CdrError):
+        cdr.read_clamp_load(bytes(huge))
+
+
+def test_the_friction_mode_enum_is_the_message_constants():
+    constants = {name: getattr(ClutchContact, name) for name in dir(ClutchContact)
+                 if name.startswith('STATE_')}
+    assert constants == {f'STATE_{mode.name}': int(mode) for mode in FrictionMode}
+
+
+def test_record_rows_map_onto_the_messages_of_the_sample():
+    """The node's bytes carry the numbers of sample_from_record (the offline reading)."""
+    sim = DrivelineSimulator.from_config(lining='worn')
+    writers = SampleWriters(sim)
+    for k in range(1, 40):
+        sim.advance(k * 0.005, 4000.0, 25.0)
+        row, sample = sim.record(), sim.sample()
+        stamp = k * 5_000_000
+        state = deserialize_message(writers.driveline_state(row, stamp), DrivelineState)
+        assert list(state.inertia_names) == list(sample.names)
+        assert state.angular_velocity.tolist() == sample.omega.tolist()
+        assert state.angular_acceleration.tolist() == sample.alpha.tolist()
+        assert state.vehicle_speed == sample.vehicle_speed
+        contact = deserialize_message(writers.clutch_contact(row, stamp), ClutchContact)
+        assert contact.state == int(sample.mode) and contact.lining == 'worn'
+        for name in cdr.CONTACT_FIELDS:
+            assert getattr(contact, name) == getattr(sample, name), name
+    assert np.isfinite(row).all()
