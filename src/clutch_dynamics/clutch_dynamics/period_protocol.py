@@ -63,8 +63,10 @@ class CouplingSettings:
 
     @classmethod
     def from_seconds(cls, period_ns, coupling_period_s, **values):
-        """Settings with the coupling period given in seconds; ValueError unless it is a
-        whole number of periods."""
+        """Settings with the coupling period given in seconds (0: one period); ValueError
+        unless it is a whole number of periods."""
+        if coupling_period_s == 0:
+            return cls(period_ns=period_ns, coupling_periods=1, **values)
         periods = round(coupling_period_s * NS_PER_S / period_ns)
         if periods < 1 or abs(periods * period_ns - coupling_period_s * NS_PER_S) > 1.0:
             raise ValueError(f'thermal_coupling_period_s = {coupling_period_s!r} s is not a whole '
