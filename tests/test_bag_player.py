@@ -105,4 +105,4 @@ def test_player_help_prints_parameters_and_exits_0(processes):
     player = processes.start('clutch_bag', 'player', '--help')
     assert player.wait(30) == 0
     output = processes.output(player)
-    assert 'wait_for_subscribers_s (default 0.0)' in output and 'example: player' in output
+    assert 'wait_for_subscribers_s (default 0.0' in output and 'example: player' in output

@@ -1,5 +1,6 @@
 """The installed profile_player node, observed from an rclpy node in the test."""
 import math
+import time
 
 import pytest
 from rclpy.parameter import Parameter
@@ -89,14 +90,15 @@ def assert_follows(messages, profile, origin_ns, offset_s=0.0):
 
 
 def test_realtime_publishes_the_profile_value_at_each_stamp_and_reports_diagnostics(processes, observer):
-    player = start_player(processes, 'autostart:=false')
+    player = start_player(processes, 'autostart:=false', 'wait_for_subscriber:=player_observer')
     observer.wait_for_player()
     assert observer.trigger('start').success
     observer.wait(lambda: len(observer.messages) >= 600)
     assert observer.trigger('start').success is False          # already playing
     profile = load_profile(shipped('gkinis2019_fig2'))
     stamps = observer.stamps_ns()
-    assert stamps == sorted(stamps)
+    assert stamps == [stamps[0] + k * PERIOD_NS for k in range(len(stamps))], 'every grid stamp'
+    assert abs(stamps[0] - time.time_ns()) < 60 * 10**9, 'realtime stamps: the system clock'
     assert_follows(observer.messages, profile, origin_ns=stamps[0])
     assert observer.messages[0].clamp_load == 400.0 and observer.messages[-1].clamp_load == 10000.0
     state_of = lambda array: {v.key: v.value for v in array.status[0].values}.get('state')   # noqa: E731
@@ -106,6 +108,28 @@ def test_realtime_publishes_the_profile_value_at_each_stamp_and_reports_diagnost
     assert status.name == '/profile_player' and values['profile'] == 'gkinis2019_fig2'
     assert int(values['published_count']) > 0 and float(values['rate_achieved_hz']) > 0
     assert {'interval_p50_ms', 'interval_p99_ms', 'jitter_p99_us', 'jitter_max_us'} <= set(values)
+    assert processes.interrupt(player) == 0
+
+
+def test_realtime_waits_for_its_subscriber_and_a_delayed_player_catches_up_without_a_gap(
+        processes, observer):
+    """16.10: the realtime player publishes every period's command, stamped on its grid, also
+    after a moment in which it could not run (here: SIGSTOP for 0.3 s)."""
+    import os
+    import signal
+    player = start_player(processes, 'wait_for_subscriber:=dynamics_node')
+    observer.wait_for_player()
+    observer.spin_for(1.0)
+    assert observer.messages == [], 'no command before the dynamics node subscribes'
+    processes.interrupt(player)
+    player = start_player(processes, 'wait_for_subscriber:=player_observer')
+    observer.wait(lambda: len(observer.messages) >= 100)
+    os.kill(player.pid, signal.SIGSTOP)
+    time.sleep(0.3)
+    os.kill(player.pid, signal.SIGCONT)
+    observer.wait(lambda: len(observer.messages) >= 800)
+    stamps = observer.stamps_ns()
+    assert stamps == [stamps[0] + k * PERIOD_NS for k in range(len(stamps))]
     assert processes.interrupt(player) == 0
 
 
@@ -180,7 +204,8 @@ def test_loading_another_profile_by_parameter_and_rejecting_a_bad_one(processes,
 def test_shutdown_publishes_a_final_message_and_exits_zero(processes, observer, on_shutdown, signal_name):
     import os
     import signal
-    player = start_player(processes, f'on_shutdown:={on_shutdown}', 'profile:=slow_takeoff')
+    player = start_player(processes, f'on_shutdown:={on_shutdown}', 'profile:=slow_takeoff',
+                          'wait_for_subscriber:=player_observer')
     observer.wait_for_player()
     observer.wait(lambda: len(observer.messages) >= 200)
     os.killpg(player.pid, getattr(signal, signal_name))

@@ -216,7 +216,7 @@ def test_every_bad_clamp_load_gets_its_reaction_and_no_nan_is_published(processe
     # clamp load in use over period k is published with the sample stamped t_k+1
     assert [c.clamp_load for c in bench.contacts[1:]] == [1000.0, 12000.0, 2500.0] + [4000.0] * 7
     assert_finite(bench)
-    assert bench.spin_until(lambda: bench.diagnostics, 5.0)
+    assert bench.spin_until(lambda: bench.diagnostics and 'finished' in bench.diagnostics[-1].message, 5.0)
     status, values = bench.last_diagnostic()
     assert status.level == DiagnosticStatus.WARN
     assert {key: values[f'clamp_load {key}'] for key in (
@@ -257,7 +257,7 @@ def test_realtime_engagement_from_an_external_controller_after_handover(processe
     assert_finite(bench)
     stamps = [stamp_ns(c.header) - origin for c in bench.contacts]
     assert stamps == [k * PERIOD_NS for k in range(3001)], 'every period, on the grid from t = 0'
-    assert bench.spin_until(lambda: bench.diagnostics, 5.0)
+    assert bench.spin_until(lambda: bench.diagnostics and 'finished' in bench.diagnostics[-1].message, 5.0)
     status, values = bench.last_diagnostic()
     assert int(values['clamp_load wrong_source']) > 0 and int(values['clamp_load accepted']) > 0
     assert values['current source'] == 'test_controller'

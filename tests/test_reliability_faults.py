@@ -67,14 +67,11 @@ def start_suite(processes, bag, time_mode):
 
 
 def start_thermal(processes, time_mode):
-    return processes.start('clutch_thermal', 'thermal_node', '--ros-args', '-p', f'time_mode:={time_mode}',
-                           '-p', 'input_timeout_s:=0.2')
+    return processes.start('clutch_thermal', 'thermal_node', '--ros-args', '-p', 'input_timeout_s:=0.2')
 
 
 def start_player(processes, time_mode):
     args = ['--ros-args', '-p', f'time_mode:={time_mode}', '-p', 'profile:=gkinis2019_fig8_consecutive']
-    if time_mode == 'realtime':
-        args += ['-p', 'use_sim_time:=true']     # stamps on the dynamics node's /clock
     return processes.start('clutch_driver_input', 'profile_player', *args)
 
 
@@ -130,7 +127,7 @@ def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
         assert observer.wait_contacts(200)
         assert observer.spin_until(lambda: lining_in_use(observer) != DEFAULT_LINING_C, 10.0)
         assert observer.spin_until(lambda: observer.values('clutch_dynamics')['temperature source']
-                                   == 'clutch_temperatures stamped t_k (lockstep coupling)', 5.0)
+                                   .startswith('clutch_temperatures stamped t_b'), 5.0)
 
         # profile player killed: simulated time stops, the dynamics node says what it waits for
         kill_9(nodes['player'])
@@ -184,8 +181,8 @@ def test_realtime_kill_9_of_each_node_in_turn(processes, tmp_path):
         assert observer.wait_contacts(500, 60.0), processes.output(nodes['dynamics'])
         assert observer.spin_until(lambda: observer.temperatures, 10.0)
         assert observer.spin_until(lambda: observer.values('clutch_dynamics')['temperature source']
-                                   == 'clutch_temperatures' if 'clutch_dynamics' in observer.status else False,
-                                   10.0)
+                                   .startswith('clutch_temperatures') if 'clutch_dynamics' in observer.status
+                                   else False, 10.0)
 
         # thermal node killed: the last temperature is held, then the default after 0.2 s
         kill_9(nodes['thermal'])
@@ -196,7 +193,7 @@ def test_realtime_kill_9_of_each_node_in_turn(processes, tmp_path):
         # ... restarted: temperatures again, nothing else restarted
         nodes['thermal'] = start_thermal(processes, 'realtime')
         assert observer.spin_until(lambda: observer.values('clutch_dynamics')['temperature source']
-                                   == 'clutch_temperatures', 30.0), processes.output(nodes['thermal'])
+                                   .startswith('clutch_temperatures'), 30.0), processes.output(nodes['thermal'])
         assert observer.spin_until(lambda: lining_in_use(observer) != DEFAULT_LINING_C, 10.0)
 
         # profile player killed: silence ramp to the safe load, reported
@@ -211,12 +208,10 @@ def test_realtime_kill_9_of_each_node_in_turn(processes, tmp_path):
                                    and int(observer.values('clutch_dynamics')['clamp_load accepted']) > accepted,
                                    30.0), processes.output(nodes['player'])
 
-        # dynamics node killed: the thermal node integrates with zero heat input and says so
+        # dynamics node killed: the thermal node holds its temperatures and says so
         kill_9(nodes['dynamics'])
-        published = len(observer.temperatures)
         assert observer.spin_until(lambda: observer.diagnostic_says(
-            'clutch_thermal', 'zero heat input', DiagnosticStatus.WARN), 10.0)
-        assert len(observer.temperatures) > published          # still integrating
+            'clutch_thermal', 'no clutch_contact for', DiagnosticStatus.WARN), 10.0)
         assert_running(processes, nodes, 'thermal', 'player', 'recorder')
 
         kill_9(nodes['recorder'])

@@ -25,24 +25,24 @@ def rss_kib(pid):
 @pytest.fixture
 def stepping(processes):
     """(node, bench): a realtime dynamics_node past its first 100 periods, a bench connected."""
-    node = start_node(processes)
+    node = start_node(processes, 'controller_wait_s:=0.0')
     bench = DynamicsBench()
     try:
         bench.connect(node, processes)
-        assert bench.spin_until(lambda: len(bench.clocks) > 100, 20.0), processes.output(node)
+        assert bench.spin_until(lambda: len(bench.states) > 100, 20.0), processes.output(node)
         yield node, bench
     finally:
         bench.close()
 
 
 def publish_paced(bench, clamp_load_N, rate_hz, seconds):
-    """clamp_load from the accepted source, stamped with the node's latest /clock, at rate_hz
-    for seconds (in batches of rate_hz / 1 kHz); returns how many were sent."""
+    """clamp_load from the accepted source, stamped with the system clock (the realtime time
+    base), at rate_hz for seconds (in batches of rate_hz / 1 kHz); returns how many were sent."""
     sent, start = 0, time.monotonic()
     while time.monotonic() - start < seconds:
         for _ in range(max(1, rate_hz // 1000)):
             msg = ClampLoad(clamp_load=clamp_load_N, pedal_position=0.5, source_id='profile_player')
-            msg.header.stamp = bench.clocks[-1].clock
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
             bench.clamp_publisher.publish(msg)
             sent += 1
         bench.executor.spin_once(timeout_sec=0.0)
@@ -84,4 +84,4 @@ def test_a_stream_of_rejected_clamp_load_logs_one_warning_a_second_with_the_coun
     warnings = [line for line in processes.output(node).splitlines()
                 if '[WARN]' in line and 'clamp_load' in line]
     assert 2 <= len(warnings) <= 4, warnings        # one per second of the stream
-    assert any('more rejections since the last warning' in line for line in warnings), warnings
+    assert any('more since the last warning' in line for line in warnings), warnings

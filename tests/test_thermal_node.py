@@ -1,5 +1,6 @@
-"""The installed thermal_node against the pure network: lockstep answers, bad input, lining
-mismatch, realtime hold and timeout. Contacts are published from an rclpy node in the test."""
+"""The installed thermal_node against the pure network: every contact answered, bad input,
+lining mismatch, silences and start orders with exact energy books. Contacts are published
+from an rclpy node in the test."""
 import math
 
 import pytest
@@ -62,19 +63,19 @@ def take_off(k):
     return max(16000.0 * (1.0 - k / 500.0), 0.0)
 
 
-def test_lockstep_answers_every_contact_with_the_pure_model_numbers(processes, bench):
+def test_every_contact_is_answered_with_the_pure_model_numbers(processes, bench):
     node = processes.start('clutch_thermal', 'thermal_node', '--ros-args', '-p', 'lining:=worn')
     bench.connect()
     network = ThermalNetwork.from_config(lining='worn')
     t0_ns, work, expected = 2 * 1_000_000_000, 0.0, []
-    network.restart(t0_ns / 1e9, 0.0)
     expected.append(network.sample())
     bench.publish(t0_ns, 0.0, take_off(0), disc=0.0, lining='worn')
     for k in range(1, 301):
         work += take_off(k) * 1e-3
         flywheel, disc = 100.0 - 0.05 * k, 0.3 * k
         bench.publish(t0_ns + k * PERIOD_NS, work, take_off(k), flywheel, disc, lining='worn')
-        expected.append(network.advance((t0_ns + k * PERIOD_NS) / 1e9, work, flywheel, disc))
+        # the node's time starts at its first contact
+        expected.append(network.advance(k * PERIOD_NS / 1e9, work, flywheel, disc))
     assert bench.spin_until(lambda: len(bench.temperatures) >= 301, 20.0), processes.output(node)
     assert [stamp_ns(m) for m in bench.temperatures] == [t0_ns + k * PERIOD_NS for k in range(301)]
     for got, want in zip(bench.temperatures, expected):
@@ -83,7 +84,7 @@ def test_lockstep_answers_every_contact_with_the_pure_model_numbers(processes, b
     assert processes.interrupt(node) == 0
 
 
-def test_bad_contacts_are_rejected_with_a_diagnostic_and_never_produce_nan(processes, bench):
+def test_bad_contacts_are_rejected_with_a_diagnostic_and_their_work_booked_by_the_next(processes, bench):
     node = processes.start('clutch_thermal', 'thermal_node')
     bench.connect()
     nan = float('nan')
@@ -101,9 +102,9 @@ def test_bad_contacts_are_rejected_with_a_diagnostic_and_never_produce_nan(proce
     assert [stamp_ns(m) for m in bench.temperatures] == [k * PERIOD_NS for k in range(8)]
     for msg in bench.temperatures:
         assert all(math.isfinite(getattr(msg, f)) for f in FIELDS)
-    # rejected values count as missing: the last good heat rate (100 W) is held over them
+    # a rejected contact books no heat; the next good one books all the work it missed
     heat = [m.heat_generated for m in bench.temperatures]
-    assert heat == pytest.approx([0.1 * k for k in range(8)])
+    assert heat == pytest.approx([0.0, 0.1, 0.1, 0.1, 0.1, 0.1, 0.6, 0.6])
     assert any(s.level == DiagnosticStatus.WARN and 'rejected' in s.message for s in bench.diagnostics)
     assert [c['out_of_order contacts'] for c in counts()][-1] == '2'
     assert 'rejected' in counts()[-1]['last problem']
@@ -122,22 +123,43 @@ def test_lining_mismatch_is_reported_as_an_error(processes, bench):
     assert processes.interrupt(node) == 0
 
 
-def test_realtime_holds_the_last_heat_rate_then_stops_heating_after_the_timeout(processes, bench):
-    node = processes.start('clutch_thermal', 'thermal_node', '--ros-args', '-p', 'time_mode:=realtime',
-                           '-p', 'input_timeout_s:=0.05')
+def test_a_silence_holds_the_temperatures_and_the_next_contact_books_every_joule(processes, bench):
+    """No heat is made up while contacts are missing (no extrapolation): one answer per
+    contact, a WARN on the silence, and the work of the gap arrives with the next contact."""
+    node = processes.start('clutch_thermal', 'thermal_node', '--ros-args', '-p', 'input_timeout_s:=0.05')
     bench.connect()
     for k in range(5):
         bench.publish(k * PERIOD_NS, 2.0 * k, 2000.0)
-    assert bench.spin_until(lambda: len(bench.temperatures) >= 100, 20.0), processes.output(node)
-    assert bench.spin_until(lambda: any('zero heat' in s.message for s in bench.diagnostics), 5.0)
-    stamps = [stamp_ns(m) for m in bench.temperatures]
-    assert stamps == sorted(set(stamps)) and stamps[-1] > 60 * PERIOD_NS
-    heat = [m.heat_generated for m in bench.temperatures]
-    # 8 J from the contacts, then 2 kW held for the 50 ms timeout, then nothing
-    assert heat[-1] == pytest.approx(8.0 + 2000.0 * 0.05)
-    for (t_a, q_a), (t_b, q_b) in zip(zip(stamps, heat), zip(stamps[1:], heat[1:])):
-        assert 0.0 <= q_b - q_a <= 2000.0 * (t_b - t_a) / 1e9 + 1e-9     # no jump
+    assert bench.spin_until(lambda: len(bench.temperatures) >= 5, 20.0), processes.output(node)
+    assert bench.spin_until(lambda: any('no clutch_contact for' in s.message
+                                        for s in bench.diagnostics), 5.0)
+    assert len(bench.temperatures) == 5, 'nothing is published without a contact'
+    bench.publish(500 * PERIOD_NS, 1000.0, 0.0)          # 0.5 s later, 992 J more work
+    assert bench.spin_until(lambda: len(bench.temperatures) >= 6, 10.0)
+    last = bench.temperatures[-1]
+    assert last.heat_generated == pytest.approx(1000.0)
+    assert last.heat_generated == pytest.approx(last.heat_stored + last.heat_convected
+                                                + last.heat_conducted_out, rel=1e-9)
     assert processes.interrupt(node) == 0
+
+
+def test_a_thermal_node_started_after_the_dynamics_books_the_earlier_work_and_says_so(processes, bench):
+    """Start order (16.1): the first contact already carries 4 kJ of friction work. It is
+    booked as heat in the next period (never dropped), with a WARN and on /diagnostics."""
+    node = processes.start('clutch_thermal', 'thermal_node')
+    bench.connect()
+    t0 = 1_367_000_000
+    bench.publish(t0, 4269.0, 8000.0)
+    bench.publish(t0 + PERIOD_NS, 4277.0, 8000.0)
+    assert bench.spin_until(lambda: len(bench.temperatures) >= 2, 20.0), processes.output(node)
+    assert bench.temperatures[0].heat_generated == 0.0
+    assert bench.temperatures[1].heat_generated == pytest.approx(4277.0)
+    assert bench.temperatures[1].disc_temperature > 20.5
+    assert bench.spin_until(lambda: any('booked late' in s.message for s in bench.diagnostics), 5.0)
+    values = {kv.key: kv.value for kv in bench.diagnostics[-1].values}
+    assert values['heat booked late [J]'] == '4269.000'
+    assert processes.interrupt(node) == 0
+    assert 'done before this node heard of the dynamics' in processes.output(node)
 
 
 def test_node_comes_up_with_the_installed_params_file(processes, bench):

@@ -23,8 +23,8 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'recorder = clutch_bag.recorder:main',
-            'player = clutch_bag.player:main',
+            'recorder = clutch_bag.executables:recorder',
+            'player = clutch_bag.executables:player',
             'inspect = clutch_bag.inspect_cli:main',
         ],
     },

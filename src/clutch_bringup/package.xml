@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>clutch_msgs</exec_depend>
+  <exec_depend>clutch_common</exec_depend>
   <exec_depend>clutch_dynamics</exec_depend>
   <exec_depend>clutch_thermal</exec_depend>
   <exec_depend>clutch_driver_input</exec_depend>

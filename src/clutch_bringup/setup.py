@@ -24,7 +24,8 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'run_suite = clutch_bringup.run_suite:main',
+            'run_suite = clutch_bringup.executables:run_suite',
+            'composed_suite = clutch_bringup.executables:composed_suite',
             'resimulate = clutch_bringup.resimulate:main',
             'paper_scenarios = clutch_bringup.paper_scenarios:main',
         ],

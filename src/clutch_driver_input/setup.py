@@ -23,7 +23,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'profile_player = clutch_driver_input.profile_player:main',
+            'profile_player = clutch_driver_input.executables:profile_player',
         ],
     },
 )

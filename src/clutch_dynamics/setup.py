@@ -23,7 +23,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'dynamics_node = clutch_dynamics.dynamics_node:main',
+            'dynamics_node = clutch_dynamics.executables:dynamics_node',
             'modes = clutch_dynamics.modes_cli:run',
         ],
     },

@@ -23,7 +23,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'thermal_node = clutch_thermal.thermal_node:main',
+            'thermal_node = clutch_thermal.executables:thermal_node',
         ],
     },
 )

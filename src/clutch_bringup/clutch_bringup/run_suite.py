@@ -58,13 +58,19 @@ def build_parser():
     parser.add_argument('--source-id', help='override controller_source_id')
     parser.add_argument('--output-dir', help='override output_dir (bags go below it)')
     parser.add_argument('--name', help='bag directory name (default <scenario>-<timestamp>)')
+    composed = parser.add_mutually_exclusive_group()
+    composed.add_argument('--composed', dest='composed', action='store_true', default=None,
+                          help='every node in one process (composed_suite); overrides the scenario')
+    composed.add_argument('--separate', dest='composed', action='store_false',
+                          help='every node its own process; overrides the scenario')
     return parser
 
 
 def load(args):
     return scn.load_scenario(args.scenario, lining=args.lining, time_mode=args.time_mode,
                              duration_s=args.duration, controller=args.controller,
-                             controller_source_id=args.source_id, output_dir=args.output_dir)
+                             controller_source_id=args.source_id, output_dir=args.output_dir,
+                             composed=args.composed)
 
 
 def run(s, name=None, progress=None):
@@ -72,7 +78,6 @@ def run(s, name=None, progress=None):
     progress = progress or ProgressLine()
     bag_dir, run_dir = run_names(s, name)
     suite = Suite(s, bag_dir, run_dir, progress)
-    suite.install_signal_handlers()
     code, failure = 0, None
     try:
         suite.write_run_files()

@@ -16,7 +16,9 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
       controller: profile_player   # profile_player | external (your own clamp_load publisher)
       controller_source_id: profile_player   # ClampLoad.source_id accepted ('' = any)
       thermal_coupling: true       # temperature -> mu(T) feedback
-      thermal_coupling_period_s: 0.001   # the temperature is held over blocks this long [s]
+      thermal_coupling_period_s: 0.0     # the temperature is held over blocks this long
+                                         # [s], whole periods; 0 = one period
+      composed: false              # true: every node in one process (composed_suite)
       lining_temperature_C: 20.0   # mu(T) temperature while thermal_coupling is off [degC]
       dynamics: {engine_mean_torque_Nm: 250.0}   # dynamics_node physics parameters
       thermal: {ambient_temperature_C: 20.0}     # thermal_node parameters
@@ -57,7 +59,7 @@ RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_re
 TOP_KEYS = ('description', 'lining', 'profile', 'time_mode', 'duration_s', 'publish_rate_hz',
             'lookahead_periods', 'output_dir', 'controller', 'controller_source_id',
             'thermal_coupling', 'thermal_coupling_period_s', 'lining_temperature_C',
-            'peer_timeout_s', 'dynamics', 'thermal', 'recorder')
+            'peer_timeout_s', 'composed', 'dynamics', 'thermal', 'recorder')
 #: where shipped scenarios live inside the package (installed to share/clutch_bringup/config)
 SOURCE_CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 
@@ -88,9 +90,10 @@ class Scenario:
     controller: str = 'profile_player'
     controller_source_id: str = 'profile_player'
     thermal_coupling: bool = True
-    thermal_coupling_period_s: float = 0.001
+    thermal_coupling_period_s: float = 0.0
     lining_temperature_C: float = 20.0
     peer_timeout_s: float = 60.0
+    composed: bool = False
     dynamics: dict = field(default_factory=dict)
     thermal: dict = field(default_factory=dict)
     recorder: dict = field(default_factory=dict)
@@ -105,8 +108,8 @@ class Scenario:
 
     @property
     def coupling_periods(self):
-        """The thermal coupling period in publish periods."""
-        return round(self.thermal_coupling_period_s * NS_PER_S / self.period_ns)
+        """The thermal coupling period in publish periods (0 s: one)."""
+        return max(1, round(self.thermal_coupling_period_s * NS_PER_S / self.period_ns))
 
     @property
     def periods(self):
@@ -218,13 +221,15 @@ def validate(s):
         raise ScenarioError(p, 'publish_rate_hz', f'{s.publish_rate_hz} Hz gives no whole number of '
                             'nanoseconds per period')
     _number(p, 'lookahead_periods', s.lookahead_periods, 1, 1000, integer=True)
-    _number(p, 'thermal_coupling_period_s', s.thermal_coupling_period_s, 1e-5, 10.0)
-    if abs(s.coupling_periods * s.period_ns - s.thermal_coupling_period_s * NS_PER_S) > 1.0 \
-            or s.coupling_periods < 1:
+    _number(p, 'thermal_coupling_period_s', s.thermal_coupling_period_s, 0.0, 10.0)
+    if s.thermal_coupling_period_s and abs(
+            s.coupling_periods * s.period_ns - s.thermal_coupling_period_s * NS_PER_S) > 1.0:
         raise ScenarioError(p, 'thermal_coupling_period_s', f'{s.thermal_coupling_period_s!r} s is '
                             f'not a whole number of periods ({s.period_s!r} s)')
     _number(p, 'lining_temperature_C', s.lining_temperature_C, -60.0, 400.0)
     _number(p, 'peer_timeout_s', s.peer_timeout_s, 0.1, 3600.0)
+    if not isinstance(s.composed, bool):
+        raise ScenarioError(p, 'composed', f'must be true or false, got {s.composed!r}')
     if not isinstance(s.thermal_coupling, bool):
         raise ScenarioError(p, 'thermal_coupling', f'must be true or false, got {s.thermal_coupling!r}')
     if not isinstance(s.controller_source_id, str):

@@ -1,7 +1,8 @@
 """The node suite of one scenario as processes: start, watch, stop, finalize.
 
 Start: recorder, thermal_node, the controller (profile player; or your own, controller:
-external) and dynamics_node, all at once, like a launch file does. The dynamics node
+external) and dynamics_node, all at once, like a launch file does: each as its own process,
+or (composed: true) all in one composed_suite process. The dynamics node
 itself holds t = 0 until the recorder has subscribed to its outputs and matched
 (wait_for_subscribers: recorder) and its peers are there, so nothing is lost to a start
 order. End: the dynamics node exits 0 at duration_s; then the others get SIGINT (the
@@ -16,6 +17,7 @@ from pathlib import Path
 import yaml
 
 from clutch_bringup import scenario as scn
+from clutch_common.entry import stop_request
 from clutch_bringup.node_process import NodeProcess, exit_description
 
 #: topics of which a lockstep bag holds one message per period (+ the initial state)
@@ -54,11 +56,11 @@ class Suite:
         self.bag_dir, self.run_dir = Path(bag_dir), Path(run_dir)
         self.progress = progress
         self.nodes = {}
-        self.stop_requested = None               # signal name once Ctrl-C / SIGTERM arrived
         self.monitor = None
         self.executor = None
         self.first_progress = None             # (wall [s], simulated [s]) of the first report
         self.last_sim_time_s, self.last_advance_wall = None, None
+        self.ends_run = None                    # the process whose exit 0 ends the run
 
     # ---- set-up ---------------------------------------------------------------------
     def write_run_files(self):
@@ -91,11 +93,10 @@ class Suite:
     def spin(self, seconds=0.05):
         self.executor.spin_once(timeout_sec=seconds)
 
-    def install_signal_handlers(self):
-        def handler(signum, frame):
-            self.stop_requested = signal.Signals(signum).name
-        signal.signal(signal.SIGINT, handler)
-        signal.signal(signal.SIGTERM, handler)
+    @property
+    def stop_requested(self):
+        """The name of the signal (Ctrl-C / SIGTERM) that asked the run to stop, or None."""
+        return stop_request().reason
 
     # ---- watching ---------------------------------------------------------------------
     def check_nodes(self, finished_ok=()):
@@ -123,14 +124,17 @@ class Suite:
     # ---- the run ----------------------------------------------------------------------
     def start(self):
         """Start every node (module doc); returns False if interrupted meanwhile."""
-        self.start_node('clutch_bag', 'recorder')
-        self.start_node('clutch_thermal', 'thermal_node')
-        if self.s.controller == 'profile_player':
-            self.start_node('clutch_driver_input', 'profile_player')
-        else:
+        names = [node for (_, _, node) in scn.node_parameters(self.s, self.bag_dir)]
+        if self.s.controller != 'profile_player':
             self.progress('waiting for your controller: publish clutch_msgs/ClampLoad on '
                           f'clamp_load with source_id {self.s.controller_source_id!r}')
-        self.start_node('clutch_dynamics', 'dynamics_node')
+        if self.s.composed:
+            self.ends_run = self.start_node('clutch_bringup', 'composed_suite',
+                                            ['--nodes', ','.join(names)])
+        else:
+            for package, executable, _ in scn.node_parameters(self.s, self.bag_dir):
+                self.start_node(package, executable)
+            self.ends_run = self.nodes['dynamics_node']
         return not self.stop_requested
 
     def wait_for_end(self):
@@ -139,8 +143,7 @@ class Suite:
         while True:
             if self.stop_requested:
                 return False
-            dynamics = self.nodes['dynamics_node']
-            if dynamics.poll() == 0:
+            if self.ends_run.poll() == 0:
                 return True
             self.check_nodes()
             self.spin(0.1)
@@ -166,14 +169,15 @@ class Suite:
             self.spin(0.05)
 
     def stop_all(self):
-        """SIGINT every node (recorder last); returns {name: (code, killed)}."""
+        """SIGINT every node, the recorder after the others have stopped (it records their
+        last messages); returns {name: (code, killed)}."""
         results = {}
-        for name, node in self.nodes.items():
-            if name != 'recorder':
-                node.signal(signal.SIGINT)
-        for name, node in self.nodes.items():
-            if name != 'recorder':
-                results[name] = node.wait_or_kill(STOP_TIMEOUT_S)
+        others = {name: node for name, node in self.nodes.items() if name != 'recorder'}
+        for node in others.values():
+            node.signal(signal.SIGINT)
+        for name, node in others.items():
+            results[name] = node.wait_or_kill(RECORDER_STOP_TIMEOUT_S if self.s.composed
+                                              else STOP_TIMEOUT_S)
         recorder = self.nodes.get('recorder')
         if recorder is not None:
             results['recorder'] = recorder.stop(RECORDER_STOP_TIMEOUT_S)

@@ -76,9 +76,9 @@ PARAMETERS = ParameterTable(
               'system clock (HIL); lockstep: a period when its inputs are there, simulated '
               'time on /clock (deterministic)', choices=TIME_MODES),
     Parameter('publish_rate_hz', 1000.0, 'periods per second [Hz]: the time grid', 1.0, 100000.0),
-    Parameter('thermal_coupling_period_s', 0.001, 'the lining temperature is held over blocks '
-              'of this many seconds, a whole number of periods; lockstep waits for the '
-              "temperature stamped at each block's start", 1e-5, 10.0),
+    Parameter('thermal_coupling_period_s', 0.0, 'the lining temperature is held over blocks '
+              'of this many seconds, a whole number of periods (0 = one period); lockstep '
+              "waits for the temperature stamped at each block's start", 0.0, 10.0),
     Parameter('duration_s', 0.0, 'simulated time to run [s], then the final state and exit 0; '
               '0 = until stopped', 0.0, 1e9),
     Parameter('thermal_coupling', True, 'use clutch_temperatures for mu(T) (off: the lining '

@@ -175,10 +175,11 @@ class ThermalNode(SuiteNode):
             status.level = DiagnosticStatus.WARN
             status.message = (f'no clutch_contact for {silence_s:.1f} s (the dynamics stopped or '
                               f'waits for its input); temperatures held at t = {sample.t!r} s')
-        if self.books.booked_late_J > 0.0 and status.level == DiagnosticStatus.OK:
-            status.level = DiagnosticStatus.WARN
-            status.message = (f'started after the dynamics: {self.books.booked_late_J:.3f} J of '
-                              'earlier friction work booked late')
+        if self.books.booked_late_J > 0.0:      # said in every report, whatever else is said
+            status.level = max(status.level, DiagnosticStatus.WARN, key=ord)
+            note = (f'started after the dynamics: {self.books.booked_late_J:.3f} J of earlier '
+                    'friction work booked late')
+            status.message = note if status.message == 'ok' else f'{status.message}; {note}'
         if self.contact_lining is not None and self.contact_lining != self.network.lining:
             status.level = DiagnosticStatus.ERROR
             status.message = (f'lining mismatch: clutch_contact uses {self.contact_lining!r}, '

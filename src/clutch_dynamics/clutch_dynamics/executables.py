@@ -1,0 +1,7 @@
+"""The package's node executables, light to import: each catches Ctrl-C / SIGTERM before
+its seconds of imports (clutch_common.entry)."""
+from clutch_common.entry import run
+
+
+def dynamics_node():
+    return run('clutch_dynamics.dynamics_node:main')
