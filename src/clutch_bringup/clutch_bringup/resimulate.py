@@ -127,7 +127,8 @@ def build_parser():
     parser.add_argument('bag', help='recorded bag (rosbag2 directory or .mcap file)')
     parser.add_argument('--scenario', help='configuration to re-simulate with (file or shipped '
                         'name); default: the one the bag was recorded with (<bag>.run/scenario.yaml)')
-    parser.add_argument('--lining', help='override the lining: new | worn | CSV table')
+    parser.add_argument('--lining', help='override the lining: new | worn | CSV table | a lining state '
+                        'state:0.3 (0 = new, 1 = worn)')
     parser.add_argument('--source-id', help="accept clamp_load of this source_id ('' = any); "
                         "default: the scenario's controller_source_id")
     parser.add_argument('--output', help='new bag directory (default: <output_dir>/<bag name>-'
@@ -153,7 +154,7 @@ def main(args=None):
         print(f'resimulate: error: {error}', file=sys.stderr)
         return 2
     stamp = datetime.now().strftime('%Y%m%d-%H%M%S')
-    lining_name = Path(s.lining).stem
+    lining_name = Path(s.lining).stem if s.lining.endswith('.csv') else s.lining.replace(':', '-')
     name = f'{bag.name}-resim-{lining_name}-{stamp}'
     if options.through_nodes:
         from clutch_bringup.resimulate_nodes import resimulate_through_nodes

@@ -51,7 +51,8 @@ def build_parser():
         epilog=f"shipped scenarios: {', '.join(scn.shipped_scenarios())}\n"
                'example: run_suite engagement_worn   |   run_suite my_scenario.yaml --lining worn')
     parser.add_argument('scenario', help='scenario file (.yaml) or the name of a shipped one')
-    parser.add_argument('--lining', help='override the scenario: new | worn | CSV table')
+    parser.add_argument('--lining', help='override the scenario: new | worn | CSV table | a lining state '
+                        'state:0.3 (0 = new, 1 = worn)')
     parser.add_argument('--time-mode', choices=scn.TIME_MODES, help='override the scenario')
     parser.add_argument('--duration', type=float, metavar='S', help='override duration_s [s]')
     parser.add_argument('--controller', choices=scn.CONTROLLERS, help='override the scenario')

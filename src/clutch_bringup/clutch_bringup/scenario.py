@@ -5,7 +5,8 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
 
     scenario:
       description: the paper's engagement, new lining
-      lining: new                  # new | worn (Table 1); the dynamics also take a CSV path
+      lining: new                  # new | worn (Table 1) | a lining state in [0, 1] (0.3 or
+                                   # state:0.3; Table 1 and A2 interpolated) | a CSV table
       profile: gkinis2019_fig2     # shipped profile name or a .csv/.yaml path
       time_mode: lockstep          # lockstep (deterministic) | realtime (wall clock, HIL)
       duration_s: 1.0              # simulated time [s]
@@ -30,6 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+
+from clutch_dynamics.friction import LiningError, lining_state, lining_state_name
 
 NS_PER_S = 1_000_000_000
 TIME_MODES = ('lockstep', 'realtime')
@@ -189,13 +192,25 @@ def _relative(path, value):
     return value if value.is_absolute() else (path.parent / value).resolve()
 
 
+def _lining(path, value):
+    """The scenario's lining as the name the nodes take: new, worn, the canonical name of a
+    lining state (0.3 -> 'state:0.3', 0 -> 'new') or the absolute path of a CSV table."""
+    problem = f'must be new, worn, a lining state (0.3 or state:0.3) or a .csv table, got {value!r}'
+    try:
+        state = lining_state(value)
+    except LiningError as error:
+        raise ScenarioError(path, 'lining', str(error)) from None
+    if state is not None:
+        return lining_state_name(state)
+    if not isinstance(value, str) or not (value in LININGS or value.endswith('.csv')):
+        raise ScenarioError(path, 'lining', problem)
+    return str(_relative(path, value)) if value.endswith('.csv') else value
+
+
 def validate(s):
     """Check every field of a Scenario and normalise paths; raises ScenarioError."""
     p = s.path
-    if not isinstance(s.lining, str) or not (s.lining in LININGS or s.lining.endswith('.csv')):
-        raise ScenarioError(p, 'lining', f'must be new, worn or a .csv table, got {s.lining!r}')
-    if s.lining.endswith('.csv'):
-        s.lining = str(_relative(p, s.lining))
+    s.lining = _lining(p, s.lining)
     _choice(p, 'time_mode', s.time_mode, TIME_MODES)
     _choice(p, 'controller', s.controller, CONTROLLERS)
     _number(p, 'duration_s', s.duration_s, 1e-6, 1e6)
@@ -267,8 +282,9 @@ def thermal_parameters(s):
 
 
 def thermal_lining(s):
-    """The thermal network's lining key: 'new' / 'worn' (a CSV friction table: 'new')."""
-    return s.lining if s.lining in LININGS else 'new'
+    """The thermal network's lining: 'new' / 'worn' / a lining state (the same name as the
+    dynamics); with a CSV friction table 'new'."""
+    return 'new' if s.lining.endswith('.csv') else s.lining
 
 
 def thermal_overrides(s):

@@ -7,6 +7,14 @@ Friction torque (Gkinis et al. 2019, Eq. 31, times the number of faces Z):
 grid, held at the nearest edge outside it. Table 1's regressed lines mu = a - b v are the
 grid v in {0, v_max} (linear in v, so exact up to v_max). The static coefficient is the
 value at v = 0 (Table 1's intercept, Section 4).
+
+A lining's life as a parameter: lining state s in [0, 1], 0 = the new lining, 1 = the
+worn one of Table 1 (``state_lining``), named ``'state:<s>'``. ASSUMPTION: the paper
+measures only the two ends; between them every Table 1 coefficient (intercept and slope,
+per temperature) is interpolated linearly, (1 - s) * new + s * worn, which gives the new
+and the worn values exactly (bit for bit) at s = 0 and s = 1. The thermal properties of
+Table A2 follow the same rule (clutch_thermal.parameters) with the same names, so the
+thermal node's lining check matches a dynamics lining given as a state.
 """
 import csv
 from enum import IntEnum
@@ -75,20 +83,87 @@ class LiningTable:
         return self(0.0, temperature)
 
 
-def table1_lining(name):
-    """The new or the worn lining of Table 1 (Gkinis et al. 2019)."""
+def _table1_rows():
+    """{lining: {'temperature [degC]', 'intercept [-]', 'slope [s/m]': ndarray}} of Table 1."""
     data = yaml.safe_load(resources.files(__package__).joinpath(
         'data/gkinis2019_linings.yaml').read_text())['linings']
-    if name not in data:
-        raise LiningError(f'unknown lining {name!r}: expected one of {", ".join(data)} '
-                          'or the path of a CSV table')
-    row = data[name]
-    temps = np.array(row['temperature [degC]'], dtype=float)
-    a = np.array(row['intercept [-]'], dtype=float)
-    b = np.array(row['slope [s/m]'], dtype=float)
+    return {name: {key: np.array(values, dtype=float) for key, values in row.items()}
+            for name, row in data.items()}
+
+
+def _table1_grid(name, temperatures, intercepts, slopes):
+    """The LiningTable of Table 1 lines mu = a - b v at the given temperatures [degC]."""
     speeds = np.array([0.0, TABLE1_MAX_SLIDING_SPEED])
-    mu = np.column_stack([a, a - b * TABLE1_MAX_SLIDING_SPEED])
-    return LiningTable(name, temps, speeds, mu)
+    mu = np.column_stack([intercepts, intercepts - slopes * TABLE1_MAX_SLIDING_SPEED])
+    return LiningTable(name, temperatures, speeds, mu)
+
+
+def table1_lining(name):
+    """The new or the worn lining of Table 1 (Gkinis et al. 2019)."""
+    rows = _table1_rows()
+    if name not in rows:
+        raise LiningError(f'unknown lining {name!r}: expected one of {", ".join(rows)}, '
+                          f'a lining state ({LINING_STATE_PREFIX}0.3) or the path of a CSV table')
+    row = rows[name]
+    return _table1_grid(name, row['temperature [degC]'], row['intercept [-]'], row['slope [s/m]'])
+
+
+#: a lining state spelled as a name: 'state:0.3' (0 = new, 1 = worn)
+LINING_STATE_PREFIX = 'state:'
+
+
+def lining_state(spec):
+    """The lining state s in [0, 1] that ``spec`` names, or None if it names none.
+
+    spec : a number, or a string ``'state:<number>'`` (the form a ROS string parameter and
+           ClutchContact.lining carry). Anything else ('new', 'worn', a CSV path) is None.
+    Raises LiningError for a state that is not a number in [0, 1].
+    """
+    if isinstance(spec, str) and spec.startswith(LINING_STATE_PREFIX):
+        text = spec[len(LINING_STATE_PREFIX):]
+        try:
+            state = float(text)
+        except ValueError:
+            raise LiningError(f'lining {spec!r}: {text!r} is not a number (lining state '
+                              'in [0, 1], 0 = new, 1 = worn)') from None
+    elif isinstance(spec, (int, float, np.floating, np.integer)) and not isinstance(spec, bool):
+        state = float(spec)
+    else:
+        return None
+    if not 0.0 <= state <= 1.0:
+        raise LiningError(f'lining state must be in [0, 1] (0 = new, 1 = worn), got {spec!r}')
+    return state
+
+
+def lining_state_name(state):
+    """Canonical name of lining state s: 'new' (0), 'worn' (1), else 'state:<s>' with the
+    shortest digits that give s back exactly (0.30 -> 'state:0.3'), so one state has one name."""
+    state = float(state)
+    if state == 0.0:
+        return 'new'
+    if state == 1.0:
+        return 'worn'
+    return f'{LINING_STATE_PREFIX}{state!r}'
+
+
+def between_new_and_worn(new, worn, state):
+    """(1 - s) * new + s * worn: linear in the lining state s (ASSUMPTION, module doc),
+    exactly new at s = 0 and exactly worn at s = 1. Numbers or ndarrays."""
+    return (1.0 - state) * new + state * worn
+
+
+def state_lining(state):
+    """Table 1 at lining state s in [0, 1]: every intercept and slope interpolated between the
+    new (0) and the worn (1) lining (ASSUMPTION, module doc); named lining_state_name(s)."""
+    rows = _table1_rows()
+    new, worn = rows['new'], rows['worn']
+    temperatures = new['temperature [degC]']
+    if not np.array_equal(temperatures, worn['temperature [degC]']):
+        raise LiningError('Table 1: the new and the worn lining must share their temperatures '
+                          'to be interpolated')
+    return _table1_grid(lining_state_name(state), temperatures,
+                        between_new_and_worn(new['intercept [-]'], worn['intercept [-]'], state),
+                        between_new_and_worn(new['slope [s/m]'], worn['slope [s/m]'], state))
 
 
 CSV_COLUMNS = ('temperature [degC]', 'sliding_speed [m/s]', 'friction_coefficient [-]')
@@ -135,11 +210,15 @@ def csv_lining(path):
         raise LiningError(str(exc)) from None
 
 
-def load_lining(name_or_path):
-    """'new' / 'worn' (Table 1) or the path of a CSV table."""
-    if str(name_or_path) in ('new', 'worn'):
-        return table1_lining(str(name_or_path))
-    return csv_lining(name_or_path)
+def load_lining(spec):
+    """'new' / 'worn' (Table 1), a lining state (a number in [0, 1] or 'state:0.3':
+    state_lining) or the path of a CSV table."""
+    if str(spec) in ('new', 'worn'):
+        return table1_lining(str(spec))
+    state = lining_state(spec)
+    if state is not None:
+        return state_lining(state)
+    return csv_lining(spec)
 
 
 def effective_radius(inner_radius, outer_radius):

@@ -3,6 +3,12 @@
 The shipped set is ``data/gkinis2019_thermal.yaml`` (Gkinis et al. 2019, Tables A2 and A4,
 plus the documented assumptions that stand in for the paper's unavailable ref. [21]).
 All fields are SI (temperatures in degC), their unit in the name.
+
+A lining between new and worn (lining state s in [0, 1], 0 = new, 1 = worn, spelled as in
+clutch_dynamics.friction: a number or 'state:0.3'): ASSUMPTION, the paper measures only the
+two ends; the three Table A2 properties (conductivity, specific heat, diffusivity) are each
+interpolated linearly, (1 - s) * new + s * worn, exactly the new and the worn values at
+s = 0 and 1; the density follows from them (rho = k / (alpha c)) as at the two ends.
 """
 import dataclasses
 import math
@@ -11,6 +17,8 @@ from pathlib import Path
 from typing import Optional
 
 import yaml
+
+from clutch_dynamics.friction import LiningError, between_new_and_worn, lining_state, lining_state_name
 
 DEFAULT_PARAMETERS = Path(__file__).resolve().parent / 'data' / 'gkinis2019_thermal.yaml'
 
@@ -101,6 +109,30 @@ def _value(entry):
     return entry['value'] if isinstance(entry, dict) else entry
 
 
+#: the Table A2 properties of a lining, as keyed under ``linings:``
+LINING_PROPERTIES = ('thermal conductivity [W/(m K)]', 'specific heat [J/(kg K)]',
+                     'thermal diffusivity [m^2/s]')
+
+
+def _lining_properties(path, linings, lining):
+    """(name, {LINING_PROPERTIES: value}) of a key under ``linings:`` or of a lining state."""
+    if isinstance(lining, str) and lining in linings:
+        return lining, linings[lining]
+    try:
+        state = lining_state(lining)
+    except LiningError as error:
+        raise ThermalParameterError(f'{path}: {error}') from None
+    if state is None:
+        raise ThermalParameterError(
+            f'{path}: unknown lining {lining!r}; the file has {sorted(linings)} '
+            "or a lining state between 'new' and 'worn' ('state:0.3')")
+    if 'new' not in linings or 'worn' not in linings:
+        raise ThermalParameterError(f'{path}: lining {lining!r} needs the linings new and worn')
+    return lining_state_name(state), {
+        key: between_new_and_worn(linings['new'][key], linings['worn'][key], state)
+        for key in LINING_PROPERTIES}
+
+
 def load_parameters(path=None, lining='new', **overrides):
     """Read a parameter file and pick one lining.
 
@@ -108,8 +140,9 @@ def load_parameters(path=None, lining='new', **overrides):
     ----------
     path : str or Path, optional
         YAML parameter file; the shipped Gkinis (2019) set when None.
-    lining : str
-        Key under ``linings:`` ('new' or 'worn' in the shipped file).
+    lining : str or float
+        Key under ``linings:`` ('new' or 'worn' in the shipped file), or a lining state
+        in [0, 1] (a number or 'state:0.3'; module doc), named by lining_state_name.
     **overrides
         Any ThermalParameters field by name, e.g. ``ambient_temperature_C=30.0``.
 
@@ -118,17 +151,15 @@ def load_parameters(path=None, lining='new', **overrides):
     path = Path(path) if path else DEFAULT_PARAMETERS
     try:
         data = yaml.safe_load(path.read_text(encoding='utf-8'))
-        linings = data['linings']
-        if lining not in linings:
-            raise ThermalParameterError(
-                f'{path}: unknown lining {lining!r}; the file has {sorted(linings)}')
-        lin, steel, geo = linings[lining], data['steel'], data['geometry']
+        name, lin = _lining_properties(path, data['linings'], lining)
+        steel, geo = data['steel'], data['geometry']
         ass, cond = data['assumptions'], data['conditions']
+        conductivity, specific_heat, diffusivity = (lin[key] for key in LINING_PROPERTIES)
         values = dict(
-            lining=lining,
-            lining_conductivity_W_mK=lin['thermal conductivity [W/(m K)]'],
-            lining_specific_heat_J_kgK=lin['specific heat [J/(kg K)]'],
-            lining_diffusivity_m2_s=lin['thermal diffusivity [m^2/s]'],
+            lining=name,
+            lining_conductivity_W_mK=conductivity,
+            lining_specific_heat_J_kgK=specific_heat,
+            lining_diffusivity_m2_s=diffusivity,
             steel_density_kg_m3=steel['density [kg/m^3]'],
             steel_specific_heat_J_kgK=steel['specific heat [J/(kg K)]'],
             steel_conductivity_W_mK=steel['thermal conductivity [W/(m K)]'],

@@ -88,6 +88,7 @@ class ThermalNode(Node):
                 initial_temperature_C=self.get_parameter('initial_temperature_C').value)
         except ThermalParameterError as error:
             raise ThermalNodeConfigError(str(error)) from None
+        self.lining = self.network.lining      # canonical name, as ClutchContact.lining carries it
         self.period_ns = round(self.get_parameter('period_s').value * NS_PER_S)
         self.heat_input = HeatInputTracker(self.get_parameter('input_timeout_s').value)
         self.add_on_set_parameters_callback(self.parameters_callback)
