@@ -1,0 +1,104 @@
+"""One sweep point where it is scheduled: its models, the coupled run, its result row.
+
+Runs in a Dask worker process (or in the sweep process with --serial): no rclpy, no file
+written. Each process builds its models once per configuration and reuses them: the
+DrivelineSimulator of a (topology, parameters, lining, overrides) configuration is kept
+(per thread, the last SIMULATORS_PER_THREAD) and DrivelineSimulator.restart(0) before the
+next point, which gives the numbers of a fresh one bit for bit (tested); the thermal
+network, which cannot be rewound, is built new from its cached parameter set (a few
+microseconds); profiles are read once (sweep_axes.profile_of). The numba kernel compiles once per process and is
+cached on disk (cache=True).
+
+A point that fails (a value the model rejects, a divergence) returns its row with the
+error text and no outputs; it never raises.
+"""
+import threading
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from clutch_bringup import coupled, coupled_metrics, sweep_axes
+from clutch_bringup import scenario as scn
+from clutch_dynamics.simulator import DrivelineSimulator
+from clutch_thermal.network import ThermalNetwork
+from clutch_thermal.parameters import load_parameters
+
+#: DrivelineSimulators kept per worker thread (least recently used dropped first)
+SIMULATORS_PER_THREAD = 16
+_local = threading.local()
+
+
+@dataclass(frozen=True)
+class PointTask:
+    """What a worker needs for one point (pickled to it)."""
+
+    index: int              # the point's number in the sweep
+    values: dict            # {axis: value}: the row's inputs
+    fixed: dict             # {name: value} the sweep sets for every point
+    base: scn.Scenario      # the sweep's base scenario
+    outputs: tuple          # coupled_metrics.OUTPUTS names the row carries
+
+
+def _frozen(mapping):
+    return tuple(sorted(mapping.items()))
+
+
+def simulator_for(arguments):
+    """The worker thread's DrivelineSimulator for these coupled.simulate arguments, at t = 0."""
+    key = (arguments['topology'], arguments['dynamics_parameters'], arguments['lining'],
+           _frozen(arguments['dynamics_overrides']))
+    cache = _local.__dict__.setdefault('simulators', OrderedDict())
+    simulator = cache.pop(key, None)
+    if simulator is None:
+        simulator = DrivelineSimulator.from_config(
+            topology=arguments['topology'], parameters=arguments['dynamics_parameters'],
+            lining=arguments['lining'], **arguments['dynamics_overrides'])
+    else:
+        simulator.restart(0.0)
+    cache[key] = simulator
+    while len(cache) > SIMULATORS_PER_THREAD:
+        cache.popitem(last=False)
+    return simulator
+
+
+@lru_cache(maxsize=64)
+def _thermal_parameters(path, lining, overrides):
+    return load_parameters(path, lining, **dict(overrides))
+
+
+def run(config):
+    """The coupled run (CoupledResult) of a sweep_axes.PointConfiguration."""
+    arguments = config.simulate_arguments()
+    simulator = simulator_for(arguments)
+    network = None
+    if arguments['thermal_coupling']:
+        network = ThermalNetwork(_thermal_parameters(
+            arguments['thermal_parameters'], config.thermal_lining, _frozen(arguments['thermal_overrides'])))
+    sweep_axes.check_models(config, simulator.params, simulator.lining,
+                            network.params if network is not None else None)
+    loads = sweep_axes.clamp_loads(config)
+    result = coupled.simulate(loads, period_ns=arguments['period_ns'],
+                              thermal_coupling=arguments['thermal_coupling'],
+                              lining_temperature_C=arguments['lining_temperature_C'],
+                              simulator=simulator, network=network)
+    finite = np.isfinite(result.dynamics).all(axis=1)
+    if not finite.all():
+        raise FloatingPointError(f'divergence: the driveline state is not finite from '
+                                 f't = {result.t[np.argmin(finite)]:g} s')
+    return result
+
+
+def run_point(task):
+    """The row of one point: {'point', axis values..., outputs..., 'error', 'wall_time_s'}."""
+    start = time.perf_counter()
+    row = {'point': task.index, **task.values}
+    try:
+        report = coupled_metrics.report(run(sweep_axes.configure(task.base, {**task.fixed, **task.values})))
+        row.update({name: report[name] for name in task.outputs}, error='')
+    except Exception as error:      # noqa: BLE001 -- a failed point is a row, never the sweep's end
+        row.update(dict.fromkeys(task.outputs), error=f'{type(error).__name__}: {error}')
+    row['wall_time_s'] = time.perf_counter() - start
+    return row
