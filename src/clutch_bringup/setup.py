@@ -13,6 +13,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config/sweeps', glob('config/sweeps/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     install_requires=['setuptools'],
@@ -27,6 +28,7 @@ setup(
             'run_suite = clutch_bringup.run_suite:main',
             'resimulate = clutch_bringup.resimulate:main',
             'paper_scenarios = clutch_bringup.paper_scenarios:main',
+            'sweep = clutch_bringup.sweep_cli:main',
         ],
     },
 )
