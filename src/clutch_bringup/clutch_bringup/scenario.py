@@ -138,20 +138,28 @@ def resolve(name_or_path):
                         f"(shipped: {', '.join(shipped_scenarios())})")
 
 
+def read_section(path, section, error):
+    """The mapping under the top-level key `section` of the YAML file path; every problem
+    raises error(path, key, problem) with a one-line problem (the YAML error's line)."""
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
+    except OSError as exc:
+        raise error(path, '', f'cannot read: {exc.strerror}') from None
+    except UnicodeDecodeError as exc:
+        raise error(path, '', f'not UTF-8 text (byte {exc.start})') from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        line = f'line {mark.line + 1}: ' if mark else ''
+        raise error(path, '', f'{line}not valid YAML ({getattr(exc, "problem", exc)})') from None
+    if not isinstance(data, dict) or not isinstance(data.get(section), dict):
+        raise error(path, section, f'the file must hold a mapping under the top-level key "{section}"')
+    return dict(data[section])
+
+
 def load_scenario(name_or_path, **changes):
     """Read and validate a scenario file (or shipped name); changes override its keys."""
     path = resolve(name_or_path).resolve()
-    try:
-        data = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except OSError as error:
-        raise ScenarioError(path, '', f'cannot read: {error.strerror}') from None
-    except yaml.YAMLError as error:
-        mark = getattr(error, 'problem_mark', None)
-        line = f'line {mark.line + 1}: ' if mark else ''
-        raise ScenarioError(path, '', f'{line}not valid YAML ({getattr(error, "problem", error)})') from None
-    if not isinstance(data, dict) or not isinstance(data.get('scenario'), dict):
-        raise ScenarioError(path, 'scenario', 'the file must hold a mapping under the top-level key "scenario"')
-    values = dict(data['scenario'])
+    values = read_section(path, 'scenario', ScenarioError)
     unknown = sorted(set(values) - set(TOP_KEYS))
     if unknown:
         raise ScenarioError(path, unknown[0], f"unknown key (known: {', '.join(TOP_KEYS)})")

@@ -26,7 +26,7 @@ engagement_map.yaml)::
 Axis names and what they change: sweep_axes. A grid point takes one value of every axis
 (a range: count values from `from` to `to`, both included); a random or Latin-hypercube
 point takes a range axis anywhere in [from, to] and a list axis at one of its values
-(the sample stratified over the list's indices). Points are numbered in order (the grid
+(a Latin hypercube is stratified over the range, or over the list's indices). Points are numbered in order (the grid
 with the last axis fastest); the same file always gives the same points.
 
 Every problem raises SweepError: one line, `<file>: <axis or key>: <problem>`.
@@ -39,7 +39,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy.stats import qmc
 
 from clutch_bringup import scenario as scn
@@ -183,19 +182,7 @@ def resolve(name_or_path):
 
 
 def _read(path):
-    try:
-        data = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except OSError as error:
-        raise SweepError(path, '', f'cannot read: {error.strerror}') from None
-    except UnicodeDecodeError as error:
-        raise SweepError(path, '', f'not UTF-8 text (byte {error.start})') from None
-    except yaml.YAMLError as error:
-        mark = getattr(error, 'problem_mark', None)
-        line = f'line {mark.line + 1}: ' if mark else ''
-        raise SweepError(path, '', f'{line}not valid YAML ({getattr(error, "problem", error)})') from None
-    if not isinstance(data, dict) or not isinstance(data.get('sweep'), dict):
-        raise SweepError(path, 'sweep', 'the file must hold a mapping under the top-level key "sweep"')
-    values = data['sweep']
+    values = scn.read_section(path, 'sweep', SweepError)
     unknown = sorted(set(values) - set(TOP_KEYS), key=str)
     if unknown:
         raise SweepError(path, unknown[0], f"unknown key (known: {', '.join(TOP_KEYS)})")
