@@ -54,10 +54,6 @@ examples: sweep run engagement_map
           sweep map results/my_sweep --x lining_state --y engine_mean_torque_Nm --limit judder_index_rad_s2=300"""
 
 
-class _Interrupted(Exception):
-    """SIGTERM, handled like Ctrl-C."""
-
-
 def _name_value(text, parse):
     name, sep, value = text.partition('=')
     if not sep or not name:
@@ -149,7 +145,7 @@ def run_main(*, args):
         table, ran = sweep_run.run_sweep(sweep, store, resume=args.resume, scheduler=args.scheduler,
                                          workers=args.workers, serial=args.serial, csv=args.csv,
                                          progress=args.progress)
-    except (KeyboardInterrupt, _Interrupted):
+    except KeyboardInterrupt:                  # Ctrl-C, or SIGTERM (main)
         print(f'sweep: interrupted: {len(store.done())} of {sweep.points} points done, kept in {directory}; '
               f'continue with: sweep run {args.sweep_file} -o {directory} --resume', file=sys.stderr)
         return 130
@@ -192,13 +188,9 @@ def build_parser():
     return parser
 
 
-def _sigterm(signum, frame):
-    raise _Interrupted()
-
-
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    signal.signal(signal.SIGTERM, _sigterm)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)    # SIGTERM as Ctrl-C: keep the rows
     try:
         return args.main(args=args)
     except (SweepError, StoreError, MapInputError) as error:

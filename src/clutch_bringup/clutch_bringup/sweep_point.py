@@ -5,8 +5,8 @@ written. Each process builds its models once per configuration and reuses them: 
 DrivelineSimulator of a (topology, parameters, lining, overrides) configuration is kept
 (per thread, the last SIMULATORS_PER_THREAD) and DrivelineSimulator.restart(0) before the
 next point, which gives the numbers of a fresh one bit for bit (tested); the thermal
-network, which cannot be rewound, is built new from its cached parameter set (a few
-microseconds); profiles are read once (sweep_axes.profile_of). The numba kernel compiles once per process and is
+network, which cannot be rewound, is built new from its cached parameter set (about
+20 us); profiles are read once (sweep_axes.profile_of). The numba kernel compiles once per process and is
 cached on disk (cache=True).
 
 A point that fails (a value the model rejects, a divergence) returns its row with the
