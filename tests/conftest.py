@@ -73,9 +73,13 @@ class ProcessGroup:
         self.procs = []
 
     def start(self, package, name, *args, env=None):
+        return self.spawn(name, [executable(package, name), *args], env=env)
+
+    def spawn(self, name, argv, env=None):
+        """Start any command (logged as name) in a process group of its own."""
         log = open(self.log_dir / f'{name}-{len(self.procs)}.log', 'w+')
         proc = subprocess.Popen(
-            [str(executable(package, name)), *map(str, args)],
+            [str(a) for a in argv],
             stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             start_new_session=True, env={**os.environ, **(env or {})})
         proc.log = log
