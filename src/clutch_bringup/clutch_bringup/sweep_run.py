@@ -51,8 +51,10 @@ def _client(scheduler, workers):
             return Client(scheduler, timeout='10s'), None
         except (OSError, TimeoutError) as error:
             raise ClusterError(f'cannot reach the Dask scheduler at {scheduler}: {error}') from None
+    # its logs stay quiet (a worker's heartbeat racing the shutdown logs a traceback); a
+    # task the cluster fails is the point's row with the error
     cluster = LocalCluster(n_workers=workers or available_cores(), threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=None, silence_logs=logging.CRITICAL)
     return Client(cluster), cluster
 
 
