@@ -18,7 +18,7 @@ from clutch_bringup import coupled, coupled_metrics, sweep_axes, sweep_point
 from clutch_bringup import scenario as scn
 from clutch_bringup.sweep import load_sweep
 from clutch_bringup.sweep_run import run_sweep
-from clutch_bringup.sweep_store import SweepStore
+from clutch_bringup.sweep_store import StoreError, SweepStore
 
 from conftest import executable
 
@@ -185,10 +185,12 @@ def test_sigterm_keeps_the_rows_so_far_and_says_how_to_resume(tmp_path):
 def test_a_results_directory_of_another_sweep_is_refused(tmp_path):
     first = load_sweep(sweep_file(tmp_path, 'axes: {lining_state: [0.0, 1.0]}\n', 'a.yaml'))
     other = load_sweep(sweep_file(tmp_path, 'axes: {lining_state: [0.0, 0.5]}\n', 'b.yaml'))
-    SweepStore(tmp_path / 'out', first).open(resume=False)
-    from clutch_bringup.sweep_store import StoreError
+    store = SweepStore(tmp_path / 'out', first)
+    store.open(resume=False)
+    assert SweepStore(tmp_path / 'out', first).open(resume=False) == set()     # no row yet: taken over
+    store.write({'point': 1, 'lining_state': 1.0, 'error': 'ValueError: for the test', 'wall_time_s': 0.0})
     with pytest.raises(StoreError, match='holds another sweep'):
         SweepStore(tmp_path / 'out', other).open(resume=True)
     with pytest.raises(StoreError, match='add --resume'):
         SweepStore(tmp_path / 'out', first).open(resume=False)
-    assert SweepStore(tmp_path / 'out', first).open(resume=True) == set()
+    assert SweepStore(tmp_path / 'out', first).open(resume=True) == {1}

@@ -115,13 +115,15 @@ class SweepStore:
 
     def open(self, resume):
         """Create the directory, or (resume) check it holds this sweep's rows; returns the
-        set of point numbers done. Without resume an existing sweep's directory is refused."""
+        set of point numbers done. Without resume a directory with rows is refused (one of
+        this sweep without a row yet, e.g. after an unreachable scheduler, is taken over)."""
         manifest = self.directory / MANIFEST
         if manifest.exists():
-            if not resume:
+            same = read_manifest(self.directory).get('fingerprint') == self.sweep.fingerprint()
+            if not resume and not (same and not self.done()):
                 raise StoreError(f'{self.directory} already holds a sweep: add --resume to continue it, '
                                  'or choose another --output')
-            if read_manifest(self.directory).get('fingerprint') != self.sweep.fingerprint():
+            if not same:
                 raise StoreError(f'{self.directory} holds another sweep (its points, outputs or base run '
                                  f'differ from {self.sweep.path.name}): resume it with the file it was '
                                  'started with, or choose another --output')
