@@ -7,6 +7,13 @@ Friction torque (Gkinis et al. 2019, Eq. 31, times the number of faces Z):
 grid, held at the nearest edge outside it. Table 1's regressed lines mu = a - b v are the
 grid v in {0, v_max} (linear in v, so exact up to v_max). The static coefficient is the
 value at v = 0 (Table 1's intercept, Section 4).
+
+A lining's life as a parameter: lining state s in [0, 1], 0 = the new lining, 1 = the
+worn one of Table 1 (``state_lining``), named ``'state:<s>'`` (clutch_common.lining_state:
+the name and the ASSUMPTION of linear interpolation, exact at both ends): every Table 1
+coefficient (intercept and slope, per temperature) is interpolated. The thermal
+properties of Table A2 follow the same rule (clutch_thermal.parameters) with the same
+names, so the thermal node's lining check matches a dynamics lining given as a state.
 """
 import csv
 from enum import IntEnum
@@ -15,6 +22,9 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+
+from clutch_common.lining_state import (LINING_STATE_PREFIX, LiningStateError,
+                                        between_new_and_worn, lining_state, lining_state_name)
 
 #: Sliding speed up to which the Table 1 lines are used [m/s]; held beyond. The idle slip
 #: of 100 rad/s is 10 m/s (Table A1); at 15 m/s the new lining's line is still positive.
@@ -75,20 +85,43 @@ class LiningTable:
         return self(0.0, temperature)
 
 
-def table1_lining(name):
-    """The new or the worn lining of Table 1 (Gkinis et al. 2019)."""
+def _table1_rows():
+    """{lining: {'temperature [degC]', 'intercept [-]', 'slope [s/m]': ndarray}} of Table 1."""
     data = yaml.safe_load(resources.files(__package__).joinpath(
         'data/gkinis2019_linings.yaml').read_text())['linings']
-    if name not in data:
-        raise LiningError(f'unknown lining {name!r}: expected one of {", ".join(data)} '
-                          'or the path of a CSV table')
-    row = data[name]
-    temps = np.array(row['temperature [degC]'], dtype=float)
-    a = np.array(row['intercept [-]'], dtype=float)
-    b = np.array(row['slope [s/m]'], dtype=float)
+    return {name: {key: np.array(values, dtype=float) for key, values in row.items()}
+            for name, row in data.items()}
+
+
+def _table1_grid(name, temperatures, intercepts, slopes):
+    """The LiningTable of Table 1 lines mu = a - b v at the given temperatures [degC]."""
     speeds = np.array([0.0, TABLE1_MAX_SLIDING_SPEED])
-    mu = np.column_stack([a, a - b * TABLE1_MAX_SLIDING_SPEED])
-    return LiningTable(name, temps, speeds, mu)
+    mu = np.column_stack([intercepts, intercepts - slopes * TABLE1_MAX_SLIDING_SPEED])
+    return LiningTable(name, temperatures, speeds, mu)
+
+
+def table1_lining(name):
+    """The new or the worn lining of Table 1 (Gkinis et al. 2019)."""
+    rows = _table1_rows()
+    if name not in rows:
+        raise LiningError(f'unknown lining {name!r}: expected one of {", ".join(rows)}, '
+                          f'a lining state ({LINING_STATE_PREFIX}0.3) or the path of a CSV table')
+    row = rows[name]
+    return _table1_grid(name, row['temperature [degC]'], row['intercept [-]'], row['slope [s/m]'])
+
+
+def state_lining(state):
+    """Table 1 at lining state s in [0, 1]: every intercept and slope interpolated between the
+    new (0) and the worn (1) lining (ASSUMPTION, module doc); named lining_state_name(s)."""
+    rows = _table1_rows()
+    new, worn = rows['new'], rows['worn']
+    temperatures = new['temperature [degC]']
+    if not np.array_equal(temperatures, worn['temperature [degC]']):
+        raise LiningError('Table 1: the new and the worn lining must share their temperatures '
+                          'to be interpolated')
+    return _table1_grid(lining_state_name(state), temperatures,
+                        between_new_and_worn(new['intercept [-]'], worn['intercept [-]'], state),
+                        between_new_and_worn(new['slope [s/m]'], worn['slope [s/m]'], state))
 
 
 CSV_COLUMNS = ('temperature [degC]', 'sliding_speed [m/s]', 'friction_coefficient [-]')
@@ -135,11 +168,18 @@ def csv_lining(path):
         raise LiningError(str(exc)) from None
 
 
-def load_lining(name_or_path):
-    """'new' / 'worn' (Table 1) or the path of a CSV table."""
-    if str(name_or_path) in ('new', 'worn'):
-        return table1_lining(str(name_or_path))
-    return csv_lining(name_or_path)
+def load_lining(spec):
+    """'new' / 'worn' (Table 1), a lining state (a number in [0, 1] or 'state:0.3':
+    state_lining) or the path of a CSV table."""
+    if str(spec) in ('new', 'worn'):
+        return table1_lining(str(spec))
+    try:
+        state = lining_state(spec)
+    except LiningStateError as error:
+        raise LiningError(str(error)) from None
+    if state is not None:
+        return state_lining(state)
+    return csv_lining(spec)
 
 
 def effective_radius(inner_radius, outer_radius):
