@@ -1,33 +1,36 @@
-"""Benchmark: the whole node suite (profile player, dynamics, thermal, recorder) end to end.
+"""Benchmark: the whole node suite (profile player, dynamics, thermal, recorder) end to end,
+composed in one process or as separate processes.
 
-1. lockstep, the paper's engagement (engagement_new, 1 s simulated): real-time factor =
-   simulated time / wall time from the dynamics node's "peers matched" to its "duration
-   reached" log lines, and the CPU each node used meanwhile (from /proc), which shows
-   where the time goes.
-2. realtime at 1 kHz (engagement_realtime, --duration s) with the recorder running:
-   lateness of each period's driveline_state as the recorder received it (log time minus
-   due wall time, the due time anchored at the earliest sample), share of periods on time
-   (within one period), p50/p99/max; and the dynamics node's own counters (overruns, late
-   periods) from its last /diagnostics in the bag.
+  lockstep: the paper's engagement (engagement_new): real-time factor = simulated time /
+    wall time from the dynamics node's "peers matched" to its "duration reached" log lines,
+    and the bag compared with the offline coupled simulation (byte for byte).
+  realtime: engagement_realtime at 1 kHz with the recorder: lateness of each period's
+    driveline_state as the recorder received it (its receive time minus the sample's stamp,
+    both on the system clock), share of periods on time (within one period), p50/p99/max,
+    periods recorded of periods run, and the dynamics node's own counters.
 
-Run:  source scripts/env.sh && python benchmarks/bench_suite.py [--duration 5] [--keep DIR]
+Run:  source scripts/env.sh
+      python benchmarks/bench_suite.py lockstep [--separate] [--coupling-period-s 0.01] [--repeat 3]
+      python benchmarks/bench_suite.py realtime [--separate] [--priority 20] [--duration 60]
 """
 import argparse
-import os
 import re
 import shutil
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
-from clutch_bag.bag_reader import BagReader, MessageDecoder
+from clutch_bag.bag_reader import BagReader
+from clutch_bringup import coupled
+from clutch_bringup import scenario as scn
+from clutch_bringup.suite_messages import expected_bytes
+from clutch_common import cdr
 
 LOG_TIME = re.compile(r'\[(\d+\.\d+)\]')
-TICK_S = os.sysconf('SC_CLK_TCK')
 
 
 def run_suite_executable():
@@ -35,104 +38,99 @@ def run_suite_executable():
     return Path(get_package_prefix('clutch_bringup')) / 'lib' / 'clutch_bringup' / 'run_suite'
 
 
-def cpu_s(pid):
-    """User + system CPU [s] a process has used (/proc/PID/stat)."""
-    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICK_S
+def write_scenario(out_dir, base, **changes):
+    """A copy of a shipped scenario with changes (a dynamics: block is merged)."""
+    data = yaml.safe_load(scn.resolve(base).read_text())
+    dynamics = changes.pop('dynamics', {})
+    data['scenario'].update(changes)
+    data['scenario'].setdefault('dynamics', {}).update(dynamics)
+    path = out_dir / f'{base}-bench.yaml'
+    path.write_text(yaml.safe_dump(data))
+    return path
 
 
-def node_cpu_s(run_dir):
-    """{node: user+system CPU [s]} of the live processes of a run (found by their params file)."""
-    marker = str(run_dir / 'params.yaml')
-    cpu = {}
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            command = (entry / 'cmdline').read_bytes().decode(errors='replace')
-            if marker not in command:
-                continue
-            name = re.search(r'lib/\w+/(\w+)', command).group(1)
-            cpu[name] = cpu_s(entry.name)
-        except (OSError, AttributeError, IndexError):
-            pass
-    return cpu
-
-
-def log_time(log, text):
-    for line in log.read_text(errors='replace').splitlines() if log.exists() else ():
-        if text in line:
-            return float(LOG_TIME.search(line).group(1))
-    return None
-
-
-def lockstep(out_dir):
-    name = 'bench_lockstep'
-    proc = subprocess.Popen([str(run_suite_executable()), 'engagement_new', '--output-dir',
-                             str(out_dir), '--name', name], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
-    run_dir, log = out_dir / f'{name}.run', out_dir / f'{name}.run' / 'dynamics_node.log'
-    cpu_start, cpu_last = None, {}
-    while proc.poll() is None:
-        if cpu_start is None and log_time(log, 'peers matched'):
-            cpu_start = node_cpu_s(run_dir)
-        if cpu_start is not None and not log_time(log, 'duration reached'):
-            cpu_last = node_cpu_s(run_dir) or cpu_last
-        time.sleep(0.05)
-    stderr = proc.stderr.read()
-    if proc.returncode != 0:
-        sys.exit(f'lockstep run failed ({proc.returncode}):\n{stderr}')
-    wall = log_time(log, 'duration reached') - log_time(log, 'peers matched')
-    print(f'lockstep, engagement_new (1.0 s simulated, 1 kHz, all nodes + recorder):')
-    print(f'  wall {wall:.2f} s -> real-time factor {1.0 / wall:.2f}x (target >= 5x)')
-    for node, seconds in sorted(cpu_last.items()):
-        used = seconds - (cpu_start or {}).get(node, 0.0)
-        print(f'  {node:15s} CPU {used:5.2f} s = {100 * used / wall:3.0f} % of one core')
-
-
-def realtime(out_dir, duration_s):
-    name = 'bench_realtime'
-    done = subprocess.run([str(run_suite_executable()), 'engagement_realtime', '--duration',
-                           str(duration_s), '--output-dir', str(out_dir), '--name', name],
+def run(path, out_dir, name, composed):
+    done = subprocess.run([str(run_suite_executable()), str(path), '--output-dir', str(out_dir),
+                           '--name', name, '--composed' if composed else '--separate'],
                           capture_output=True, text=True)
     if done.returncode != 0:
-        sys.exit(f'realtime run failed ({done.returncode}):\n{done.stderr}')
-    decoder = MessageDecoder()
-    stamps, received, last_diagnostics = [], [], None
-    for raw in BagReader(out_dir / name, progress=False).messages({'/driveline_state', '/diagnostics'}):
-        msg = decoder.decode(raw)
-        if raw.channel.topic == '/driveline_state':
-            stamps.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
-            received.append(raw.log_time_ns)
-        else:
-            for status in msg.status:
-                if status.name.startswith('dynamics_node'):
-                    last_diagnostics = {kv.key: kv.value for kv in status.values}
-    stamps, received = np.array(stamps), np.array(received)
-    offset = np.min(received - stamps)
-    lateness_ms = (received - stamps - offset) / 1e6
-    on_time = np.mean(lateness_ms <= 1.0)
-    print(f'realtime at 1 kHz, engagement_realtime ({duration_s:g} s, recorder running):')
-    print(f'  recorded {len(stamps)} of {int(duration_s * 1000) + 1} periods; lateness at the '
-          f'recorder: on time (<= 1 period) {100 * on_time:.1f} %, p50 '
-          f'{np.percentile(lateness_ms, 50):.2f} ms, p99 {np.percentile(lateness_ms, 99):.2f} ms, '
-          f'max {lateness_ms.max():.2f} ms')
-    if last_diagnostics:
-        keys = ('periods', 'overruns', 'late periods', 'max lag [periods]', 'lateness p99 [ms]',
-                'tick jitter p99 [ms]')
-        print('  dynamics_node diagnostics: ' + ', '.join(
-            f'{k} {last_diagnostics[k]}' for k in keys if k in last_diagnostics))
+        sys.exit(f'run failed ({done.returncode}):\n{done.stderr}')
+    return out_dir / name
+
+
+def dynamics_log(bag):
+    run_dir = bag.with_name(bag.name + '.run')
+    for name in ('dynamics_node.log', 'composed_suite.log'):
+        if (run_dir / name).exists():
+            return (run_dir / name).read_text(errors='replace').splitlines()
+    raise FileNotFoundError(run_dir)
+
+
+def log_time(lines, text):
+    return next(float(LOG_TIME.search(line).group(1)) for line in lines if text in line)
+
+
+def lockstep(args, out_dir):
+    path = write_scenario(out_dir, 'engagement_new', duration_s=args.duration,
+                          thermal_coupling_period_s=args.coupling_period_s)
+    s = scn.load_scenario(path)
+    expected = expected_bytes(coupled.simulate(scn.clamp_loads(s), **scn.simulate_arguments(s)))
+    factors = []
+    for i in range(args.repeat):
+        bag = run(path, out_dir, f'lockstep{i}', not args.separate)
+        lines = dynamics_log(bag)
+        wall = log_time(lines, 'duration reached') - log_time(lines, 'peers matched')
+        factors.append(args.duration / wall)
+        recorded = {t: [] for t in ('/driveline_state', '/clutch_contact', '/clutch_temperatures')}
+        for raw in BagReader(bag, progress=False).messages(set(recorded)):
+            recorded[raw.channel.topic].append(bytes(raw.data))
+        equal = all(recorded[t] == expected[t] for t in recorded)
+        print(f'  run {i + 1}: {args.duration / wall:.2f}x real time; bag equal to the offline '
+              f'simulation: {equal}')
+    kind = 'separate processes' if args.separate else 'composed'
+    print(f'lockstep, engagement_new ({args.duration:g} s, thermal coupling period '
+          f'{args.coupling_period_s * 1e3:g} ms, {kind}, recorder on): real-time factor '
+          f'min {min(factors):.2f}x median {np.median(factors):.2f}x max {max(factors):.2f}x')
+
+
+def realtime(args, out_dir):
+    path = write_scenario(out_dir, 'engagement_realtime', duration_s=args.duration,
+                          dynamics={'realtime_priority': args.priority})
+    bag = run(path, out_dir, 'realtime', not args.separate)
+    period_ns = 1_000_000
+    lateness = [raw.log_time_ns - cdr.CdrReader(raw.data).header_stamp_ns()
+                for raw in BagReader(bag, progress=False).messages({'/driveline_state'})]
+    lateness_ms = np.array(lateness[1:]) / 1e6       # the first is the initial state at t = 0
+    on_time = np.mean(lateness_ms <= period_ns / 1e6)
+    kind = 'separate processes' if args.separate else 'composed'
+    print(f'realtime at 1 kHz, engagement_realtime ({args.duration:g} s, {kind}, SCHED_FIFO '
+          f'{args.priority or "off"}, recorder on):')
+    print(f'  recorded {len(lateness)} of {int(args.duration * 1000) + 1} periods; on time at the '
+          f'recorder (<= 1 period late) {100 * on_time:.2f} %; lateness p50 '
+          f'{np.percentile(lateness_ms, 50):.3f} ms, p99 {np.percentile(lateness_ms, 99):.3f} ms, '
+          f'max {lateness_ms.max():.3f} ms')
+    lines = dynamics_log(bag)
+    warnings = [line for line in lines if 'SCHED_FIFO' in line or 'mlockall' in line]
+    for line in warnings:
+        print('  ' + line[line.index(']: ') + 3:] if ']: ' in line else line)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--duration', type=float, default=5.0, help='realtime run [s]')
+    parser.add_argument('mode', choices=('lockstep', 'realtime'))
+    parser.add_argument('--separate', action='store_true', help='every node its own process')
+    parser.add_argument('--duration', type=float, help='simulated time [s] (lockstep 3, realtime 10)')
+    parser.add_argument('--coupling-period-s', type=float, default=0.0,
+                        help='lockstep: thermal coupling period [s] (0 = one period)')
+    parser.add_argument('--priority', type=int, default=0, help='realtime: SCHED_FIFO priority (0 off)')
+    parser.add_argument('--repeat', type=int, default=3, help='lockstep: runs')
     parser.add_argument('--keep', help='write the bags here instead of a temporary directory')
     args = parser.parse_args()
+    args.duration = args.duration or (3.0 if args.mode == 'lockstep' else 10.0)
     out_dir = Path(args.keep or tempfile.mkdtemp(prefix='bench_suite-'))
+    out_dir.mkdir(parents=True, exist_ok=True)
     try:
-        lockstep(out_dir)
-        realtime(out_dir, args.duration)
+        (lockstep if args.mode == 'lockstep' else realtime)(args, out_dir)
     finally:
         if not args.keep:
             shutil.rmtree(out_dir, ignore_errors=True)

@@ -231,3 +231,15 @@ def test_fuzz_wrong_types_in_yaml(tmp_path, columns, samples, repeat, extra):
     import yaml
     text = yaml.safe_dump({'columns': columns, 'samples': samples, 'repeat': repeat}) + extra
     _load_or_profile_error(write(tmp_path, 'f.yaml', text))
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.sampled_from(shipped_names()), st.lists(st.floats(-1.0, 60.0), min_size=1, max_size=50))
+def test_the_players_scalar_value_is_the_array_value_bit_for_bit(name, times):
+    """The profile player evaluates one time per period (Profile.clamp_load); the offline
+    simulation evaluates arrays (clamp_load_at): lockstep equality needs the same bits."""
+    profile = load_profile(shipped(name))
+    times = times + profile.times_s.tolist()
+    assert [profile.clamp_load(t) for t in times] == profile.clamp_load_at(np.array(times)).tolist()
+    pedal = [profile.pedal_position(t) for t in times]
+    assert np.array_equal(pedal, profile.pedal_position_at(np.array(times)), equal_nan=True)

@@ -16,13 +16,14 @@ mapped through the pedal curve; a clamp-load profile's pedal position is NaN (un
 Every problem with a file is one ``ProfileError`` (file, line, problem); a Profile is only
 returned whole. Size limits are in ``limits``.
 """
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from clutch_driver_input.errors import ProfileError
-from clutch_driver_input.interpolation import interpolate
+from clutch_driver_input.interpolation import interpolate, interpolate_scalar
 from clutch_driver_input.pedal_curve import (
     DEFAULT_PEDAL_CURVE, PedalCurve, load_pedal_curve, shipped_pedal_curve)
 from clutch_driver_input.profile_yaml import read_yaml_profile
@@ -50,6 +51,7 @@ class Profile:
     interpolation: str = 'linear'
     pedal_curve: PedalCurve = None   # used when signal == 'pedal_position'
     description: str = ''
+    _lists: tuple = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         for array in (self.times_s, self.values):
@@ -75,13 +77,22 @@ class Profile:
             return self._signal_at(t_s)
         return np.full(np.shape(t_s), np.nan)
 
+    def _signal_at_scalar(self, t_s):
+        if self._lists is None:          # the samples as Python floats, made on first use
+            object.__setattr__(self, '_lists', (self.times_s.tolist(), self.values.tolist()))
+        return interpolate_scalar(*self._lists, float(t_s), self.interpolation)
+
     def clamp_load(self, t_s):
-        """Clamp load [N] at profile time ``t_s`` [s] (float)."""
-        return float(self.clamp_load_at(float(t_s)))
+        """Clamp load [N] at profile time ``t_s`` [s] (float); equal to clamp_load_at."""
+        if self.signal == CLAMP_LOAD:
+            return self._signal_at_scalar(t_s)
+        return float(self.pedal_curve.clamp_load_at(self._signal_at_scalar(t_s)))
 
     def pedal_position(self, t_s):
         """Pedal position [1] at profile time ``t_s`` [s] (float, NaN when unknown)."""
-        return float(self.pedal_position_at(float(t_s)))
+        if self.signal == PEDAL_POSITION:
+            return self._signal_at_scalar(t_s)
+        return math.nan
 
 
 def load_profile(path):

@@ -429,6 +429,15 @@ def record_row(t, q, v, w, state, clamp_load, temperature, model, work, row):
 
 
 @njit(cache=True, _nrt=False)
+def all_finite(row):
+    """True when every number of a record row is finite (the divergence guard)."""
+    for i in range(row.size):
+        if not np.isfinite(row[i]):
+            return False
+    return True
+
+
+@njit(cache=True, _nrt=False)
 def run_periods(q, v, w, state, t0, t_ends, h, clamp_loads, temperatures, model, work, buf,
                 wbuf, records):
     """Advance period after period from t0 to each t_ends[k] [s] with clamp_loads[k] and

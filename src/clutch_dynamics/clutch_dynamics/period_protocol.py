@@ -32,8 +32,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import numpy as np
-
+from clutch_dynamics import kernel
 from clutch_dynamics.input_guard import NS_PER_S
 from clutch_dynamics.realtime_stats import PeriodTiming
 
@@ -93,7 +92,7 @@ def advance_period(simulator, inputs, row):
     of the state is not finite."""
     simulator.advance_record(inputs.t_end_ns / NS_PER_S, inputs.clamp_load_N,
                              inputs.lining_temperature_C, row)
-    if not np.isfinite(row).all():
+    if not kernel.all_finite(row):
         raise Divergence(f'the model state became non-finite in the period ending at '
                          f'{inputs.t_end_ns / NS_PER_S!r} s (clamp load {inputs.clamp_load_N!r} N, '
                          f'step_s {simulator.step_s!r} s)')
