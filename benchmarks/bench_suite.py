@@ -41,9 +41,10 @@ def run_suite_executable():
 def write_scenario(out_dir, base, **changes):
     """A copy of a shipped scenario with changes (a dynamics: block is merged)."""
     data = yaml.safe_load(scn.resolve(base).read_text())
-    dynamics = changes.pop('dynamics', {})
+    sections = {key: changes.pop(key) for key in ('dynamics', 'recorder') if key in changes}
     data['scenario'].update(changes)
-    data['scenario'].setdefault('dynamics', {}).update(dynamics)
+    for key, values in sections.items():
+        data['scenario'].setdefault(key, {}).update(values)
     path = out_dir / f'{base}-bench.yaml'
     path.write_text(yaml.safe_dump(data))
     return path
@@ -95,7 +96,8 @@ def lockstep(args, out_dir):
 
 def realtime(args, out_dir):
     path = write_scenario(out_dir, 'engagement_realtime', duration_s=args.duration,
-                          dynamics={'realtime_priority': args.priority})
+                          dynamics={'realtime_priority': args.priority},
+                          recorder={'discovery_period_s': args.discovery_period_s})
     bag = run(path, out_dir, 'realtime', not args.separate)
     period_ns = 1_000_000
     lateness = [raw.log_time_ns - cdr.CdrReader(raw.data).header_stamp_ns()
@@ -124,6 +126,8 @@ def main():
                         help='lockstep: thermal coupling period [s] (0 = one period)')
     parser.add_argument('--priority', type=int, default=0, help='realtime: SCHED_FIFO priority (0 off)')
     parser.add_argument('--repeat', type=int, default=3, help='lockstep: runs')
+    parser.add_argument('--discovery-period-s', type=float, default=0.05,
+                        help="realtime: the recorder's graph polling period [s]")
     parser.add_argument('--keep', help='write the bags here instead of a temporary directory')
     args = parser.parse_args()
     args.duration = args.duration or (3.0 if args.mode == 'lockstep' else 10.0)

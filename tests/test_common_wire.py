@@ -155,3 +155,19 @@ def test_record_rows_map_onto_the_messages_of_the_sample():
         for name in cdr.CONTACT_FIELDS:
             assert getattr(contact, name) == getattr(sample, name), name
     assert np.isfinite(row).all()
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.integers(min_value=0, max_value=80_000_000), min_size=1, max_size=400))
+def test_timing_histogram_percentiles_are_within_one_bin_above_the_exact_ones(durations):
+    from clutch_common.timing_histogram import BIN_NS, TimingHistogram
+    histogram = TimingHistogram()
+    for d in durations:
+        histogram.add(d)
+    ordered = sorted(durations)
+    for p, got in zip((50, 90, 99, 100), histogram.percentiles_ns([50, 90, 99, 100])):
+        exact = ordered[max(1, math.ceil(p / 100 * len(ordered))) - 1]
+        assert exact <= got <= exact + BIN_NS or (got == histogram.max_ns and exact <= got)
+    assert histogram.max_ns == max(durations)
+    histogram.reset()
+    assert histogram.percentiles_ns([50]) == [] and histogram.count == 0

@@ -267,7 +267,7 @@ def test_realtime_engagement_from_an_external_controller_after_handover(processe
 
 
 def test_realtime_time_starts_at_the_first_command_of_the_controller(processes, bench):
-    """t = 0 of a realtime run is the stamp of the accepted source's first clamp_load: a
+    """t = 0 of a realtime run is on the grid of the accepted source's first clamp_load: a
     controller started late finds the engine at the start, not revved up."""
     node = start_node(processes, 'duration_s:=0.2', "accepted_source_id:=ecu")
     bench.connect(node, processes)
@@ -279,8 +279,10 @@ def test_realtime_time_starts_at_the_first_command_of_the_controller(processes, 
     first = time.time_ns()
     bench.publish_clamp_load(first, 2000.0, 'ecu')
     assert bench.spin_until(lambda: node.poll() is not None, 20.0), processes.output(node)
-    assert stamp_ns(bench.states[0].header) == first
-    assert [stamp_ns(m.header) - first for m in bench.contacts] == [k * PERIOD_NS for k in range(201)]
+    origin = stamp_ns(bench.states[0].header)
+    assert (origin - first) % PERIOD_NS == 0 and 0 <= origin - first <= 100 * PERIOD_NS, \
+        't = 0 on the grid of the first command, at most the start-up time after it'
+    assert [stamp_ns(m.header) - origin for m in bench.contacts] == [k * PERIOD_NS for k in range(201)]
     assert bench.contacts[1].clamp_load == 2000.0
 
 

@@ -30,6 +30,7 @@ from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
 from clutch_common.qos import DIAGNOSTICS_QOS
 
+WRITE_PERIOD_S = 0.005      # received messages are written this often [s] (housekeeping)
 PARAMETERS = ParameterTable(
     Parameter('output', '', 'bag directory to create (must not exist); empty = '
               'bags/rosbag2_<timestamp> relative to the working directory'),
@@ -39,8 +40,9 @@ PARAMETERS = ParameterTable(
               read_only=False),
     Parameter('discovery_period_s', 0.5, 'period of the graph polling for new topics [s]', 0.05, 60.0),
     Parameter('queue_depth', 1000, 'subscription history depth per topic [messages]', 1, 100000),
-    Parameter('chunk_size_bytes', 262144, 'MCAP chunk size [bytes]: a full chunk is written to '
-              'disk; it bounds what a hard kill loses', 4096, 64 * 1024 * 1024),
+    Parameter('chunk_size_bytes', 16384, 'MCAP chunk size [bytes]: a full chunk is written to '
+              'disk (finishing one costs about 0.1 ms per 16 KiB); it bounds what a hard kill '
+              'loses', 4096, 64 * 1024 * 1024),
     Parameter('flush_period_s', 1.0, 'write the chunk in progress at least this often [s]; bounds '
               'what a hard kill loses at low data rates', 0.05, 3600.0),
     Parameter('compression', 'none', 'MCAP chunk compression', choices=tuple(sorted(COMPRESSIONS))),
@@ -102,14 +104,15 @@ class Recorder(SuiteNode):
         self.dds_lost = {}          # topic -> samples the middleware reported lost
         self.ignored = {}           # topic -> why it is not recorded (reported once)
         self.subscriptions_by_topic = {}
+        self.pending = []           # (channel id, CDR bytes, log time [ns]) not written yet
+        self.topics_seen, self.waiting_for_publisher = frozenset(), False
         self.written_at_last_flush = 0
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                            DIAGNOSTICS_QOS)
-        self.discovery_timer = self.create_timer(
-            self.get_parameter('discovery_period_s').value, self.discovery_timer_callback)
-        self.flush_timer = self.create_timer(
-            self.get_parameter('flush_period_s').value, self.flush_timer_callback)
-        self.diagnostics_timer = self.create_timer(1.0, self.diagnostics_timer_callback)
+        self.create_housekeeping(p['discovery_period_s'], self.discovery_timer_callback)
+        self.create_housekeeping(WRITE_PERIOD_S, self.write_pending)
+        self.create_housekeeping(p['flush_period_s'], self.flush_timer_callback)
+        self.create_housekeeping(1.0, self.diagnostics_timer_callback)
         self.get_logger().info(f'recording to {self.writer.bag_dir}')
         self.discovery_timer_callback()
 
@@ -134,7 +137,16 @@ class Recorder(SuiteNode):
             self.get_logger().warning(f'not recording {topic}: {reason}')
 
     def discovery_timer_callback(self):
-        for topic, types in self.get_topic_names_and_types():
+        """Subscribe to the topics that appeared. Cheap when nothing changed (it runs every
+        discovery_period_s in the process of a realtime suite): the graph's topic list is
+        compared with the last one and only looked into when it differs, or while an
+        accepted topic still waits for its first publisher."""
+        topics = self.get_topic_names_and_types()
+        names = frozenset(topic for topic, _ in topics)
+        if names == self.topics_seen and not self.waiting_for_publisher:
+            return
+        self.topics_seen, self.waiting_for_publisher = names, False
+        for topic, types in topics:
             if topic in self.subscriptions_by_topic or not self.filter.accepts(topic):
                 continue
             if len(types) != 1:
@@ -142,7 +154,8 @@ class Recorder(SuiteNode):
                 continue
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
-                continue        # wait for a publisher: its QoS decides ours
+                self.waiting_for_publisher = True   # its publisher's QoS decides ours
+                continue
             self.subscribe(topic, types[0], publishers)
 
     def subscribe(self, topic, type_name, publishers):
@@ -161,7 +174,7 @@ class Recorder(SuiteNode):
 
         def topic_callback(data):
             self.received[topic] += 1
-            self.writer.write(channel_id, data, time.time_ns())
+            self.pending.append((channel_id, data, time.time_ns()))
 
         def message_lost_callback(status):
             self.dds_lost[topic] += status.total_count_change
@@ -173,7 +186,15 @@ class Recorder(SuiteNode):
             event_callbacks=SubscriptionEventCallbacks(message_lost=message_lost_callback))
         self.get_logger().info(f'recording {topic} [{type_name}]')
 
+    def write_pending(self):
+        """Write what was received since the last time (in the slack between deadlines: an
+        MCAP chunk that fills up is finished here, not inside a subscription callback)."""
+        pending, self.pending = self.pending, []
+        for channel_id, data, log_time_ns in pending:
+            self.writer.write(channel_id, data, log_time_ns)
+
     def flush_timer_callback(self):
+        self.write_pending()
         if self.writer.message_count != self.written_at_last_flush:
             self.writer.flush()
             self.written_at_last_flush = self.writer.message_count
@@ -181,7 +202,8 @@ class Recorder(SuiteNode):
     def accounting(self):
         received = sum(self.received.values())
         written = self.writer.message_count
-        return {'received': received, 'written': written, 'write_failed': received - written,
+        return {'received': received, 'written': written,
+                'write_failed': received - written - len(self.pending),
                 'dds_lost': sum(self.dds_lost.values())}
 
     def diagnostics_timer_callback(self):
@@ -206,6 +228,7 @@ class Recorder(SuiteNode):
         if self.closed:
             return True
         self.closed = True
+        self.write_pending()
         self.writer.close()
         counts = self.accounting()
         lost = counts['write_failed'] + counts['dds_lost']

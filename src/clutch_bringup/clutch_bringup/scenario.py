@@ -58,7 +58,8 @@ INTEGER_KEYS = ('realtime_priority', 'max_catch_up_periods')
 THERMAL_DEFAULTS = {'ambient_temperature_C': 20.0, 'engine_compartment_temperature_C': 20.0,
                     'initial_temperature_C': 20.0}
 THERMAL_KEYS = tuple(THERMAL_DEFAULTS) + ('parameters_file',)
-RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_regex')
+RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_regex',
+                 'discovery_period_s', 'queue_depth', 'flush_period_s')
 TOP_KEYS = ('description', 'lining', 'profile', 'time_mode', 'duration_s', 'publish_rate_hz',
             'lookahead_periods', 'output_dir', 'controller', 'controller_source_id',
             'thermal_coupling', 'thermal_coupling_period_s', 'lining_temperature_C',

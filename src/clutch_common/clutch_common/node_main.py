@@ -13,11 +13,17 @@ What every node gets from it:
 - one EventsExecutor for all nodes of the process, spun with spin_once and woken for the
   absolute steady-clock deadlines nodes ask for (`SuiteNode.deadline_ns`): a period tick
   never accumulates drift and never waits behind a timer queue;
+- housekeeping (diagnostics, a bag flush, graph polling: `SuiteNode.create_housekeeping`)
+  and the garbage collector run in the slack between deadlines: once the messages of the
+  last deadline have been served (HOUSEKEEPING_DELAY_NS after it) and never in the last
+  HOUSEKEEPING_SLACK_NS before the next, so half a millisecond of diagnostics does not make
+  a 1 kHz period late (a task is run anyway once it is a whole period of its own overdue);
 - exit codes: 0 done or stopped, 1 a node failed (named on stderr, with the traceback of
   the bug), 2 the node cannot start with these parameters (one line, no traceback).
 The process ends when any node is done (the dynamics node at duration_s) or on a signal.
 """
 import argparse
+import gc
 import sys
 import time
 import traceback
@@ -35,8 +41,29 @@ from clutch_common.parameters import StartupError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 MAX_WAIT_S = 0.1            # the loop looks at the stop flag at least this often [s]
+HOUSEKEEPING_SLACK_NS = 400_000   # housekeeping starts only this long or more before a deadline
+HOUSEKEEPING_DELAY_NS = 250_000   # and this long or more after the last deadline's callbacks
+GC_YOUNG_PERIOD_NS = 100_000_000  # collect the young generations this often [ns]
+GC_FULL_PERIOD_NS = 10_000_000_000   # and everything (what the run made) this often [ns]
 DRAIN_S = 0.3               # after the producers finished: their last messages reach the recorder [s]
 NS_PER_S = 1_000_000_000
+
+
+class Housekeeping:
+    """A periodic task of a node that can wait for the slack between deadlines."""
+
+    __slots__ = ('period_ns', 'callback', 'due_ns')
+
+    def __init__(self, period_ns, callback, due_ns):
+        self.period_ns, self.callback, self.due_ns = period_ns, callback, due_ns
+
+    def runnable(self, now_ns, slack_ns):
+        return self.due_ns <= now_ns and (slack_ns >= HOUSEKEEPING_SLACK_NS
+                                          or now_ns - self.due_ns >= self.period_ns)
+
+    def run(self, now_ns):
+        self.callback()
+        self.due_ns = max(self.due_ns + self.period_ns, now_ns)
 
 
 class SuiteNode(Node):
@@ -58,8 +85,17 @@ class SuiteNode(Node):
             self.add_on_set_parameters_callback(self.PARAMETERS.set_parameters_callback)
         self.done = False           # the node's job is over: its process ends
         self.exit_code = EXIT_OK
+        self.housekeeping = []      # Housekeeping tasks, run by the spin loop
         self._next_warn_ns = 0
         self._warnings_held_back = 0
+
+    def create_housekeeping(self, period_s, callback):
+        """Run callback about every period_s [s, steady clock], in the slack between the
+        process's deadlines (module doc of clutch_common.node_main); instead of a ROS timer
+        for work that may wait a little (diagnostics, flushing, polling)."""
+        period_ns = round(period_s * NS_PER_S)
+        self.housekeeping.append(Housekeeping(period_ns, callback,
+                                              time.monotonic_ns() + period_ns))
 
     @classmethod
     def example_defaults(cls):
@@ -139,21 +175,44 @@ def node_of_traceback(error, nodes):
 
 
 def _spin(executor, nodes, stop):
+    tasks = [task for node in nodes for task in node.housekeeping] + garbage_collection()
+    last_deadline_run = 0
     while stop.reason is None and not any(node.done for node in nodes):
         now = time.monotonic_ns()
-        wait_ns = MAX_WAIT_S * NS_PER_S
+        next_deadline = None
         for node in nodes:
             deadline = node.deadline_ns()
-            if deadline is None:
-                continue
-            if deadline <= now:
+            if deadline is not None and deadline <= now:
                 node.deadline_callback(now)
-                now = time.monotonic_ns()
+                now = last_deadline_run = time.monotonic_ns()
                 deadline = node.deadline_ns()
-                if deadline is None:
-                    continue
-            wait_ns = min(wait_ns, deadline - now)
+            if deadline is not None and (next_deadline is None or deadline < next_deadline):
+                next_deadline = deadline
+        # after a deadline, the messages it published are served first (HOUSEKEEPING_DELAY_NS)
+        settled = now - last_deadline_run >= HOUSEKEEPING_DELAY_NS
+        for task in tasks:
+            slack = HOUSEKEEPING_SLACK_NS if next_deadline is None else next_deadline - now
+            if task.runnable(now, slack if settled else 0):
+                task.run(now)
+                now = time.monotonic_ns()
+        wakes = [task.due_ns for task in tasks]
+        if not settled:
+            wakes.append(last_deadline_run + HOUSEKEEPING_DELAY_NS)
+        if next_deadline is not None:
+            wakes.append(next_deadline)
+        wait_ns = min([MAX_WAIT_S * NS_PER_S] + [wake - now for wake in wakes])
         executor.spin_once(timeout_sec=max(0.0, wait_ns / NS_PER_S))
+
+
+def garbage_collection():
+    """The collector as housekeeping: automatic collections (which start at whatever
+    allocation happens to cross a threshold, a deadline's included) are switched off, and
+    the young generations are collected every GC_YOUNG_PERIOD_NS and everything every
+    GC_FULL_PERIOD_NS, in the slack. The objects of the start-up were frozen before."""
+    gc.disable()
+    now = time.monotonic_ns()
+    return [Housekeeping(GC_YOUNG_PERIOD_NS, lambda: gc.collect(1), now + GC_YOUNG_PERIOD_NS),
+            Housekeeping(GC_FULL_PERIOD_NS, gc.collect, now + GC_FULL_PERIOD_NS)]
 
 
 def spin_nodes(executor, nodes, stop):
@@ -191,6 +250,14 @@ def finish_nodes(executor, nodes, reason, prog):
     return code
 
 
+def freeze_startup_objects():
+    """Move what start-up made (modules, the compiled kernel, node objects) out of the
+    garbage collector's reach: its full collections then scan only what the run makes, and
+    take microseconds instead of the tens of milliseconds that would stall a 1 kHz period."""
+    gc.collect()
+    gc.freeze()
+
+
 def run_nodes(node_classes, args=None, *, prog, description, epilog=''):
     """Run the nodes of node_classes in one process (module doc); returns the exit code."""
     argv = list(sys.argv if args is None else args)
@@ -210,6 +277,7 @@ def run_nodes(node_classes, args=None, *, prog, description, epilog=''):
         executor = EventsExecutor()
         for node in nodes:
             executor.add_node(node)
+        freeze_startup_objects()
         spin_nodes(executor, nodes, stop)
         reason = stop.reason or 'done'
         code = max([EXIT_OK] + [node.exit_code for node in nodes if node.done])

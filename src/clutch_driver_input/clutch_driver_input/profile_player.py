@@ -115,8 +115,8 @@ class ProfilePlayer(SuiteNode):
         if self._time_mode == 'realtime':
             self._start_timer = self.create_timer(START_POLL_S, self.start_timer_callback, clock=steady)
         else:
-            self.create_timer(LOOKAHEAD_RETRY_S, self.lookahead_timer_callback, clock=steady)
-        self.create_timer(DIAGNOSTICS_PERIOD_S, self.diagnostics_timer_callback, clock=steady)
+            self.create_housekeeping(LOOKAHEAD_RETRY_S, self.lookahead_timer_callback)
+        self.create_housekeeping(DIAGNOSTICS_PERIOD_S, self.diagnostics_timer_callback)
         self.add_on_set_parameters_callback(self.validate_parameters_callback)
         self.add_post_set_parameters_callback(self.apply_parameters_callback)
         if p['autostart']:

@@ -11,8 +11,8 @@ time_mode realtime (HIL): stamps are this machine's system clock (what a control
 node.get_clock().now() gives without use_sim_time); t = 0 is the first clamp_load of the
 accepted source. Start: wait (start_wait_s) until the outputs' subscribers (and the nodes
 named in wait_for_subscribers) have matched, start_settle_s more; then subscribe
-clamp_load and wait (controller_wait_s) for the controller's first command: its stamp is
-t = 0. Each period is computed when the steady clock reaches its end (an absolute
+clamp_load and wait (controller_wait_s) for the controller's first command: t = 0 is the
+first point of its period grid (its stamp + whole periods) not yet past. Each period is computed when the steady clock reaches its end (an absolute
 deadline), behind periods caught up (1 + max_catch_up_periods per tick) and counted.
 time_mode lockstep (deterministic): once the input peers and every output subscriber the
 graph knows of have matched (peer_timeout_s) and start_settle_s more, publish the initial
@@ -219,13 +219,11 @@ class DynamicsNode(SuiteNode):
         self.clamp_load_subscription = None
         if self.time_mode == 'lockstep':
             self.subscribe_clamp_load()     # lockstep waits for its peers, so subscribe now
-        self.diagnostics_timer = self.create_timer(1.0, self.diagnostics_timer_callback,
-                                                   clock=self.steady_clock)
+        self.create_housekeeping(1.0, self.diagnostics_timer_callback)
         self.start_timer = self.create_timer(0.02, self.start_timer_callback,
                                              clock=self.steady_clock)
-        self.watchdog_timer = (self.create_timer(0.05, self.lockstep_watchdog_timer_callback,
-                                                 clock=self.steady_clock)
-                               if self.time_mode == 'lockstep' else None)
+        if self.time_mode == 'lockstep':
+            self.create_housekeeping(0.05, self.lockstep_watchdog_timer_callback)
         self.get_logger().info(
             f"ready: {self.time_mode}, lining {p['lining']!r}, {len(self.simulator.names)} "
             f'coordinates, period {self.period_ns / 1e6} ms, thermal coupling '
@@ -291,13 +289,16 @@ class DynamicsNode(SuiteNode):
             self.advance_lockstep()
 
     def offer_realtime_command(self, command):
-        """Realtime: the first command of the accepted source fixes t = 0 (its stamp)."""
+        """Realtime: the first command of the accepted source fixes t = 0: on its grid (its
+        stamp plus whole periods), at the first grid point not yet past, so the run starts
+        on the controller's period grid and not behind the wall clock."""
         now = time.monotonic_ns()
         if self.phase == 'controller' and self.accepts_source(command.source_id):
-            offset = command.stamp_ns - self.system_now_ns()
-            if abs(offset) <= self.guard.settings.future_tolerance_s * NS_PER_S:
-                self.start_realtime(command.stamp_ns, f'the first clamp_load of '
-                                                      f'{command.source_id!r}')
+            behind = self.system_now_ns() - command.stamp_ns
+            if abs(behind) <= self.guard.settings.future_tolerance_s * NS_PER_S:
+                origin = command.stamp_ns + -(-max(behind, 0) // self.period_ns) * self.period_ns
+                self.start_realtime(origin, f'the grid of the first clamp_load of '
+                                            f'{command.source_id!r}')
         if self.phase != 'running':     # not started: judged against the system clock
             return self.guard.offer(0, command.stamp_ns - self.system_now_ns(),
                                     command.clamp_load, command.source_id)

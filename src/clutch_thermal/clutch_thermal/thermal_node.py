@@ -22,7 +22,6 @@ import time
 
 from clutch_msgs.msg import ClutchContact, ClutchTemperatures
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.clock import Clock, ClockType
 
 from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
@@ -89,9 +88,7 @@ class ThermalNode(SuiteNode):
                                                            DIAGNOSTICS_QOS)
         self.contact_subscription = self.create_subscription(
             ClutchContact, 'clutch_contact', self.clutch_contact_callback, SUITE_QOS, raw=True)
-        self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
-        self.diagnostics_timer = self.create_timer(
-            1.0, self.diagnostics_timer_callback, clock=self.steady_clock)
+        self.create_housekeeping(1.0, self.diagnostics_timer_callback)
         self.get_logger().info(
             f'thermal network ready: lining {self.lining!r}, lining heat share '
             f'{self.network.lining_share:.4f}, heat capacities disc/flywheel/pressure plate '
