@@ -30,7 +30,8 @@ def write_bag(path):
             header=store.types['std_msgs/msg/Header'](
                 stamp=store.types['builtin_interfaces/msg/Time'](sec=k, nanosec=0),
                 frame_id=''),
-            clamp_load=100.0 * k, pedal_position=0.5, source_id='recorded')
+            clamp_load=100.0 * k, pedal_position=0.5, engine_torque_commanded=False,
+            engine_torque_demand=0.0, brake_torque=0.0, source_id='recorded')
         data = store.serialize_cdr(msg, TYPE)
         writer.write(channel, data, START_NS + k * STEP_NS)
         writer.write(other, data, START_NS + k * STEP_NS)

@@ -45,7 +45,8 @@ def make_messages(i):
             friction_work=5.5 * i, lining='new'), i),
         '/clamp_load': stamp(ClampLoad(
             clamp_load=1234.5 + i, pedal_position=math.nan if i % 2 else 0.25,
-            source_id='test_publisher'), i),
+            engine_torque_commanded=bool(i % 3), engine_torque_demand=-40.0 + i,
+            brake_torque=100.0 * i, source_id='test_publisher'), i),
         '/clutch_temperatures': stamp(ClutchTemperatures(
             disc_temperature=20.0 + i, flywheel_temperature=21.0 + i,
             pressure_plate_temperature=22.0 + i, heat_generated=10.0 * i,

@@ -86,13 +86,16 @@ def test_driveline_state_bytes_equal_the_wire_bytes(stamp, inertia_names, data):
 
 
 @settings(max_examples=60, deadline=None)
-@given(stamps, finite, st.one_of(finite, st.just(math.nan)), names)
-def test_clamp_load_and_clock_bytes_equal_the_wire_bytes(stamp, load, pedal, source):
-    msg = stamped(ClampLoad(clamp_load=load, pedal_position=pedal, source_id=source), stamp)
-    data = cdr.write_clamp_load(stamp, load, pedal, source)
+@given(stamps, finite, st.one_of(finite, st.just(math.nan)), names, st.one_of(st.none(), finite), finite)
+def test_clamp_load_and_clock_bytes_equal_the_wire_bytes(stamp, load, pedal, source, demand, brake):
+    msg = stamped(ClampLoad(clamp_load=load, pedal_position=pedal, source_id=source,
+                            engine_torque_commanded=demand is not None,
+                            engine_torque_demand=0.0 if demand is None else demand,
+                            brake_torque=brake), stamp)
+    data = cdr.write_clamp_load(stamp, load, pedal, source, demand, brake)
     assert data == reference_bytes(msg)
     command = cdr.read_clamp_load(data)
-    assert (command.stamp_ns, command.clamp_load, command.source_id) == (stamp, load, source)
+    assert command == (stamp, load, command.pedal_position, source, demand, brake)
     clock = Clock()
     clock.clock.sec, clock.clock.nanosec = split_ns(stamp)
     assert cdr.write_clock(stamp) == reference_bytes(clock)
@@ -103,7 +106,7 @@ def test_a_clamp_load_with_a_frame_id_is_read_like_rclpy_reads_it():
     msg = stamped(ClampLoad(clamp_load=5.0, pedal_position=0.5, source_id='ecu'), 7)
     msg.header.frame_id = 'clutch_actuator'
     command = cdr.read_clamp_load(serialize_message(msg))
-    assert command == (7, 5.0, 0.5, 'ecu')
+    assert command == (7, 5.0, 0.5, 'ecu', None, 0.0)
 
 
 @settings(max_examples=200, deadline=None)

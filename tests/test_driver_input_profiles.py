@@ -47,17 +47,37 @@ def test_interpolation_is_linear_between_samples_and_holds_outside():
     assert profile.clamp_load(99.0) == 10000.0        # after the end: last value
 
 
-def test_fig8_series_cycles_engage_hold_release_dwell():
+def test_fig8_series_cycles_engage_hold_release_dwell_with_the_brake_on_between():
     profile = load_profile(shipped('gkinis2019_fig8_consecutive'))
-    assert profile.duration == pytest.approx(40.0)
+    assert profile.duration == pytest.approx(80.0)
     single = load_profile(shipped('gkinis2019_fig2'))
     t = np.linspace(0.0, 1.0, 101)
     for k in (0, 1, 19):   # every engagement equals the single one
-        np.testing.assert_allclose(profile.clamp_load_at(k * 2.0 + t), single.clamp_load_at(t), atol=1e-6)
+        np.testing.assert_allclose(profile.clamp_load_at(k * 4.0 + t), single.clamp_load_at(t), atol=1e-6)
     assert profile.clamp_load(1.05) == pytest.approx(5000.0)                   # half-way through release
-    assert profile.clamp_load(1.5) == 0.0 and profile.clamp_load(1.99999) == 0.0   # dwell: open
-    assert profile.clamp_load(2.0) == 400.0                                    # step into the next engagement
-    assert profile.clamp_load(40.5) == 0.0                                     # open after the series
+    assert profile.clamp_load(1.5) == 0.0 and profile.clamp_load(3.99999) == 0.0   # dwell: open
+    assert profile.clamp_load(4.0) == 400.0                                    # step into the next engagement
+    assert profile.clamp_load(80.5) == 0.0                                     # open after the series
+    # the driver: take-off throttle not commanded while engaged, closed throttle and the
+    # brake from the start of the release to the end of the dwell, as steps
+    assert profile.driver_inputs(0.5) == (None, 0.0) and profile.driver_inputs(4.2) == (None, 0.0)
+    assert profile.driver_inputs(1.0) == (-40.0, 3000.0) and profile.driver_inputs(3.5) == (-40.0, 3000.0)
+    demand, brake = profile.driver_inputs_at(np.array([0.99, 1.0, 2.0, 4.0]))
+    assert np.isnan(demand[[0, 3]]).all() and demand[1:3].tolist() == [-40.0, -40.0]
+    assert brake.tolist() == [0.0, 3000.0, 3000.0, 0.0]
+
+
+def test_driver_channels_in_a_csv_profile(tmp_path):
+    path = write(tmp_path, 'd.csv', 'time [s],clamp_load [N],brake_torque [N m],engine_torque_demand [N m]\n'
+                 '0,0,100,nan_is_not_allowed\n')
+    with pytest.raises(ProfileError, match='is not a number'):
+        load_profile(path)
+    path = write(tmp_path, 'd.csv', 'time [s],clamp_load [N],brake_torque [N m]\n0,0,100\n1,10,300\n')
+    profile = load_profile(path)
+    assert profile.driver_inputs(0.5) == (None, 200.0)
+    bad = write(tmp_path, 'e.csv', 'time [s],clamp_load [N],brake_torque [N m]\n0,0,-1\n')
+    with pytest.raises(ProfileError, match='negative brake torque'):
+        load_profile(bad)
 
 
 def test_pedal_profiles_map_through_the_pedal_curve():

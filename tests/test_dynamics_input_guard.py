@@ -141,3 +141,16 @@ def test_any_field_values_give_a_defined_reaction_and_finite_bounded_output(comm
         if reaction == Reaction.WRONG_SOURCE:
             assert source != SOURCE
     assert sum(guard.counts.values()) == len(commands)
+
+
+def test_driver_inputs_ride_with_the_clamp_load_and_a_bad_one_rejects_the_command():
+    guard = ClampLoadGuard(GuardSettings(max_clamp_load_N=12000.0, accepted_source_id='',
+                                         max_brake_torque_Nm=8000.0, input_timeout_s=math.inf))
+    assert guard.offer(0, 0, 1000.0, 'x', None, 0.0) == Reaction.ACCEPTED
+    assert guard.offer(0, 1, 2000.0, 'x', math.inf, 0.0) == Reaction.NON_FINITE
+    assert guard.offer(0, 2, 2000.0, 'x', 100.0, math.nan) == Reaction.NON_FINITE
+    assert guard.offer(0, 3, 2000.0, 'x', 100.0, -1.0) == Reaction.NEGATIVE
+    assert guard.offer(0, 4, 2000.0, 'x', -40.0, 9000.0) == Reaction.CLAMPED
+    assert 'max_brake_torque_Nm' in guard.last_message
+    assert (guard.held_at(0), guard.held_driver) == (1000.0, (None, 0.0))
+    assert (guard.held_at(4), guard.held_driver) == (2000.0, (-40.0, 8000.0))

@@ -158,7 +158,10 @@ def constant_mu_rig(tmp_path, mu=0.4):
     return DrivelineSimulator.from_config(
         topology=data_path('two_inertia_rig.yaml'), lining=str(path),
         engine_mean_torque_Nm=0.0, engine_harmonic_amplitudes_Nm=[],
-        engine_harmonic_phases_rad=[], initial_engine_speed_rad_s=100.0)
+        engine_harmonic_phases_rad=[], initial_engine_speed_rad_s=100.0,
+        # a test motor, not an engine: no idle governor, no motoring, no torque limit
+        idle_governor_max_torque_Nm=0.0, engine_motoring_torque_Nm=0.0,
+        engine_full_load_torque_Nm=1e6, engine_rated_speed_rad_s=1e4, engine_cutoff_speed_rad_s=2e4)
 
 
 def test_two_inertia_rig_locks_at_the_closed_form_time(tmp_path):
@@ -198,11 +201,9 @@ def test_rig_unlocks_when_the_torque_exceeds_the_capacity_and_relocks(tmp_path):
     assert sim.mode == FrictionMode.LOCKED
     # an engine torque beyond the static capacity breaks the lock; a torque below it holds
     cap = sim.model[1][kernel.F_TORQUE_PER_MU_N] * 0.4 * 2000.0
-    sim.model[1][kernel.F_MEAN_TORQUE] = 0.9 * cap * (0.3 + 0.045) / 0.045
-    sim.advance(t + PERIOD, 2000.0, 20.0)
+    sim.advance(t + PERIOD, 2000.0, 20.0, 0.9 * cap * (0.3 + 0.045) / 0.045)
     assert sim.mode == FrictionMode.LOCKED
-    sim.model[1][kernel.F_MEAN_TORQUE] = 1.1 * cap * (0.3 + 0.045) / 0.045
-    s = sim.advance(t + 2 * PERIOD, 2000.0, 20.0)
+    s = sim.advance(t + 2 * PERIOD, 2000.0, 20.0, 1.1 * cap * (0.3 + 0.045) / 0.045)
     assert s.mode == FrictionMode.SLIPPING_FORWARD and s.slip_speed > 0
     assert sim.unlock_events == 1
     # the friction torque is continuous across the switch: kinetic = static at zero slip
@@ -335,3 +336,60 @@ def test_modes_command_prints_both_configurations(capsys):
         assert f in out
     assert main(['--topology', '/nonexistent.yaml']) == 2
     assert 'cannot read' in capsys.readouterr().err
+
+
+# -- the engine map and the brake (a session of minutes; the paper's take-off unchanged) ----
+
+def test_the_papers_take_off_is_the_demanded_250_N_m_below_the_rated_speed():
+    """The governor's maximum is below the take-off demand and the full-load curve is flat
+    up to the rated speed, so the paper's take-off is computed exactly as without them."""
+    fp = DrivelineSimulator.from_config().model[1]
+    for speed in np.linspace(0.0, fp[kernel.F_RATED_SPEED], 200):
+        assert kernel.engine_mean_torque(speed, 250.0, fp) == 250.0
+
+
+def test_the_engine_holds_its_rev_limit_with_the_clutch_open_for_two_minutes():
+    """16.3: the README's first command (the clutch open, the take-off throttle) used to run
+    the engine up to 21 690 rad/s in 112 s; the full-load curve stops it at the cut-off."""
+    sim = DrivelineSimulator.from_config()
+    t = np.arange(1, 120_001) * 1e-3
+    records = sim.run(t, np.zeros(t.size), np.full(t.size, 20.0))
+    engine = records[:, kernel.R_SCALARS + len(sim.names)]          # its speed [rad/s]
+    assert np.isfinite(records).all()
+    cutoff = sim.params.engine_cutoff_speed_rad_s
+    assert engine.max() < cutoff + 1.0 and engine[-10_000:].min() > sim.params.engine_rated_speed_rad_s
+
+
+def test_closed_throttle_brings_the_engine_back_to_idle_and_the_governor_holds_it():
+    sim = DrivelineSimulator.from_config(initial_engine_speed_rad_s=300.0)
+    sim.set_driver_inputs(engine_torque_demand_Nm=-1000.0)        # limited to the motoring torque
+    t = np.arange(1, 20_001) * 1e-3
+    records = sim.run(t, np.zeros(t.size), np.full(t.size, 20.0))
+    engine = records[:, kernel.R_SCALARS + len(sim.names)]
+    # -40 N m on the 1.3 kg m^2 of engine and flywheel: about 31 rad/s^2 down to idle
+    assert engine[int(5.0 / 1e-3)] == pytest.approx(300.0 - 5.0 * 40.0 / 1.3, rel=0.02)
+    assert abs(engine[-5000:].mean() - 100.0) < 1.0 and engine[-5000:].std() < 1.0
+
+
+def test_the_brake_stops_a_moving_vehicle_and_its_work_is_booked():
+    sim = DrivelineSimulator.from_config(lining='worn')
+    t = 0.0
+    for k in range(1500):                       # a take-off: the paper's clamp load ramp
+        t = (k + 1) * 1e-3
+        sim.advance(t, min(10000.0, 20000.0 * t), 20.0)
+    moving = sim.sample()
+    assert moving.vehicle_speed > 2.0
+    speeds = []
+    for k in range(3000):                        # declutch, close the throttle, brake
+        t += 1e-3
+        speeds.append(sim.advance(t, 0.0, 20.0, -40.0, 3000.0).vehicle_speed)
+    stopped = sim.sample()
+    # the wheels' inertia is the vehicle's (Table A3: road wheel and half vehicle each)
+    wheels_kg_m2 = sum(sim.topology.inertias[name] for name in ('left_wheel', 'right_wheel'))
+    decel = 3000.0 * sim.params.wheel_radius_m / wheels_kg_m2
+    assert speeds[int(moving.vehicle_speed / decel / 1e-3) + 200] < 0.05
+    assert abs(stopped.vehicle_speed) < 1e-3 and min(speeds) > -1e-3     # stopped, no chatter
+    e0 = 0.5 * 1.3 * 100.0 ** 2
+    books = (stopped.kinetic_energy - e0) + stopped.potential_energy + stopped.damping_loss \
+        + stopped.friction_work + stopped.road_load_work
+    assert stopped.engine_work - books == pytest.approx(0.0, abs=1e-9 * stopped.engine_work + 1e-6)

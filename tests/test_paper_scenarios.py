@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from clutch_bringup import paper_scenarios as ps
+from clutch_driver_input.profiles import load_profile, shipped
 
 
 @pytest.fixture(scope='module')
@@ -28,10 +29,22 @@ def test_calibrated_lining_share_reaches_the_papers_single_engagement_temperatur
     assert ps.temperatures_at(r, ps.ENGAGEMENT_S)[0] == pytest.approx(22.4, abs=1e-3)
 
 
-def test_consecutive_engagements_heat_up_the_clutch_step_by_step():
-    ends, final = ps.consecutive_series('new', cycles=3)
-    assert np.all(np.diff(ends[:, 0]) > 0.0)             # lining hotter after each engagement
-    assert final[0] < ends[-1, 0]                        # and cooling during the last dwell
+def test_consecutive_engagements_heat_up_the_clutch_and_every_take_off_starts_from_rest_at_idle():
+    """The Fig. 8 series as data (the shipped profile): the brake stops the vehicle and the
+    idle governor returns the engine to idle between take-offs; the clutch gets hotter."""
+    from clutch_dynamics import kernel
+    r = ps.consecutive_series('new', cycles=3)
+    n = len(r.simulator.names)
+    cycle = int(round(ps.series_cycle_s(load_profile(shipped(ps.SERIES_PROFILE))) * 1000))
+    engine = r.dynamics[:, kernel.R_SCALARS + n]
+    vehicle = r.dynamics[:, kernel.R_VEHICLE_SPEED]
+    for c in range(3):
+        start = c * cycle
+        assert abs(engine[start] - 100.0) < 2.0 and abs(vehicle[start]) < 0.01
+        assert vehicle[start:start + cycle].max() > 2.0          # it drove off
+    peaks = [r.thermal[c * cycle:(c + 1) * cycle, 0].max() for c in range(3)]
+    assert peaks[0] < peaks[1] < peaks[2]                         # hotter after each engagement
+    assert r.thermal[-1, 0] < peaks[-1]                           # cooling while it waits
 
 
 @pytest.mark.parametrize('profile', ['hurried_takeoff', 'clamp_load_dip'])

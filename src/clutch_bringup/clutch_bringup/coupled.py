@@ -59,14 +59,16 @@ def thermal_row(sample):
     return tuple(getattr(sample, name) for name in THERMAL_FIELDS)
 
 
-def offline_guard(max_clamp_load_N):
+def offline_guard(params):
     """The dynamics node's input guard as the offline run uses it: every command accepted
-    from any source, loads above the maximum clamped, no silence ramp."""
-    return ClampLoadGuard(GuardSettings(max_clamp_load_N=max_clamp_load_N, accepted_source_id='',
-                                        input_timeout_s=math.inf))
+    from any source, loads and brake torques above their maximum clamped, no silence ramp."""
+    return ClampLoadGuard(GuardSettings(max_clamp_load_N=params.max_clamp_load_N,
+                                        max_brake_torque_Nm=params.max_brake_torque_Nm,
+                                        accepted_source_id='', input_timeout_s=math.inf))
 
 
-def simulate(clamp_loads_N, *, lining='new', period_ns=1_000_000, thermal_coupling=True,
+def simulate(clamp_loads_N, *, engine_torque_demands_Nm=None, brake_torques_Nm=None,
+             lining='new', period_ns=1_000_000, thermal_coupling=True,
              coupling_periods=1, topology=None, dynamics_parameters=None,
              dynamics_overrides=None, thermal_parameters=None, thermal_overrides=None,
              lining_temperature_C=20.0, simulator=None, network=None):
@@ -75,6 +77,10 @@ def simulate(clamp_loads_N, *, lining='new', period_ns=1_000_000, thermal_coupli
     clamp_loads_N : shape (K,), finite and >= 0, the clamp load [N] commanded for the start
                     of each period (a profile: profile_loads(); a log: the latest recorded
                     command stamped at or before each period start).
+    engine_torque_demands_Nm, brake_torques_Nm : shape (K,) or None, the driver inputs
+                    commanded with each clamp load (profile_driver_inputs()): an engine
+                    torque demand [N m] (NaN: not commanded, the parameters' mean torque)
+                    and a service brake torque [N m]; None: not commanded, no brake.
     coupling_periods : the thermal coupling period in periods (the node's
                     thermal_coupling_period_s / period): the lining temperature is held
                     over blocks of this many periods.
@@ -95,6 +101,13 @@ def simulate(clamp_loads_N, *, lining='new', period_ns=1_000_000, thermal_coupli
     if not np.all(np.isfinite(commanded) & (commanded >= 0.0)):
         raise ValueError('clamp loads must be finite and >= 0 N')
     periods = commanded.size
+    demands = (np.full(periods, np.nan) if engine_torque_demands_Nm is None
+               else np.asarray(engine_torque_demands_Nm, dtype=float))
+    brakes = np.zeros(periods) if brake_torques_Nm is None else np.asarray(brake_torques_Nm, dtype=float)
+    if demands.shape != commanded.shape or brakes.shape != commanded.shape:
+        raise ValueError('engine torque demands and brake torques: one per clamp load')
+    if not (np.all(np.isfinite(demands) | np.isnan(demands)) and np.all(np.isfinite(brakes) & (brakes >= 0))):
+        raise ValueError('engine torque demands must be finite or NaN, brake torques finite and >= 0 N m')
     period_ns = int(period_ns)
     first_period = round(sim.t * 1e9 / period_ns)
     stamps = (np.arange(periods + 1, dtype=np.int64) + first_period) * period_ns
@@ -107,14 +120,16 @@ def simulate(clamp_loads_N, *, lining='new', period_ns=1_000_000, thermal_coupli
     settings = CouplingSettings(period_ns=period_ns, coupling_periods=coupling_periods,
                                 thermal_coupling=net is not None,
                                 default_temperature_C=float(lining_temperature_C))
-    coupling = LockstepCoupling(settings, offline_guard(sim.params.max_clamp_load_N),
+    coupling = LockstepCoupling(settings, offline_guard(sim.params),
                                 initial_temperature_C=thermal[0, 0] if net is not None else None,
                                 first_period=first_period)
     coupling.start(0)
     i_fw, i_disc = sim.names.index(sim.topology.clutch_driving), sim.names.index(sim.topology.clutch_driven)
     omega = kernel.R_SCALARS + len(sim.names)
     for k in range(periods):
-        coupling.offer_clamp_load(int(stamps[k]), float(commanded[k]), '')
+        demand = float(demands[k])
+        coupling.offer_clamp_load(int(stamps[k]), float(commanded[k]), '',
+                                  None if math.isnan(demand) else demand, float(brakes[k]))
         inputs = coupling.next_period(0)
         loads[k + 1] = inputs.clamp_load_N
         row = dynamics[k + 1]
@@ -127,7 +142,19 @@ def simulate(clamp_loads_N, *, lining='new', period_ns=1_000_000, thermal_coupli
     return CoupledResult(stamps, dynamics, thermal, loads, sim, net)
 
 
+def profile_times_s(periods, period_ns=1_000_000):
+    """Profile times [s] of the period starts, as the profile player plays them from t = 0
+    (profile time = stamp_ns / 1e9)."""
+    return np.arange(periods, dtype=np.int64) * int(period_ns) / 1e9
+
+
 def profile_loads(profile, periods, period_ns=1_000_000):
-    """Clamp loads [N] of a clutch_driver_input Profile at the period starts, played from
-    t = 0 exactly as the profile player plays it (profile time = stamp_ns / 1e9)."""
-    return profile.clamp_load_at(np.arange(periods, dtype=np.int64) * int(period_ns) / 1e9)
+    """Clamp loads [N] of a clutch_driver_input Profile at the period starts."""
+    return profile.clamp_load_at(profile_times_s(periods, period_ns))
+
+
+def profile_driver_inputs(profile, periods, period_ns=1_000_000):
+    """{engine_torque_demands_Nm, brake_torques_Nm} of a Profile at the period starts
+    (keyword arguments of simulate)."""
+    demands, brakes = profile.driver_inputs_at(profile_times_s(periods, period_ns))
+    return {'engine_torque_demands_Nm': demands, 'brake_torques_Nm': brakes}

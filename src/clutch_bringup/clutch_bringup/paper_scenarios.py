@@ -6,15 +6,11 @@ Fig. 7 (single engagement): the Fig. 2 reconstruction (shipped profile gkinis201
 Table A1's loads over 0.5 s, then 10 kN held), 1 s of coupled simulation; each body's
 temperature at the end of the 0.5 s engagement and at 1 s.
 
-Fig. 8 (consecutive engagements). Cycle (the paper does not define it; the shipped
-profile gkinis2019_fig8_consecutive uses the same one): period P = 2 s,
-  engage     0 -> 0.5 s   the Fig. 2 ramp, coupled dynamics and thermal;
-  hold       0.5 -> 1 s   10 kN, clutch locked, vehicle driving off (coupled);
-  release, re-synchronise, cool   1 s -> P: the driver declutches and brakes the vehicle
-             to rest, the engine returns to idle: no frictional heat, thermal network
-             alone with the flywheel (and pressure plate) at the 100 rad/s idle speed and
-             the disc at rest; the next engagement is a fresh take-off (dynamics
-             restarted at rest, Section 5's initial state) from the temperatures reached.
+Fig. 8 (consecutive engagements): the shipped profile gkinis2019_fig8_consecutive, an
+experiment written as data (its cycle: take-off, hold, release with the throttle closed
+and the brake on, the vehicle stopped and the engine back at idle; the profile's header
+says why), run by coupled.simulate like any profile and through the nodes alike. The
+peak temperatures of the series and its end are reported.
 With --calibrate, the lining's share of the interface heat (otherwise the effusivity rule)
 is CALIBRATED so that the single engagement reaches the paper's 22.4 degC (new) /
 21.3 degC (worn), and the series is repeated with it.
@@ -24,15 +20,14 @@ import sys
 
 import numpy as np
 
-from clutch_bringup.coupled import profile_loads, simulate
+from clutch_bringup.coupled import profile_driver_inputs, profile_loads, simulate
 from clutch_driver_input.profiles import load_profile, shipped
-from clutch_dynamics.simulator import DrivelineSimulator
 from clutch_thermal.network import ThermalNetwork
 
 PERIOD_NS = 1_000_000
 ENGAGEMENT_S, COUPLED_S = 0.5, 1.0
-COOL_STEP_S = 0.01
-IDLE_SPEED_RAD_S = 100.0
+SERIES_PROFILE = 'gkinis2019_fig8_consecutive'
+SERIES_CYCLES = 20              # the engagements of the shipped series
 PAPER_SINGLE_C = {'new': 22.4, 'worn': 21.3}
 PAPER_SERIES_C = {'new': {'disc': 'just below 60', 'pressure plate': 55.0, 'flywheel': 45.0},
                   'worn': {'disc': 50.0}}
@@ -69,28 +64,22 @@ def calibrate_lining_share(lining, target_C, loads):
     return 0.5 * (low + high)
 
 
-def consecutive_series(lining, cycles, cycle_s=2.0, loads=None, **thermal_overrides):
-    """Fig. 8: temperatures [degC] (disc, flywheel, pressure plate) at the end of each
-    engagement's coupled part, shape (cycles, 3), and at the end of the series."""
-    loads = engagement_loads() if loads is None else loads
-    sim = DrivelineSimulator.from_config(lining=lining)
-    net = ThermalNetwork.from_config(lining=lining, **thermal_overrides)
-    ends = np.empty((cycles, 3))
-    for c in range(cycles):
-        t_start = c * cycle_s
-        sim.restart(t_start)
-        net.restart(t_start, 0.0)
-        result = simulate(loads, period_ns=PERIOD_NS, simulator=sim, network=net)
-        ends[c] = result.thermal[-1, :3]
-        cool_steps = int(round((cycle_s - COUPLED_S) / COOL_STEP_S))
-        work = net.friction_work
-        for j in range(1, cool_steps + 1):
-            net.advance(t_start + COUPLED_S + j * COOL_STEP_S, work, IDLE_SPEED_RAD_S, 0.0)
-    return ends, np.array([net.sample().disc_temperature, net.sample().flywheel_temperature,
-                           net.sample().pressure_plate_temperature])
+def consecutive_series(lining, cycles=20, **thermal_overrides):
+    """Fig. 8 (module doc): the CoupledResult of the first `cycles` cycles of the shipped
+    consecutive-engagement profile."""
+    profile = load_profile(shipped(SERIES_PROFILE))
+    periods = int(round(cycles * series_cycle_s(profile) * 1e9 / PERIOD_NS))
+    return simulate(profile_loads(profile, periods, PERIOD_NS),
+                    **profile_driver_inputs(profile, periods, PERIOD_NS), lining=lining,
+                    period_ns=PERIOD_NS, thermal_overrides=thermal_overrides)
 
 
-def report(cycles=20, cycle_s=2.0, calibrate=False, out=sys.stdout):
+def series_cycle_s(profile):
+    """The cycle period [s] of a repeated profile (its duration over the shipped count)."""
+    return profile.duration / SERIES_CYCLES
+
+
+def report(cycles=20, calibrate=False, out=sys.stdout):
     loads = engagement_loads()
     print('Fig. 7, single engagement (coupled model, Fig. 2 reconstruction):', file=out)
     shares = {}
@@ -107,7 +96,7 @@ def report(cycles=20, cycle_s=2.0, calibrate=False, out=sys.stdout):
             text = 'unreachable' if shares[lining] is None else f'{shares[lining]:.4f}'
             print(f'        CALIBRATED lining share fitted to the paper\'s {PAPER_SINGLE_C[lining]} degC: '
                   f'{text}', file=out)
-    print(f'\nFig. 8, {cycles} consecutive engagements, cycle {cycle_s} s (module doc):', file=out)
+    print(f'\nFig. 8, {cycles} consecutive engagements of {SERIES_PROFILE} (module doc):', file=out)
     variants = [('effusivity', {})]
     if calibrate:
         variants.append(('calibrated', shares))
@@ -115,25 +104,26 @@ def report(cycles=20, cycle_s=2.0, calibrate=False, out=sys.stdout):
         for lining in ('new', 'worn'):
             extra = {} if lining not in chosen or chosen[lining] is None else \
                 {'heat_partition_to_lining': chosen[lining]}
-            ends, final = consecutive_series(lining, cycles, cycle_s, loads, **extra)
-            peak = ends.max(axis=0)
+            r = consecutive_series(lining, cycles, **extra)
+            peak, final = r.thermal[:, :3].max(axis=0), r.thermal[-1, :3]
             print(f'  {label:10s} {lining:4s}: peak disc {peak[0]:.1f}, flywheel {peak[1]:.1f}, '
-                  f'pressure plate {peak[2]:.1f} degC; after the series disc {final[0]:.1f} degC '
-                  f'(paper: {PAPER_SERIES_C[lining]})', file=out)
+                  f'pressure plate {peak[2]:.1f} degC; after the series disc {final[0]:.1f} degC; '
+                  f'friction heat {r.thermal[-1, 3] / 1e3:.1f} kJ (paper: {PAPER_SERIES_C[lining]})',
+                  file=out)
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog='paper_scenarios',
                                      description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--cycles', type=int, default=20, help='engagements in the series (default 20)')
-    parser.add_argument('--cycle-s', type=float, default=2.0, help='cycle period [s] (default 2)')
+    parser.add_argument('--cycles', type=int, default=SERIES_CYCLES,
+                        help=f'engagements of the series to run (1..{SERIES_CYCLES}, default all)')
     parser.add_argument('--calibrate', action='store_true',
                         help='also fit the lining heat share to the paper\'s Fig. 7 temperatures')
     args = parser.parse_args(argv)
-    if args.cycles < 1 or args.cycle_s <= COUPLED_S:
-        parser.error(f'--cycles must be >= 1 and --cycle-s > {COUPLED_S} s')
-    report(args.cycles, args.cycle_s, args.calibrate)
+    if not 1 <= args.cycles <= SERIES_CYCLES:
+        parser.error(f'--cycles must be within 1..{SERIES_CYCLES}')
+    report(args.cycles, args.calibrate)
     return 0
 
 

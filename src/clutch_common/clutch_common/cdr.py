@@ -154,12 +154,17 @@ def write_clock(stamp_ns):
     return _CLOCK.pack(ENCAPSULATION, sec, nanosec)
 
 
-def write_clamp_load(stamp_ns, clamp_load_N, pedal_position, source_id):
-    """clutch_msgs/ClampLoad bytes (frame_id empty)."""
+def write_clamp_load(stamp_ns, clamp_load_N, pedal_position, source_id,
+                     engine_torque_demand_Nm=None, brake_torque_Nm=0.0):
+    """clutch_msgs/ClampLoad bytes (frame_id empty); engine_torque_demand_Nm None: not
+    commanded (engine_torque_commanded false, demand 0)."""
     source = _encoded(source_id)
     sec, nanosec = split_ns(stamp_ns)
-    layout = struct.Struct(f'<4siIIx3xddI{len(source)}sx')   # header ends at 13: pad to 16
-    return layout.pack(ENCAPSULATION, sec, nanosec, 1, clamp_load_N, pedal_position,
+    commanded = engine_torque_demand_Nm is not None
+    # header ends at 13: pad to 16; the bool at 32 is padded to the float64 at 40
+    layout = struct.Struct(f'<4siIIx3xdd?7xddI{len(source)}sx')
+    return layout.pack(ENCAPSULATION, sec, nanosec, 1, clamp_load_N, pedal_position, commanded,
+                       engine_torque_demand_Nm if commanded else 0.0, brake_torque_Nm,
                        len(source) + 1, source)
 
 
@@ -240,6 +245,8 @@ class ClampLoadCommand(NamedTuple):
     clamp_load: float        # [N]
     pedal_position: float    # [0..1] or NaN
     source_id: str
+    engine_torque_demand: object = None   # [N m], None when not commanded
+    brake_torque: float = 0.0             # [N m]
 
 
 def read_clamp_load(data):
@@ -247,7 +254,10 @@ def read_clamp_load(data):
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     load, pedal = reader.float64s(2)
-    return ClampLoadCommand(stamp, load, pedal, reader.string())
+    commanded = reader.uint8()
+    demand, brake = reader.float64s(2)
+    return ClampLoadCommand(stamp, load, pedal, reader.string(),
+                            demand if commanded else None, brake)
 
 
 class ContactReading(NamedTuple):

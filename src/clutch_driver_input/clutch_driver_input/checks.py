@@ -43,3 +43,11 @@ def check_pedal_position(path, pedal_position, lines):
     if i is not None:
         raise ProfileError(path, lines[i], f'pedal position {pedal_position[i]:g} is outside '
                            '[0, 1] (0 = released, 1 = fully depressed)')
+
+
+def check_brake_torque(path, brake_torque_Nm, lines):
+    """A brake torque is >= 0 (NaN: not commanded)."""
+    i = first_violation(brake_torque_Nm < 0.0)
+    if i is not None:
+        raise ProfileError(path, lines[i], f'negative brake torque {brake_torque_Nm[i]:g} N m; '
+                           'a brake torque is >= 0 N m (0 = no braking)')

@@ -92,7 +92,7 @@ class ProfilePlayer(SuiteNode):
         self._validated_profiles = {}
         self._playhead = Playhead()
         self._stats = IntervalStats(self._period_ns)
-        self._last_load_pedal = None       # (clamp load [N], pedal) last published, and its stamp
+        self._last_command = None          # (clamp load, pedal, demand, brake) last published
         self._last_stamp_ns = None
         self._grid_origin_ns = None        # first grid stamp [ns] (lockstep: first /clock)
         self._next_stamp_ns = None         # next grid stamp to publish [ns]
@@ -130,15 +130,20 @@ class ProfilePlayer(SuiteNode):
 
     # --- publishing ------------------------------------------------------------------
     def _publish_at(self, stamp_ns):
-        """Publish the profile value for a grid stamp [ns] (the held value while paused)."""
+        """Publish the profile's values for a grid stamp [ns] (the held ones while paused)."""
         t_s = self._playhead.profile_time_s(stamp_ns)
-        self._publish(stamp_ns, self._profile.clamp_load(t_s), self._profile.pedal_position(t_s))
+        profile = self._profile
+        self._publish(stamp_ns, profile.clamp_load(t_s), profile.pedal_position(t_s),
+                      *profile.driver_inputs(t_s))
 
-    def _publish(self, stamp_ns, clamp_load_N, pedal_position):
+    def _publish(self, stamp_ns, clamp_load_N, pedal_position, engine_torque_demand_Nm=None,
+                 brake_torque_Nm=0.0):
         # bookkeeping first: a stop between the two lines must not let the final message repeat a stamp
-        self._last_load_pedal, self._last_stamp_ns = (clamp_load_N, pedal_position), stamp_ns
-        self._clamp_load_publisher.publish(
-            cdr.write_clamp_load(stamp_ns, clamp_load_N, pedal_position, self._source_id))
+        self._last_command = (clamp_load_N, pedal_position, engine_torque_demand_Nm, brake_torque_Nm)
+        self._last_stamp_ns = stamp_ns
+        self._clamp_load_publisher.publish(cdr.write_clamp_load(
+            stamp_ns, clamp_load_N, pedal_position, self._source_id, engine_torque_demand_Nm,
+            brake_torque_Nm))
         self._stats.record(time.monotonic_ns())
 
     # realtime ------------------------------------------------------------------------
@@ -230,11 +235,12 @@ class ProfilePlayer(SuiteNode):
             return     # no grid yet: nothing was published, and no stamp would be right
         if self._last_stamp_ns is not None:
             stamp_ns = max(stamp_ns, self._last_stamp_ns + self._period_ns)
-        if self._on_shutdown == 'release' or self._last_load_pedal is None:
-            load_N, pedal = 0.0, 1.0
+        if self._on_shutdown == 'release' or self._last_command is None:
+            command = (0.0, 1.0)            # the clutch open; engine and brake not commanded
         else:
-            load_N, pedal = self._last_load_pedal
-        self._publish(stamp_ns, load_N, pedal)
+            command = self._last_command
+        load_N, pedal = command[:2]
+        self._publish(stamp_ns, *command)
         self._next_stamp_ns = stamp_ns + self._period_ns
         acked = self._clamp_load_publisher.wait_for_all_acked(Duration(seconds=1.0))
         self.get_logger().info(f'{reason}: published final clamp_load {load_N:g} N, pedal {pedal:g} '
@@ -319,8 +325,8 @@ class ProfilePlayer(SuiteNode):
                   'published_count': str(self._stats.total), 'rate_achieved_hz': f'{stats["rate_hz"]:.1f}'}
         if self._time_mode == 'realtime':
             values.update({key: f'{value:.3f}' for key, value in stats.items() if key.startswith(('interval', 'jitter'))})
-        if self._last_load_pedal is not None:
-            values['last_clamp_load_N'] = f'{self._last_load_pedal[0]:g}'
+        if self._last_command is not None:
+            values['last_clamp_load_N'] = f'{self._last_command[0]:g}'
             values['last_stamp_s'] = f'{self._last_stamp_ns / NS_PER_S:.9f}'
         status.values = [KeyValue(key=key, value=value) for key, value in values.items()]
         array = DiagnosticArray(status=[status])

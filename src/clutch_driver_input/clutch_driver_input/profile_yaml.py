@@ -17,6 +17,12 @@
       hold [s]: 0.0
       release [s]: 0.1
       dwell [s]: 0.9
+      between:                          # optional: driver channels from release to dwell end
+        engine_torque_demand [N m]: -40.0
+        brake_torque [N m]: 8000.0
+
+Samples may carry the optional driver channels as columns too ('engine_torque_demand [N m]',
+'brake_torque [N m]'; NaN or absent = not commanded).
 
 Errors (unknown keys, wrong types, YAML syntax) are ProfileErrors naming the line.
 """
@@ -32,12 +38,14 @@ from clutch_driver_input.limits import MAX_SAMPLES, MAX_YAML_BYTES
 from clutch_driver_input.pedal_curve import shipped_pedal_curve
 from clutch_driver_input.repeat import Repeat
 from clutch_driver_input.samples import (
-    CLAMP_LOAD, PEDAL_POSITION, PROFILE_COLUMN_SETS, Samples, check_samples, read_csv_samples)
+    CLAMP_LOAD, DRIVER_CHANNELS, PEDAL_POSITION, PROFILE_COLUMN_SETS, Samples, check_samples,
+    read_csv_samples)
 from clutch_driver_input.table import parse_header, parse_number, read_text
 
 TOP_KEYS = ('description', 'source', 'interpolation', 'samples_file', 'columns', 'samples',
             'pedal_curve', 'repeat')
-REPEAT_KEYS = ('count', 'hold [s]', 'release [s]', 'dwell [s]')
+REPEAT_KEYS = ('count', 'hold [s]', 'release [s]', 'dwell [s]', 'between')
+BETWEEN_KEYS = tuple(f'{name} [{unit}]' for name, unit in DRIVER_CHANNELS)
 
 
 @dataclass(frozen=True)
@@ -99,7 +107,8 @@ def _inline_samples(path, columns_node, samples_node):
     if not isinstance(columns_node, yaml.SequenceNode):
         raise ProfileError(path, _line(columns_node), "columns must be a list such as ['time [s]', 'clamp_load [N]']")
     cells = [_text(path, cell, 'a column name') for cell in columns_node.value]
-    names = parse_header(path, _line(columns_node), ','.join(cells), PROFILE_COLUMN_SETS)
+    names = parse_header(path, _line(columns_node), ','.join(cells), PROFILE_COLUMN_SETS,
+                         DRIVER_CHANNELS)
     if not isinstance(samples_node, yaml.SequenceNode) or not samples_node.value:
         raise ProfileError(path, _line(samples_node), 'samples must be a non-empty list of [time, value] pairs')
     if len(samples_node.value) > MAX_SAMPLES:
@@ -113,8 +122,10 @@ def _inline_samples(path, columns_node, samples_node):
         lines.append(_line(item))
     array = np.array(rows, dtype=float)
     signal = CLAMP_LOAD if CLAMP_LOAD in names else PEDAL_POSITION
+    channels = {name: array[:, names.index(name)].copy() for name, _ in DRIVER_CHANNELS if name in names}
     return check_samples(Samples(path=str(path), signal=signal, times_s=array[:, names.index('time')].copy(),
-                                 values=array[:, names.index(signal)].copy(), lines=np.array(lines)))
+                                 values=array[:, names.index(signal)].copy(), lines=np.array(lines),
+                                 channels=channels))
 
 
 def _repeat(path, node):
@@ -126,9 +137,14 @@ def _repeat(path, node):
     if not count_text.strip().isdigit():
         raise ProfileError(path, _line(fields['count']), f"repeat count '{count_text[:40]}' is not a whole number")
     hold_s = _number(path, fields['hold [s]'], 'hold [s]') if 'hold [s]' in fields else 0.0
+    between = {}
+    if 'between' in fields:
+        for key, value_node in _mapping(path, fields['between'], BETWEEN_KEYS, 'repeat: between').items():
+            between[key.split(' [')[0]] = _number(path, value_node, key)
     repeat = Repeat(count=int(count_text), hold_s=hold_s,
                     release_s=_number(path, fields['release [s]'], 'release [s]'),
-                    dwell_s=_number(path, fields['dwell [s]'], 'dwell [s]'), path=str(path), line=_line(node))
+                    dwell_s=_number(path, fields['dwell [s]'], 'dwell [s]'), path=str(path), line=_line(node),
+                    between=between)
     repeat.check()
     return repeat
 

@@ -1,6 +1,7 @@
 """Clutch engagement profiles: clamp load [N] or pedal position [1] over time [s].
 
 A profile file is either
+- a recorded bag (bag_profile: the commands of a run, played again), or
 - a CSV table with a unit header, ``time [s],clamp_load [N]`` or
   ``time [s],pedal_position [1]`` (linear interpolation, default pedal curve), or
 - a YAML description (see ``profile_yaml``) with inline samples or a CSV beside it,
@@ -22,13 +23,15 @@ from pathlib import Path
 
 import numpy as np
 
+from clutch_driver_input.bag_profile import is_bag, read_bag_samples
 from clutch_driver_input.errors import ProfileError
 from clutch_driver_input.interpolation import interpolate, interpolate_scalar
 from clutch_driver_input.pedal_curve import (
     DEFAULT_PEDAL_CURVE, PedalCurve, load_pedal_curve, shipped_pedal_curve)
 from clutch_driver_input.profile_yaml import read_yaml_profile
 from clutch_driver_input.repeat import expand
-from clutch_driver_input.samples import CLAMP_LOAD, PEDAL_POSITION, read_csv_samples
+from clutch_driver_input.samples import (BRAKE_TORQUE, CLAMP_LOAD, ENGINE_TORQUE_DEMAND,
+                                         PEDAL_POSITION, read_csv_samples)
 
 __all__ = ['Profile', 'ProfileError', 'load_profile', 'shipped', 'shipped_names', 'find_profile']
 
@@ -51,10 +54,11 @@ class Profile:
     interpolation: str = 'linear'
     pedal_curve: PedalCurve = None   # used when signal == 'pedal_position'
     description: str = ''
-    _lists: tuple = field(default=None, repr=False, compare=False)
+    channels: dict = field(default_factory=dict)   # driver channels {name: ndarray (n,)}
+    _lists: dict = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
-        for array in (self.times_s, self.values):
+        for array in (self.times_s, self.values, *self.channels.values()):
             array.flags.writeable = False
 
     @property
@@ -77,10 +81,33 @@ class Profile:
             return self._signal_at(t_s)
         return np.full(np.shape(t_s), np.nan)
 
-    def _signal_at_scalar(self, t_s):
+    def _scalar_at(self, column, t_s):
+        """interpolate_scalar of a column ('signal' or a channel) at one time."""
         if self._lists is None:          # the samples as Python floats, made on first use
-            object.__setattr__(self, '_lists', (self.times_s.tolist(), self.values.tolist()))
-        return interpolate_scalar(*self._lists, float(t_s), self.interpolation)
+            lists = {name: values.tolist() for name, values in self.channels.items()}
+            lists['signal'], lists['time'] = self.values.tolist(), self.times_s.tolist()
+            object.__setattr__(self, '_lists', lists)
+        return interpolate_scalar(self._lists['time'], self._lists[column], float(t_s),
+                                  self.interpolation)
+
+    def _signal_at_scalar(self, t_s):
+        return self._scalar_at('signal', t_s)
+
+    def driver_inputs_at(self, t_s):
+        """(engine torque demand [N m], NaN = not commanded; brake torque [N m]) at profile
+        times ``t_s`` (ndarray); without the channel: NaN and 0."""
+        demand = (interpolate(self.times_s, self.channels[ENGINE_TORQUE_DEMAND], t_s, self.interpolation)
+                  if ENGINE_TORQUE_DEMAND in self.channels else np.full(np.shape(t_s), np.nan))
+        brake = (interpolate(self.times_s, self.channels[BRAKE_TORQUE], t_s, self.interpolation)
+                 if BRAKE_TORQUE in self.channels else np.zeros(np.shape(t_s)))
+        return demand, np.where(np.isnan(brake), 0.0, brake)
+
+    def driver_inputs(self, t_s):
+        """driver_inputs_at at one time: (demand [N m] or None when not commanded, brake [N m])."""
+        demand = self._scalar_at(ENGINE_TORQUE_DEMAND, t_s) if ENGINE_TORQUE_DEMAND in self.channels \
+            else math.nan
+        brake = self._scalar_at(BRAKE_TORQUE, t_s) if BRAKE_TORQUE in self.channels else 0.0
+        return (None if math.isnan(demand) else demand), (0.0 if math.isnan(brake) else brake)
 
     def clamp_load(self, t_s):
         """Clamp load [N] at profile time ``t_s`` [s] (float); equal to clamp_load_at."""
@@ -98,7 +125,10 @@ class Profile:
 def load_profile(path):
     """Read a profile file (.csv, .yaml, .yml); ProfileError names file, line and problem."""
     suffix = Path(path).suffix.lower()
-    if suffix == '.csv':
+    if is_bag(path):
+        samples, interpolation, curve_path = read_bag_samples(path), 'previous', None
+        description = f'the clamp_load commands recorded in {path}'
+    elif suffix == '.csv':
         samples, interpolation, curve_path, description = read_csv_samples(path), 'linear', None, ''
     elif suffix in ('.yaml', '.yml'):
         spec = read_yaml_profile(path)
@@ -111,7 +141,8 @@ def load_profile(path):
     if samples.signal == PEDAL_POSITION:
         curve = load_pedal_curve(curve_path or shipped_pedal_curve(DEFAULT_PEDAL_CURVE))
     return Profile(path=str(path), signal=samples.signal, times_s=samples.times_s, values=samples.values,
-                   interpolation=interpolation, pedal_curve=curve, description=description)
+                   interpolation=interpolation, pedal_curve=curve, description=description,
+                   channels=dict(samples.channels))
 
 
 def shipped_names():
@@ -129,8 +160,9 @@ def shipped(name):
 
 
 def find_profile(name_or_path):
-    """Path of a profile given as an existing file or as the name of a shipped profile."""
-    if Path(name_or_path).is_file():
+    """Path of a profile given as an existing file, a recorded bag, or the name of a shipped
+    profile."""
+    if Path(name_or_path).is_file() or is_bag(name_or_path):
         return Path(name_or_path)
     try:
         return shipped(name_or_path)

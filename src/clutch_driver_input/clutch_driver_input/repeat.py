@@ -6,9 +6,12 @@ pedal 1) over ``release_s``, then **dwell** with the clutch open for ``dwell_s``
 the powertrain is given to re-synchronise: engine back to idle, slip re-established,
 before the next engagement starts). Cycle period P = T + hold_s + release_s + dwell_s;
 cycle k occupies [k·P, (k+1)·P); after the last cycle the clutch stays open. The next
-engagement starts with a step from the open clutch to its first sample.
+engagement starts with a step from the open clutch to its first sample. The driver
+channels follow the samples through engage and hold; ``between`` ({channel: value}) sets
+them from the start of the release to the end of the dwell (e.g. closed throttle and the
+brake on, so that the vehicle stops and the engine returns to idle), as steps.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -28,6 +31,7 @@ class Repeat:
     dwell_s: float
     path: str = '<repeat>'
     line: int = 1
+    between: dict = field(default_factory=dict)     # {channel name: value} release + dwell
 
     def check(self):
         path = self.path
@@ -46,12 +50,24 @@ def expand(samples, repeat):
                            f'(starts at {samples.times_s[0]:g} s)')
     end = samples.times_s[-1]
     last, open_value = samples.values[-1], OPEN_CLUTCH[samples.signal]
-    tail_t = [end + repeat.hold_s] if repeat.hold_s > 0.0 else []
-    tail_t += [end + repeat.hold_s + repeat.release_s, end + repeat.hold_s + repeat.release_s + repeat.dwell_s]
-    tail_v = [last] * (len(tail_t) - 2) + [open_value, open_value]
-    cycle_t = np.concatenate([samples.times_s, tail_t])
-    cycle_v = np.concatenate([samples.values, tail_v])
-    cycle_lines = np.concatenate([samples.lines, [samples.lines[-1]] * len(tail_t)])
+    release_start = end + repeat.hold_s
+    names = sorted(set(samples.channels) | set(repeat.between))
+    n = samples.times_s.size
+    channels = {name: samples.channels.get(name, np.full(n, np.nan)) for name in names}
+    # the tail: (hold end,) release start again with the between-engagement channels (a
+    # step, when there are any), release end, dwell end
+    tail = [(release_start, last, 'engaged')] if repeat.hold_s > 0.0 else []
+    if repeat.between:
+        tail.append((release_start, last, 'between'))
+    tail += [(release_start + repeat.release_s, open_value, 'between'),
+             (release_start + repeat.release_s + repeat.dwell_s, open_value, 'between')]
+    cycle_t = np.concatenate([samples.times_s, [t for t, _, _ in tail]])
+    cycle_v = np.concatenate([samples.values, [v for _, v, _ in tail]])
+    cycle_channels = {name: np.concatenate([values, [
+        values[-1] if phase == 'engaged' or name not in repeat.between else repeat.between[name]
+        for _, _, phase in tail]]) for name, values in channels.items()}
+    cycle_lines = np.concatenate([samples.lines, [repeat.line if phase == 'between' else samples.lines[-1]
+                                                  for _, _, phase in tail]])
     if cycle_t.size * repeat.count > MAX_SAMPLES:
         raise ProfileError(repeat.path, repeat.line, f'{repeat.count} repeats of {cycle_t.size} samples '
                            f'exceed the limit of {MAX_SAMPLES} samples')
@@ -60,4 +76,6 @@ def expand(samples, repeat):
     times_s[:, -1] = starts_s[1:]          # the dwell ends exactly where the next cycle starts
     return check_samples(Samples(path=samples.path, signal=samples.signal, times_s=times_s.ravel(),
                                  values=np.tile(cycle_v, repeat.count),
-                                 lines=np.tile(cycle_lines, repeat.count)))
+                                 lines=np.tile(cycle_lines, repeat.count),
+                                 channels={name: np.tile(values, repeat.count)
+                                           for name, values in cycle_channels.items()}))

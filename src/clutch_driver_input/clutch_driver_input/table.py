@@ -54,9 +54,13 @@ def describe_columns(column_set):
     return ','.join(f'{name} [{unit}]' for name, unit in column_set)
 
 
-def parse_header(path, line_number, line, column_sets):
+def parse_header(path, line_number, line, column_sets, optional=()):
+    """The column names of a header that names one of column_sets, plus any of the optional
+    (name, unit) columns."""
     expected = ' or '.join(f"'{describe_columns(s)}'" for s in column_sets)
-    units = {name: unit for s in column_sets for name, unit in s}
+    if optional:
+        expected += f", optionally with {describe_columns(optional)}"
+    units = {name: unit for s in list(column_sets) + [optional] for name, unit in s}
     names = []
     for cell in line.split(','):
         match = _HEADER_CELL.match(cell)
@@ -75,8 +79,9 @@ def parse_header(path, line_number, line, column_sets):
         if name in names:
             raise ProfileError(path, line_number, f"column '{name}' appears twice")
         names.append(name)
+    given = set(names) - {name for name, _ in optional}
     for column_set in column_sets:
-        if set(names) == {name for name, _ in column_set}:
+        if given == {name for name, _ in column_set}:
             return names
     raise ProfileError(path, line_number, f"header '{line.strip()}' has the wrong columns; "
                        f"expected {expected}")
@@ -93,8 +98,9 @@ def parse_number(path, line_number, text, what):
     return value
 
 
-def read_csv_table(path, text, column_sets, max_rows):
-    """Parse CSV text into a Table whose header is one of ``column_sets``.
+def read_csv_table(path, text, column_sets, max_rows, optional=()):
+    """Parse CSV text into a Table whose header is one of ``column_sets`` (plus any of the
+    ``optional`` (name, unit) columns).
 
     column_sets : sequence of tuples of (name, unit), e.g.
         ``[(('time', 's'), ('clamp_load', 'N')), (('time', 's'), ('pedal_position', '1'))]``.
@@ -108,7 +114,7 @@ def read_csv_table(path, text, column_sets, max_rows):
         if not stripped or stripped.startswith('#'):
             continue
         if names is None:
-            names = parse_header(path, line_number, line, column_sets)
+            names = parse_header(path, line_number, line, column_sets, optional)
             header = stripped
             continue
         cells = line.split(',')

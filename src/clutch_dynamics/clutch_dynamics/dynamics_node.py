@@ -55,9 +55,12 @@ FOREIGN_CLOCK_NS = 1000 * NS_PER_S
 #: physics overrides exposed as parameters (DrivelineParameters fields); their defaults are
 #: the values of parameters_file
 PHYSICS = {
-    'engine_mean_torque_Nm': ('Mean engine torque T_m [N m] (Eq. 29)', -2000.0, 2000.0),
+    'engine_mean_torque_Nm': ('Mean engine torque T_m [N m] (Eq. 29) demanded while '
+                              'ClampLoad.engine_torque_commanded is false', -2000.0, 2000.0),
     'initial_engine_speed_rad_s': ('Engine speed at clutch actuation [rad/s]', 0.0, 1000.0),
     'max_clamp_load_N': ('Largest clamp load [N]; larger commands are clamped to it', 1.0, 1e6),
+    'max_brake_torque_Nm': ('Largest service brake torque at the wheels [N m]; larger '
+                            'ClampLoad.brake_torque is clamped to it', 0.0, 1e6),
     'vehicle_mass_kg': ('Vehicle mass m_v [kg] (Eq. 26)', 1.0, 1e5),
     'grade_rad': ('Road grade delta [rad] (Eq. 27)', -0.5, 0.5),
     'step_s': ('Inner integration step [s], at most the period (rk4 is stable below about '
@@ -235,6 +238,7 @@ class DynamicsNode(SuiteNode):
     def guard_settings(self, values):
         return GuardSettings(
             max_clamp_load_N=values['max_clamp_load_N'],
+            max_brake_torque_Nm=self.simulator.params.max_brake_torque_Nm,
             accepted_source_id=values['accepted_source_id'],
             stale_timeout_s=values['stale_timeout_s'],
             future_tolerance_s=values['future_tolerance_s'],
@@ -278,7 +282,7 @@ class DynamicsNode(SuiteNode):
             return
         if self.time_mode == 'lockstep':
             reaction = self.coupling.offer_clamp_load(command.stamp_ns, command.clamp_load,
-                                                      command.source_id)
+                                                      command.source_id, *command[4:])
         else:
             reaction = self.offer_realtime_command(command)
         if reaction in Reaction.TAKEN:
@@ -301,9 +305,10 @@ class DynamicsNode(SuiteNode):
                                             f'{command.source_id!r}')
         if self.phase != 'running':     # not started: judged against the system clock
             return self.guard.offer(0, command.stamp_ns - self.system_now_ns(),
-                                    command.clamp_load, command.source_id)
+                                    command.clamp_load, command.source_id, *command[4:])
         return self.coupling.offer_clamp_load(command.stamp_ns - self.origin_ns,
-                                              command.clamp_load, command.source_id, now)
+                                              command.clamp_load, command.source_id, now,
+                                              *command[4:])
 
     def accepts_source(self, source_id):
         accepted = self.guard.settings.accepted_source_id

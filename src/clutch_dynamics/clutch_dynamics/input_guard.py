@@ -17,6 +17,13 @@ non_finite          clamp load NaN or +-inf                                    r
 negative            clamp load < 0 N                                           rejected
 ==================  =========================================================  ===========
 
+The driver inputs of a command (ClampLoad.engine_torque_demand when commanded, and
+brake_torque) are judged with it: a non-finite demand or brake torque is `non_finite`, a
+negative brake torque `negative` (the whole command rejected), a brake torque above
+max_brake_torque_Nm `clamped` (used at the maximum). They are held with the clamp load
+(`held_driver`: (demand [N m] or None, brake torque [N m])); the silence ramp moves only
+the clamp load.
+
 Rejected and ignored commands change nothing: the last good command stays in force (zero-
 order hold). Negative loads are rejected rather than clamped to 0 N, because a sign error
 of a broken sender must not open a locked clutch in one step. Checks run in the order of
@@ -64,6 +71,7 @@ class GuardSettings:
 
     max_clamp_load_N: float
     accepted_source_id: str = 'profile_player'
+    max_brake_torque_Nm: float = math.inf
     stale_timeout_s: float = 1.0
     future_tolerance_s: float = 1.0
     input_timeout_s: float = 0.1
@@ -86,6 +94,10 @@ class GuardSettings:
         return ''
 
 
+#: the driver inputs of a command that sets none: engine demand not commanded, no brake
+NO_DRIVER_INPUT = (None, 0.0)
+
+
 class ClampLoadGuard:
     """Validates clamp-load commands and holds the accepted ones (see module docstring)."""
 
@@ -98,8 +110,10 @@ class ClampLoadGuard:
         self.last_message = ''
         self.newest_stamp_ns = None      # stamp of the newest accepted command
         self.last_accept_ns = None       # `now` of the newest acceptance (silence timer)
-        self._pending = deque()          # accepted (stamp_ns, load_N), stamps non-decreasing
+        self._pending = deque()          # accepted (stamp_ns, load_N, driver inputs), stamps
+                                         # non-decreasing
         self._held_N = 0.0               # command in force before the pending ones
+        self.held_driver = NO_DRIVER_INPUT   # its (engine torque demand or None, brake torque)
         self._output_N = 0.0             # last value returned by command_at
         self._output_t_ns = None
         self._taken = 0                  # commands that have taken effect (left _pending)
@@ -112,15 +126,25 @@ class ClampLoadGuard:
             raise ValueError(problem)
         self.settings = settings
 
-    def offer(self, now_ns, stamp_ns, clamp_load_N, source_id):
-        """Validate one command received at `now_ns`; return its Reaction name."""
+    def offer(self, now_ns, stamp_ns, clamp_load_N, source_id, engine_torque_demand_Nm=None,
+              brake_torque_Nm=0.0):
+        """Validate one command received at `now_ns`; return its Reaction name. The driver
+        inputs ride with the clamp load: an engine torque demand [N m] (None: not commanded)
+        and a service brake torque [N m]; a bad one rejects the whole command."""
         s = self.settings
         reaction, message = self._check(now_ns, stamp_ns, clamp_load_N, source_id)
         if reaction in Reaction.TAKEN:
+            driver_reaction, driver_message = self._check_driver(
+                stamp_ns, engine_torque_demand_Nm, brake_torque_Nm)
+            if driver_reaction is not None:
+                reaction, message = driver_reaction, driver_message
+        if reaction in Reaction.TAKEN:
             load = min(float(clamp_load_N), s.max_clamp_load_N)
+            driver = (None if engine_torque_demand_Nm is None else float(engine_torque_demand_Nm),
+                      min(float(brake_torque_Nm), s.max_brake_torque_Nm))
             if self._pending and self._pending[-1][0] == stamp_ns:
                 self._pending.pop()
-            self._pending.append((stamp_ns, load))
+            self._pending.append((stamp_ns, load, driver))
             self.newest_stamp_ns = stamp_ns
             self.last_accept_ns = now_ns
         self.counts[reaction] += 1
@@ -152,6 +176,22 @@ class ClampLoadGuard:
                                       f'max_clamp_load_N = {s.max_clamp_load_N!r} N')
         return Reaction.ACCEPTED, ''
 
+    def _check_driver(self, stamp_ns, demand, brake):
+        """(Reaction, message) of bad driver inputs; (None, '') when they can be used
+        (a brake torque above the maximum is clamped: reported as CLAMPED)."""
+        stamp_s = stamp_ns / NS_PER_S
+        if demand is not None and not math.isfinite(demand):
+            return Reaction.NON_FINITE, (f'engine_torque_demand {demand!r} N m stamped {stamp_s!r} '
+                                         's rejected')
+        if not math.isfinite(brake):
+            return Reaction.NON_FINITE, f'brake_torque {brake!r} N m stamped {stamp_s!r} s rejected'
+        if brake < 0.0:
+            return Reaction.NEGATIVE, f'negative brake_torque {brake!r} N m stamped {stamp_s!r} s rejected'
+        if brake > self.settings.max_brake_torque_Nm:
+            return Reaction.CLAMPED, (f'brake_torque {brake!r} N m stamped {stamp_s!r} s clamped to '
+                                      f'max_brake_torque_Nm = {self.settings.max_brake_torque_Nm!r} N m')
+        return None, ''
+
     def holds_input_for(self, t_ns):
         """True when an accepted command stamped >= t_ns exists (lockstep may advance)."""
         return self.newest_stamp_ns is not None and self.newest_stamp_ns >= t_ns
@@ -163,7 +203,7 @@ class ClampLoadGuard:
         """
         pending = self._pending
         while pending and pending[0][0] <= t_ns:
-            self._held_N = pending.popleft()[1]
+            _, self._held_N, self.held_driver = pending.popleft()
             self._taken += 1
         return self._held_N
 

@@ -43,8 +43,15 @@ N_OUT = 8
 # indices of the integer model array `ip` (model tuple element 0)
 I_N, I_ENGINE, I_DRIVING, I_DRIVEN = 0, 1, 2, 3
 # indices of the float model array `fp` (model tuple element 1)
-F_TORQUE_PER_MU_N, F_SLIDING_RADIUS, F_MEAN_TORQUE, F_FIRING, F_WHEEL_RADIUS = 0, 1, 2, 3, 4
-F_ROLLING_FORCE, F_GRADE_FORCE, F_DRAG_FACTOR, F_STANDSTILL, F_ENGINE_RATIO = 5, 6, 7, 8, 9
+F_TORQUE_PER_MU_N, F_SLIDING_RADIUS, F_FIRING, F_WHEEL_RADIUS = 0, 1, 2, 3
+F_ROLLING_FORCE, F_GRADE_FORCE, F_DRAG_FACTOR, F_STANDSTILL, F_ENGINE_RATIO = 4, 5, 6, 7, 8
+F_IDLE_SPEED, F_IDLE_GAIN, F_IDLE_MAX_TORQUE, F_MOTORING_TORQUE = 9, 10, 11, 12
+F_FULL_LOAD_TORQUE, F_RATED_SPEED, F_CUTOFF_SPEED, F_BRAKE_STANDSTILL = 13, 14, 15, 16
+N_FP = 17
+# indices of the driver inputs `u` (model tuple element 11), held over a period like the
+# clamp load: the engine torque demand [N m] and the service brake torque [N m]
+U_ENGINE_DEMAND, U_BRAKE_TORQUE = 0, 1
+N_U = 2
 
 EVENT_ITERATIONS = 60
 
@@ -81,21 +88,47 @@ def lining_mu(v, temperature, temps, speeds, mu):
 
 
 @njit(cache=True, _nrt=False, inline='always')
+def engine_mean_torque(crank_speed, demand, fp):
+    """Mean crank torque T_m [N m] at crank speed [rad/s] for a torque demand [N m].
+
+    The demand is limited to [-motoring torque, full-load torque at this speed] (the
+    full-load curve is flat up to the rated speed and falls linearly to 0 at the cut-off
+    speed: the governor's rev limit); the idle governor, a proportional speed controller
+    around the idle speed with authority [-motoring torque, idle max torque], raises it
+    when that is not enough to hold idle: T_m = max(limited demand, governor torque).
+    A demand at or above the governor's maximum is used as it is below the rated speed
+    (the paper's take-off: T_m = 250 N m exactly).
+    """
+    if crank_speed <= fp[F_RATED_SPEED]:
+        full = fp[F_FULL_LOAD_TORQUE]
+    elif crank_speed >= fp[F_CUTOFF_SPEED]:
+        full = 0.0
+    else:
+        full = fp[F_FULL_LOAD_TORQUE] * (fp[F_CUTOFF_SPEED] - crank_speed) / (
+            fp[F_CUTOFF_SPEED] - fp[F_RATED_SPEED])
+    driver = min(max(demand, -fp[F_MOTORING_TORQUE]), full)
+    governor = min(max(fp[F_IDLE_GAIN] * (fp[F_IDLE_SPEED] - crank_speed), -fp[F_MOTORING_TORQUE]),
+                   fp[F_IDLE_MAX_TORQUE])
+    return max(driver, governor)
+
+
+@njit(cache=True, _nrt=False, inline='always')
 def rhs(q, v, mode, clamp_load, temperature, model, a, out):
     """Accelerations a [rad/s^2] of all coordinates in `mode`; torques and powers in out.
 
-    model = (ip, fp, mass, shaft_idx, shaft_par, wheel_idx, wheel_r, harm, temps, speeds, mu)
+    model = (ip, fp, mass, shaft_idx, shaft_par, wheel_idx, wheel_r, harm, temps, speeds, mu, u)
     as built by simulator.compile_model().
     """
-    ip, fp, mass, shaft_idx, shaft_par, wheel_idx, wheel_r, harm, temps, speeds, mu = model
+    ip, fp, mass, shaft_idx, shaft_par, wheel_idx, wheel_r, harm, temps, speeds, mu, u = model
     n = ip[I_N]
     for i in range(n):
         a[i] = 0.0
-    # engine torque, Eqs. 29-30 (a[] holds generalised forces until the end)
+    # engine torque, Eqs. 29-30 (a[] holds generalised forces until the end); the mean
+    # torque from the demand, the full-load curve and the idle governor
     ie = ip[I_ENGINE]
     re = fp[F_ENGINE_RATIO]
     crank = re * q[ie]
-    te = fp[F_MEAN_TORQUE]
+    te = engine_mean_torque(re * v[ie], u[U_ENGINE_DEMAND], fp)
     for k in range(harm.shape[0]):
         te += harm[k, 0] * np.sin((k + 1) * fp[F_FIRING] * crank + harm[k, 1])
     a[ie] += re * te
@@ -125,9 +158,18 @@ def rhs(q, v, mode, clamp_load, temperature, model, a, out):
         force = (fp[F_ROLLING_FORCE] * np.tanh(speed / fp[F_STANDSTILL])
                  + fp[F_DRAG_FACTOR] * speed * abs(speed) + fp[F_GRADE_FORCE])
         t_road = fp[F_WHEEL_RADIUS] * force
+        # service brake: T_b / nw at each wheel against its rotation, regularised at
+        # standstill like the rolling resistance (tanh of the wheel's speed over v_b);
+        # its power is booked with the road load's
+        t_brake = u[U_BRAKE_TORQUE] / nw
         for k in range(nw):
             a[wheel_idx[k]] -= wheel_r[k] * t_road / nw
             p_road += t_road / nw * wheel_r[k] * v[wheel_idx[k]]
+            if t_brake != 0.0:
+                w_k = wheel_r[k] * v[wheel_idx[k]]
+                tb = t_brake * np.tanh(fp[F_WHEEL_RADIUS] * w_k / fp[F_BRAKE_STANDSTILL])
+                a[wheel_idx[k]] -= wheel_r[k] * tb
+                p_road += tb * w_k
     # clutch, Eq. 31
     i1 = ip[I_DRIVING]
     i2 = ip[I_DRIVEN]

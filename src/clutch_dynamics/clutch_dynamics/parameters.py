@@ -31,6 +31,17 @@ class DrivelineParameters:
     engine_harmonic_amplitudes_Nm: tuple
     engine_harmonic_phases_rad: tuple
     firing_frequency_per_revolution: float
+    # engine map, governor and brake: ASSUMPTIONS (the paper's engine has a constant mean
+    # torque; see the parameter file)
+    engine_idle_speed_rad_s: float
+    idle_governor_gain_Nm_s_rad: float
+    idle_governor_max_torque_Nm: float
+    engine_motoring_torque_Nm: float
+    engine_full_load_torque_Nm: float
+    engine_rated_speed_rad_s: float
+    engine_cutoff_speed_rad_s: float
+    brake_standstill_speed_m_s: float
+    max_brake_torque_Nm: float
     # road load (Eqs. 26-28)
     wheel_radius_m: float
     vehicle_mass_kg: float
@@ -63,6 +74,15 @@ _FILE_KEYS = {
     ('engine', 'harmonic_amplitudes [N m]'): 'engine_harmonic_amplitudes_Nm',
     ('engine', 'harmonic_phases [rad]'): 'engine_harmonic_phases_rad',
     ('engine', 'firing_frequency_per_revolution [-]'): 'firing_frequency_per_revolution',
+    ('engine', 'idle_speed [rad/s]'): 'engine_idle_speed_rad_s',
+    ('engine', 'idle_governor_gain [N m s/rad]'): 'idle_governor_gain_Nm_s_rad',
+    ('engine', 'idle_governor_max_torque [N m]'): 'idle_governor_max_torque_Nm',
+    ('engine', 'motoring_torque [N m]'): 'engine_motoring_torque_Nm',
+    ('engine', 'full_load_torque [N m]'): 'engine_full_load_torque_Nm',
+    ('engine', 'rated_speed [rad/s]'): 'engine_rated_speed_rad_s',
+    ('engine', 'cutoff_speed [rad/s]'): 'engine_cutoff_speed_rad_s',
+    ('road_load', 'brake_standstill_speed [m/s]'): 'brake_standstill_speed_m_s',
+    ('road_load', 'max_brake_torque [N m]'): 'max_brake_torque_Nm',
     ('road_load', 'wheel_radius [m]'): 'wheel_radius_m',
     ('road_load', 'vehicle_mass [kg]'): 'vehicle_mass_kg',
     ('road_load', 'rolling_resistance_coefficient [-]'): 'rolling_resistance_coefficient',
@@ -82,9 +102,12 @@ _FILE_KEYS = {
 _TUPLES = {'engine_harmonic_amplitudes_Nm', 'engine_harmonic_phases_rad'}
 _POSITIVE = {'clutch_inner_radius_m', 'clutch_outer_radius_m', 'friction_faces',
              'sliding_speed_radius_m', 'max_clamp_load_N', 'wheel_radius_m', 'vehicle_mass_kg',
-             'gravity_m_s2', 'standstill_speed_m_s', 'step_s', 'firing_frequency_per_revolution'}
+             'gravity_m_s2', 'standstill_speed_m_s', 'step_s', 'firing_frequency_per_revolution',
+             'engine_idle_speed_rad_s', 'idle_governor_gain_Nm_s_rad', 'engine_full_load_torque_Nm',
+             'engine_rated_speed_rad_s', 'engine_cutoff_speed_rad_s', 'brake_standstill_speed_m_s'}
 _NON_NEGATIVE = {'rolling_resistance_coefficient', 'air_density_kg_m3', 'frontal_area_m2',
-                 'drag_coefficient', 'damping_ratio', 'initial_engine_speed_rad_s'}
+                 'drag_coefficient', 'damping_ratio', 'initial_engine_speed_rad_s',
+                 'idle_governor_max_torque_Nm', 'engine_motoring_torque_Nm', 'max_brake_torque_Nm'}
 DAMPING_MODELS = ('printed', 'proportional')
 INTEGRATION_METHODS = ('rk4', 'dop853')      # methods.py
 
@@ -133,6 +156,11 @@ def _convert(name, value):
 def _validate(params):
     if params.clutch_inner_radius_m >= params.clutch_outer_radius_m:
         raise ParameterError('clutch inner radius must be smaller than the outer radius')
+    if not (params.engine_idle_speed_rad_s < params.engine_rated_speed_rad_s
+            < params.engine_cutoff_speed_rad_s):
+        raise ParameterError('engine: idle speed < rated speed < cut-off speed, got '
+                             f'{params.engine_idle_speed_rad_s}, {params.engine_rated_speed_rad_s}, '
+                             f'{params.engine_cutoff_speed_rad_s} rad/s')
     if len(params.engine_harmonic_amplitudes_Nm) != len(params.engine_harmonic_phases_rad):
         raise ParameterError('engine: harmonic_amplitudes and harmonic_phases must have the '
                              'same length (one amplitude and phase per order of Eq. 30)')

@@ -80,6 +80,8 @@ class PeriodInputs(NamedTuple):
     t_end_ns: int                  # t_k+1: the stamp of the sample [ns, simulated]
     clamp_load_N: float
     lining_temperature_C: float
+    engine_torque_demand_Nm: object = None    # None: the engine's default demand
+    brake_torque_Nm: float = 0.0
 
 
 class Divergence(ArithmeticError):
@@ -91,7 +93,8 @@ def advance_period(simulator, inputs, row):
     record layout); raises Divergence (row then holds the non-finite state) if any number
     of the state is not finite."""
     simulator.advance_record(inputs.t_end_ns / NS_PER_S, inputs.clamp_load_N,
-                             inputs.lining_temperature_C, row)
+                             inputs.lining_temperature_C, row, inputs.engine_torque_demand_Nm,
+                             inputs.brake_torque_Nm)
     if not kernel.all_finite(row):
         raise Divergence(f'the model state became non-finite in the period ending at '
                          f'{inputs.t_end_ns / NS_PER_S!r} s (clamp load {inputs.clamp_load_N!r} N, '
@@ -124,7 +127,8 @@ class _Coupling:
         return (self.k - self.first_period) % self.settings.coupling_periods == 0
 
     def _take(self, clamp_load_N, temperature_C):
-        inputs = PeriodInputs(self.k, self.t_ns(self.k + 1), clamp_load_N, temperature_C)
+        inputs = PeriodInputs(self.k, self.t_ns(self.k + 1), clamp_load_N, temperature_C,
+                              *self.guard.held_driver)
         self.k += 1
         return inputs
 
@@ -150,9 +154,10 @@ class LockstepCoupling(_Coupling):
     def started(self):
         return self.wait_since_ns is not None
 
-    def offer_clamp_load(self, stamp_ns, clamp_load_N, source_id):
-        """A clamp_load command (stamp on the simulated axis); its input_guard Reaction."""
-        return self.guard.offer(self.t_ns(), stamp_ns, clamp_load_N, source_id)
+    def offer_clamp_load(self, stamp_ns, clamp_load_N, source_id, *driver):
+        """A clamp_load command (stamp on the simulated axis; driver: engine torque demand
+        or None, brake torque); its input_guard Reaction."""
+        return self.guard.offer(self.t_ns(), stamp_ns, clamp_load_N, source_id, *driver)
 
     def offer_temperature(self, stamp_ns, temperature_C):
         """A clutch_temperatures disc temperature; returns '' when kept (or of no use: stamped
@@ -285,10 +290,10 @@ class RealtimeCoupling(_Coupling):
         """Simulated time [ns] of a wall time (0 before the start)."""
         return 0 if self.start_wall_ns is None else wall_ns - self.start_wall_ns
 
-    def offer_clamp_load(self, stamp_ns, clamp_load_N, source_id, wall_ns):
-        """A clamp_load command (stamp on the simulated axis), judged at the simulated time
-        of its arrival; its input_guard Reaction."""
-        return self.guard.offer(self.now_ns(wall_ns), stamp_ns, clamp_load_N, source_id)
+    def offer_clamp_load(self, stamp_ns, clamp_load_N, source_id, wall_ns, *driver):
+        """A clamp_load command (stamp on the simulated axis; driver: engine torque demand
+        or None, brake torque), judged at the simulated time of its arrival; its Reaction."""
+        return self.guard.offer(self.now_ns(wall_ns), stamp_ns, clamp_load_N, source_id, *driver)
 
     def offer_temperature(self, temperature_C, wall_ns):
         """The newest clutch_temperatures disc temperature; '' or 'rejected' (not finite)."""

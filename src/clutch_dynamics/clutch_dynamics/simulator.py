@@ -74,11 +74,10 @@ def compile_model(topology, params, lining):
     wheel_r = np.array([r for _, r in wheels], dtype=float)
     engine_coord, engine_ratio = coord[topology.engine_torque_on]
     p = params
-    fp = np.zeros(10)
+    fp = np.zeros(kernel.N_FP)
     fp[kernel.F_TORQUE_PER_MU_N] = p.friction_faces * effective_radius(
         p.clutch_inner_radius_m, p.clutch_outer_radius_m)
     fp[kernel.F_SLIDING_RADIUS] = p.sliding_speed_radius_m
-    fp[kernel.F_MEAN_TORQUE] = p.engine_mean_torque_Nm
     fp[kernel.F_FIRING] = p.firing_frequency_per_revolution
     fp[kernel.F_WHEEL_RADIUS] = p.wheel_radius_m
     fp[kernel.F_ROLLING_FORCE] = (p.rolling_resistance_coefficient * p.vehicle_mass_kg
@@ -87,6 +86,14 @@ def compile_model(topology, params, lining):
     fp[kernel.F_DRAG_FACTOR] = 0.5 * p.air_density_kg_m3 * p.drag_coefficient * p.frontal_area_m2  # Eq. 28
     fp[kernel.F_STANDSTILL] = p.standstill_speed_m_s
     fp[kernel.F_ENGINE_RATIO] = engine_ratio
+    fp[kernel.F_IDLE_SPEED] = p.engine_idle_speed_rad_s
+    fp[kernel.F_IDLE_GAIN] = p.idle_governor_gain_Nm_s_rad
+    fp[kernel.F_IDLE_MAX_TORQUE] = p.idle_governor_max_torque_Nm
+    fp[kernel.F_MOTORING_TORQUE] = p.engine_motoring_torque_Nm
+    fp[kernel.F_FULL_LOAD_TORQUE] = p.engine_full_load_torque_Nm
+    fp[kernel.F_RATED_SPEED] = p.engine_rated_speed_rad_s
+    fp[kernel.F_CUTOFF_SPEED] = p.engine_cutoff_speed_rad_s
+    fp[kernel.F_BRAKE_STANDSTILL] = p.brake_standstill_speed_m_s
     ip = np.zeros(4, dtype=np.int64)
     ip[kernel.I_N] = len(names)
     ip[kernel.I_ENGINE] = index[engine_coord]
@@ -94,8 +101,9 @@ def compile_model(topology, params, lining):
     ip[kernel.I_DRIVEN] = index[topology.clutch_driven]
     harm = np.column_stack([p.engine_harmonic_amplitudes_Nm,
                             p.engine_harmonic_phases_rad]).reshape(-1, 2).astype(float)
+    inputs = np.array([p.engine_mean_torque_Nm, 0.0])     # kernel.U_*: the driver's, per period
     model = (ip, fp, np.ascontiguousarray(np.diag(full.mass)), shaft_idx, shaft_par,
-             wheel_idx, wheel_r, harm, lining.temperatures, lining.speeds, lining.mu)
+             wheel_idx, wheel_r, harm, lining.temperatures, lining.speeds, lining.mu, inputs)
     return model, full
 
 
@@ -189,17 +197,34 @@ class DrivelineSimulator:
         if not np.isfinite(lining_temperature_C):
             raise ValueError(f'advance: lining temperature must be finite, got {lining_temperature_C}')
 
-    def advance(self, t_end, clamp_load_N, lining_temperature_C):
-        """Integrate to t_end [s] holding clamp load [N] and lining temperature [degC];
-        returns the DynamicsSample at t_end."""
+    def advance(self, t_end, clamp_load_N, lining_temperature_C, engine_torque_demand_Nm=None,
+                brake_torque_Nm=0.0):
+        """Integrate to t_end [s] holding clamp load [N], lining temperature [degC], the
+        engine torque demand [N m] (None: engine_mean_torque_Nm of the parameters) and the
+        service brake torque [N m, all wheels]; returns the DynamicsSample at t_end."""
         row = np.empty(kernel.record_width(len(self.names)))
-        self.advance_record(t_end, clamp_load_N, lining_temperature_C, row)
+        self.advance_record(t_end, clamp_load_N, lining_temperature_C, row,
+                            engine_torque_demand_Nm, brake_torque_Nm)
         return self.sample_from_record(row)
 
-    def advance_record(self, t_end, clamp_load_N, lining_temperature_C, row):
+    def set_driver_inputs(self, engine_torque_demand_Nm=None, brake_torque_Nm=0.0):
+        """Hold an engine torque demand [N m] (None: engine_mean_torque_Nm) and a service
+        brake torque [N m, >= 0, all wheels] from now on."""
+        demand = self.params.engine_mean_torque_Nm if engine_torque_demand_Nm is None \
+            else engine_torque_demand_Nm
+        if not (np.isfinite(demand) and np.isfinite(brake_torque_Nm) and brake_torque_Nm >= 0.0):
+            raise ValueError(f'advance: the engine torque demand must be finite and the brake '
+                             f'torque finite and >= 0 N m, got {demand} and {brake_torque_Nm}')
+        inputs = self.model[-1]
+        inputs[kernel.U_ENGINE_DEMAND] = demand
+        inputs[kernel.U_BRAKE_TORQUE] = min(float(brake_torque_Nm), self.params.max_brake_torque_Nm)
+
+    def advance_record(self, t_end, clamp_load_N, lining_temperature_C, row,
+                       engine_torque_demand_Nm=None, brake_torque_Nm=0.0):
         """advance(), writing the state at t_end into row (record layout) instead of
         returning a DynamicsSample: the fast path of the coupled simulation."""
         self._check_inputs(t_end, clamp_load_N, lining_temperature_C)
+        self.set_driver_inputs(engine_torque_demand_Nm, brake_torque_Nm)
         self.clamp_load = float(clamp_load_N)
         self.lining_temperature = float(lining_temperature_C)
         kernel.advance(self.q, self.v, self.w, self.state, self.t, float(t_end), self.step_s,

@@ -6,7 +6,7 @@ dynamics_node:
     parameters_file: ''    # driveline parameter YAML; '' = the paper's (gkinis2019_parameters.yaml)
     time_mode: realtime    # realtime: periods on the wall clock, stamps on the system clock (HIL); lockstep: a period when its inputs are there, simulated time on /clock (deterministic)
     publish_rate_hz: 1000.0    # periods per second [Hz]: the time grid
-    thermal_coupling_period_s: 0.001    # the lining temperature is held over blocks of this many seconds, a whole number of periods; lockstep waits for the temperature stamped at each block's start
+    thermal_coupling_period_s: 0.0    # the lining temperature is held over blocks of this many seconds, a whole number of periods (0 = one period); lockstep waits for the temperature stamped at each block's start
     duration_s: 0.0    # simulated time to run [s], then the final state and exit 0; 0 = until stopped
     thermal_coupling: true    # use clutch_temperatures for mu(T) (off: the lining stays at default_lining_temperature_C)
     default_lining_temperature_C: 20.0    # lining temperature for mu(T) [degC] without clutch_temperatures
@@ -25,9 +25,10 @@ dynamics_node:
     input_timeout_s: 0.1    # realtime: after this silence of clamp_load [s] ramp to safe_clamp_load_N
     safe_clamp_load_N: 0.0    # clamp load ramped to on silence [N] (0 = open the clutch)
     safe_ramp_rate_N_s: 20000.0    # rate of the silence ramp [N/s]
-    # engine_mean_torque_Nm: 250.0    # Mean engine torque T_m [N m] (Eq. 29); default from parameters_file
+    # engine_mean_torque_Nm: 250.0    # Mean engine torque T_m [N m] (Eq. 29) demanded while ClampLoad.engine_torque_commanded is false; default from parameters_file
     # initial_engine_speed_rad_s: 100.0    # Engine speed at clutch actuation [rad/s]; default from parameters_file
     # max_clamp_load_N: 12000.0    # Largest clamp load [N]; larger commands are clamped to it; default from parameters_file
+    # max_brake_torque_Nm: 8000.0    # Largest service brake torque at the wheels [N m]; larger ClampLoad.brake_torque is clamped to it; default from parameters_file
     # vehicle_mass_kg: 2500.0    # Vehicle mass m_v [kg] (Eq. 26); default from parameters_file
     # grade_rad: 0.0    # Road grade delta [rad] (Eq. 27); default from parameters_file
     # step_s: 0.0001    # Inner integration step [s], at most the period (rk4 is stable below about 96 us, dop853 below about 220 us); default from parameters_file

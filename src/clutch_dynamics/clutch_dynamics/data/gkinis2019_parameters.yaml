@@ -30,6 +30,22 @@ engine:
   harmonic_amplitudes [N m]: [60.0]   # T_p1 (n = 1 of Eq. 30: the 2nd engine order)
   harmonic_phases [rad]: [0.0]        # phi_p
   firing_frequency_per_revolution [-]: 2.0   # omega_p = 2 omega_e (4-stroke, 4 cylinders)
+  # ASSUMPTION: the engine map. The paper's engine is a constant mean torque, which runs
+  # away with the clutch open and never returns to idle; a session of minutes needs an
+  # engine that holds idle and follows a demand (the mean torque above is the default
+  # demand; ClampLoad.engine_torque_demand changes it at run time). The mean torque is the
+  # demand limited to [-motoring torque, full-load torque], the full-load torque falling
+  # linearly from the rated to the cut-off speed (the governor's rev limit); an idle
+  # governor (proportional speed controller, authority [-motoring, max torque]) raises it
+  # to hold idle. Its maximum (150 N m) is below the take-off's 250 N m, so the paper's
+  # take-off is computed exactly as before. Values of a light-truck diesel of this size:
+  idle_speed [rad/s]: 100.0              # Section 5: 960 r/min
+  idle_governor_gain [N m s/rad]: 5.0    # 0.26 s time constant on engine + flywheel
+  idle_governor_max_torque [N m]: 150.0
+  motoring_torque [N m]: 40.0            # closed-throttle friction and pumping
+  full_load_torque [N m]: 400.0
+  rated_speed [rad/s]: 420.0             # 4000 r/min
+  cutoff_speed [rad/s]: 470.0            # 4500 r/min: no torque above
 
 road_load:
   wheel_radius [m]: 0.34              # R_w
@@ -44,6 +60,12 @@ road_load:
   # standing vehicle does not chatter (NOTES-performance): below v_s it acts like a stiff
   # viscous damper. 1 mm/s.
   standstill_speed [m/s]: 0.001
+  # ASSUMPTION: the service brake (ClampLoad.brake_torque): its torque acts against each
+  # wheel's rotation, regularised at standstill like the rolling resistance over 1 cm/s
+  # (a stiffer 1 mm/s would cap the explicit integrator's step), and is limited to
+  # 8 kN m at the wheels (about 0.95 g for 2500 kg on 0.34 m wheels).
+  brake_standstill_speed [m/s]: 0.01
+  max_brake_torque [N m]: 8000.0
 
 initial_state:
   # Section 5: engine at idle, 100 rad/s (960 rpm) at clutch actuation; everything on the
