@@ -19,19 +19,10 @@ inspect="install/clutch_bag/lib/clutch_bag/inspect"
 
 say() { printf '\n\033[1m[run]\033[0m %s\n' "$*"; }
 
-# run_suite exits 3 when the recorder missed the first messages of a lockstep run (a
-# start-up race the runner cannot close from outside the dynamics node): run it again.
-run_engagement() {   # lining attempt
-  local name="engagement_$1-$stamp${2:+-retry$2}"
+run_engagement() {   # lining
+  local name="engagement_$1-$stamp"
   say "engagement, $1 lining: full node suite in lockstep (bags/$name)"
-  local code=0
-  "$run_suite" "engagement_$1" --output-dir bags --name "$name" || code=$?
-  if [[ $code -eq 3 && -z "${2:-}" ]]; then
-    say "the recorder missed the first messages; running the $1 lining again"
-    run_engagement "$1" 1
-    return
-  fi
-  [[ $code -eq 0 ]] || exit "$code"
+  "$run_suite" "engagement_$1" --output-dir bags --name "$name"
   bags+=("bags/$name")
 }
 

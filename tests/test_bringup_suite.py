@@ -41,18 +41,9 @@ def start_runner(scenario_path, name, *args):
     return proc
 
 
-#: run_suite's exit code for a lockstep bag that misses its first messages: a start-up race
-#: in dynamics_node (it publishes the initial state as soon as its input peers match, matched
-#: recorder or not; see the bring-up report); such a run is repeated once
-EXIT_INCOMPLETE_BAG = 3
-
-
 def run_complete(scenario_path, name):
-    """Run the suite to the end; once more (name-retry) if the recorder missed the start."""
+    """Run the suite to the end (exit 0: every period of the scenario is in the bag)."""
     code, output = finish(start_runner(scenario_path, name))
-    if code == EXIT_INCOMPLETE_BAG:
-        name += '-retry'
-        code, output = finish(start_runner(scenario_path, name))
     assert code == 0, output
     return Path(scenario_path).parent / name, output
 

@@ -50,9 +50,6 @@ def test_same_configuration_reproduces_the_recording_exactly(recorded, tmp_path)
 def test_through_the_nodes_reproduces_the_recorded_outputs_exactly(recorded, tmp_path):
     bag = tmp_path / 'nodes'
     done = run_resimulate(recorded, '--through-nodes', '--output', bag)
-    if done.returncode == 3:       # the start-up race of dynamics_node (test_bringup_suite)
-        bag = tmp_path / 'nodes-retry'
-        done = run_resimulate(recorded, '--through-nodes', '--output', bag)
     assert done.returncode == 0, done.stderr
     original, again = raw_messages(recorded), raw_messages(bag)
     for topic in MODEL_TOPICS - {'/clamp_load'}:

@@ -40,3 +40,9 @@ def add_bag_argument(parser, name='bag', help_text='rosbag2 directory or .mcap f
 def add_progress_argument(parser):
     parser.add_argument('--no-progress', dest='progress', action='store_false',
                         help='do not show reading progress on stderr')
+
+
+def add_namespace_argument(parser):
+    parser.add_argument('--namespace', metavar='NS',
+                        help='the suite (rig) to read in a bag that holds several, e.g. /rig1 '
+                        '(default: the bag\'s only one)')

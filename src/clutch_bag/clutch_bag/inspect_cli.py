@@ -16,6 +16,7 @@ import sys
 from clutch_bag.bag_reader import BagError
 from clutch_bag.bag_writer import BagWriteError
 from clutch_bag.csv_export import FieldPathError
+from clutch_bag.engagement import AmbiguousBag
 from clutch_bag.verb import compare, csv, info, plot, recover, report
 
 VERBS = {'info': info, 'report': report, 'plot': plot, 'csv': csv, 'compare': compare,
@@ -41,7 +42,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         return args.verb_main(args=args)
-    except (BagError, BagWriteError, FieldPathError) as error:
+    except (BagError, BagWriteError, FieldPathError, AmbiguousBag) as error:
         print(f'inspect {args.verb}: error: {error}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:

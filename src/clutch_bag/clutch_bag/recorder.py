@@ -1,6 +1,7 @@
 """recorder: record every topic of the ROS graph to a rosbag2 (Jazzy) MCAP bag.
 
-Subscribes to every topic (matching ``include_regex`` and not ``exclude_regex``) as raw
+Subscribes to every topic (matching ``include_regex``, by default every topic of its own
+namespace: a recorder of rig /rig1 records rig /rig1, and not ``exclude_regex``) as raw
 serialized bytes and writes those exact wire bytes (never re-serialized) with
 :class:`clutch_bag.bag_writer.BagWriter`. The graph is polled every
 ``discovery_period_s``, so topics that appear later are recorded from then on.
@@ -34,8 +35,9 @@ WRITE_PERIOD_S = 0.005      # received messages are written this often [s] (hous
 PARAMETERS = ParameterTable(
     Parameter('output', '', 'bag directory to create (must not exist); empty = '
               'bags/rosbag2_<timestamp> relative to the working directory'),
-    Parameter('include_regex', '.*', 'record topics whose full name fully matches this regex',
-              read_only=False),
+    Parameter('include_regex', '', 'record topics whose full name fully matches this regex; '
+              "empty = the topics of this node's namespace and below, and /diagnostics, /rosout, "
+              '/parameter_events (in the root namespace: every topic)', read_only=False),
     Parameter('exclude_regex', '', 'do not record topics in which this regex is found (empty: none)',
               read_only=False),
     Parameter('discovery_period_s', 0.5, 'period of the graph polling for new topics [s]', 0.05, 60.0),
@@ -92,7 +94,8 @@ class Recorder(SuiteNode):
         p = PARAMETERS.declare(self)
         self.add_on_set_parameters_callback(self.parameters_callback)
         try:
-            self.filter = TopicFilter(p['include_regex'], p['exclude_regex'])
+            self.filter = TopicFilter(p['include_regex'] or self.own_topics_regex(),
+                                      p['exclude_regex'])
             self.queue_depth = p['queue_depth']
             self.writer = BagWriter(p['output'] or default_output(),
                                     chunk_size_bytes=p['chunk_size_bytes'],
@@ -116,6 +119,13 @@ class Recorder(SuiteNode):
         self.get_logger().info(f'recording to {self.writer.bag_dir}')
         self.discovery_timer_callback()
 
+    def own_topics_regex(self):
+        """The default include_regex: this node's namespace and the shared ROS topics."""
+        namespace = self.get_namespace().rstrip('/')
+        if not namespace:
+            return '.*'
+        return f'{re.escape(namespace)}/.*|/diagnostics|/rosout|/parameter_events'
+
     def parameters_callback(self, parameters):
         for parameter in parameters:
             if parameter.name in ('include_regex', 'exclude_regex'):
@@ -127,7 +137,8 @@ class Recorder(SuiteNode):
         if hasattr(self, 'filter') and values.keys() & {'include_regex', 'exclude_regex'}:
             # applies to topics discovered from now on; recorded topics stay recorded
             self.filter = TopicFilter(
-                values.get('include_regex', self.get_parameter('include_regex').value),
+                values.get('include_regex', self.get_parameter('include_regex').value)
+                or self.own_topics_regex(),
                 values.get('exclude_regex', self.get_parameter('exclude_regex').value))
         return SetParametersResult(successful=True)
 

@@ -2,10 +2,10 @@
 recorder:
   ros__parameters:
     output: ''    # bag directory to create (must not exist); empty = bags/rosbag2_<timestamp> relative to the working directory
-    include_regex: .*    # record topics whose full name fully matches this regex
+    include_regex: ''    # record topics whose full name fully matches this regex; empty = the topics of this node's namespace and below, and /diagnostics, /rosout, /parameter_events (in the root namespace: every topic)
     exclude_regex: ''    # do not record topics in which this regex is found (empty: none)
     discovery_period_s: 0.5    # period of the graph polling for new topics [s]
     queue_depth: 1000    # subscription history depth per topic [messages]
-    chunk_size_bytes: 262144    # MCAP chunk size [bytes]: a full chunk is written to disk; it bounds what a hard kill loses
+    chunk_size_bytes: 16384    # MCAP chunk size [bytes]: a full chunk is written to disk (finishing one costs about 0.1 ms per 16 KiB); it bounds what a hard kill loses
     flush_period_s: 1.0    # write the chunk in progress at least this often [s]; bounds what a hard kill loses at low data rates
     compression: none    # MCAP chunk compression

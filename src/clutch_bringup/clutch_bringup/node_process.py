@@ -53,11 +53,12 @@ def exit_description(code):
 class NodeProcess:
     """A started node: its name, process (own process group) and log file."""
 
-    def __init__(self, name, package, executable, params_file, log_dir, extra_args=()):
+    def __init__(self, name, package, executable, params_file, log_dir, extra_args=(),
+                 ros_args=()):
         self.name = name
         self.log_path = Path(log_dir) / f'{name}.log'
         command = [str(executable_path(package, executable)), *extra_args,
-                   '--ros-args', '--params-file', str(params_file)]
+                   '--ros-args', '--params-file', str(params_file), *ros_args]
         self._log = open(self.log_path, 'w')
         self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT,
                                         stdin=subprocess.DEVNULL, start_new_session=True,

@@ -4,8 +4,8 @@ Starts recorder, thermal_node, dynamics_node and the profile player (or waits fo
 controller) as processes of their own with the scenario's parameters, shows progress,
 forwards Ctrl-C / SIGTERM to every process group, waits for the bag to close and prints
 where the results are. Exit codes: 0 done, 1 a node failed (named), 2 bad scenario or
-arguments, 3 lockstep bag incomplete (the recorder missed the first messages: a start-up
-race, run again), 130 interrupted (the bag is still finalized).
+arguments, 3 the bag misses messages the run published (a lockstep period, a topic),
+130 interrupted (the bag is still finalized).
 
 DDS stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless you set
 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET (e.g. a controller on another machine); the domain
@@ -14,6 +14,7 @@ is your ROS_DOMAIN_ID.
 import argparse
 import os
 import sys
+from pathlib import Path
 
 from clutch_bringup import scenario as scn
 from clutch_bringup.node_process import ExecutableNotFound
@@ -58,6 +59,9 @@ def build_parser():
     parser.add_argument('--controller', choices=scn.CONTROLLERS, help='override the scenario')
     parser.add_argument('--source-id', help='override controller_source_id')
     parser.add_argument('--output-dir', help='override output_dir (bags go below it)')
+    parser.add_argument('--profile', help='override the profile: a shipped name, a profile file, '
+                        "or a recorded bag (its clamp_load replayed: HIL-style replay)")
+    parser.add_argument('--namespace', help='run the suite in this ROS namespace (a rig, e.g. /rig1)')
     parser.add_argument('--name', help='bag directory name (default <scenario>-<timestamp>)')
     composed = parser.add_mutually_exclusive_group()
     composed.add_argument('--composed', dest='composed', action='store_true', default=None,
@@ -71,7 +75,9 @@ def load(args):
     return scn.load_scenario(args.scenario, lining=args.lining, time_mode=args.time_mode,
                              duration_s=args.duration, controller=args.controller,
                              controller_source_id=args.source_id, output_dir=args.output_dir,
-                             composed=args.composed)
+                             composed=args.composed, namespace=args.namespace,
+                             profile=str(Path(args.profile).absolute()) if args.profile and
+                             Path(args.profile).exists() else args.profile)
 
 
 def run(s, name=None, progress=None):

@@ -7,7 +7,8 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
       description: the paper's engagement, new lining
       lining: new                  # new | worn (Table 1) | a lining state in [0, 1] (0.3 or
                                    # state:0.3; Table 1 and A2 interpolated) | a CSV table
-      profile: gkinis2019_fig2     # shipped profile name or a .csv/.yaml path
+      profile: gkinis2019_fig2     # shipped profile name, a .csv/.yaml path, or a recorded
+                                   # bag (its clamp_load commands replayed)
       time_mode: lockstep          # lockstep (deterministic) | realtime (wall clock, HIL)
       duration_s: 1.0              # simulated time [s]
       publish_rate_hz: 1000.0      # periods per second [Hz] (the period grid of every node)
@@ -20,6 +21,7 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
       thermal_coupling_period_s: 0.0     # the temperature is held over blocks this long
                                          # [s], whole periods; 0 = one period
       composed: false              # true: every node in one process (composed_suite)
+      namespace: ''                # ROS namespace of the rig ('' = the root), e.g. /rig1
       lining_temperature_C: 20.0   # mu(T) temperature while thermal_coupling is off [degC]
       dynamics: {engine_mean_torque_Nm: 250.0}   # dynamics_node physics parameters
       thermal: {ambient_temperature_C: 20.0}     # thermal_node parameters
@@ -30,6 +32,7 @@ scenario file; output_dir is relative to the working directory.
 Every problem raises ScenarioError naming the file, the key and what is wrong.
 """
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,11 +41,12 @@ import yaml
 from clutch_common.lining_state import LiningStateError, lining_state, lining_state_name
 
 NS_PER_S = 1_000_000_000
+NAMESPACE = re.compile(r'(/?[A-Za-z][A-Za-z0-9_]*)*/?')
 TIME_MODES = ('lockstep', 'realtime')
 CONTROLLERS = ('profile_player', 'external')
 LININGS = ('new', 'worn')
 #: dynamics_node physics parameters (DrivelineParameters fields) and the two model files
-DYNAMICS_KEYS = ('engine_mean_torque_Nm', 'initial_engine_speed_rad_s', 'max_clamp_load_N',
+DYNAMICS_KEYS = ('engine_mean_torque_Nm', 'initial_engine_speed_rad_s', 'max_clamp_load_N', 'max_brake_torque_Nm',
                  'vehicle_mass_kg', 'grade_rad', 'step_s', 'damping_model',
                  'topology_file', 'parameters_file')
 DYNAMICS_FILE_KEYS = ('topology_file', 'parameters_file')
@@ -63,7 +67,9 @@ RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_re
 TOP_KEYS = ('description', 'lining', 'profile', 'time_mode', 'duration_s', 'publish_rate_hz',
             'lookahead_periods', 'output_dir', 'controller', 'controller_source_id',
             'thermal_coupling', 'thermal_coupling_period_s', 'lining_temperature_C',
-            'peer_timeout_s', 'composed', 'dynamics', 'thermal', 'recorder')
+            'peer_timeout_s', 'composed', 'namespace', 'dynamics', 'thermal', 'recorder')
+#: overrides that change what a run is, named in its bag's name (run_label)
+LABEL_KEYS = ('lining', 'time_mode', 'controller', 'profile', 'namespace')
 #: where shipped scenarios live inside the package (installed to share/clutch_bringup/config)
 SOURCE_CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 
@@ -98,6 +104,8 @@ class Scenario:
     lining_temperature_C: float = 20.0
     peer_timeout_s: float = 60.0
     composed: bool = False
+    namespace: str = ''              # ROS namespace of every node ('' = the root)
+    overrides: dict = field(default_factory=dict)   # what was changed from the file
     dynamics: dict = field(default_factory=dict)
     thermal: dict = field(default_factory=dict)
     recorder: dict = field(default_factory=dict)
@@ -181,8 +189,9 @@ def load_scenario(name_or_path, **changes):
     unknown = sorted(set(values) - set(TOP_KEYS))
     if unknown:
         raise ScenarioError(path, unknown[0], f"unknown key (known: {', '.join(TOP_KEYS)})")
-    values.update({k: v for k, v in changes.items() if v is not None})
-    scenario = Scenario(name=path.stem, path=path, **values)
+    overrides = {k: v for k, v in changes.items() if v is not None}
+    values.update(overrides)
+    scenario = Scenario(name=path.stem, path=path, **values, overrides=overrides)
     return validate(scenario)
 
 
@@ -252,6 +261,10 @@ def validate(s):
                             f'not a whole number of periods ({s.period_s!r} s)')
     _number(p, 'lining_temperature_C', s.lining_temperature_C, -60.0, 400.0)
     _number(p, 'peer_timeout_s', s.peer_timeout_s, 0.1, 3600.0)
+    if not isinstance(s.namespace, str) or not NAMESPACE.fullmatch(s.namespace):
+        raise ScenarioError(p, 'namespace', 'must be a ROS namespace such as /rig1 (letters, digits, '
+                            f"'_', separated by '/'), or '' for the root; got {s.namespace!r}")
+    s.namespace = '/' + s.namespace.strip('/') if s.namespace.strip('/') else ''
     if not isinstance(s.composed, bool):
         raise ScenarioError(p, 'composed', f'must be true or false, got {s.composed!r}')
     if not isinstance(s.thermal_coupling, bool):
@@ -260,10 +273,10 @@ def validate(s):
         raise ScenarioError(p, 'controller_source_id', f'must be a string, got {s.controller_source_id!r}')
     if not isinstance(s.profile, str) or not s.profile:
         raise ScenarioError(p, 'profile', f'must be a shipped profile name or a file path, got {s.profile!r}')
-    if Path(s.profile).suffix.lower() in ('.csv', '.yaml', '.yml'):
-        s.profile = str(_relative(p, s.profile))
-        if not Path(s.profile).is_file():
-            raise ScenarioError(p, 'profile', f'no such file: {s.profile}')
+    if Path(s.profile).suffix.lower() in ('.csv', '.yaml', '.yml', '.mcap') or '/' in s.profile:
+        s.profile = str(_relative(p, s.profile))          # a file, or a recorded bag
+        if not Path(s.profile).exists():
+            raise ScenarioError(p, 'profile', f'no such file or bag: {s.profile}')
     s.output_dir = Path(str(s.output_dir)).expanduser().absolute()
     s.dynamics = _section(p, 'dynamics', s.dynamics, DYNAMICS_KEYS + DYNAMICS_NODE_KEYS)
     s.thermal = _section(p, 'thermal', s.thermal, THERMAL_KEYS)
@@ -284,7 +297,7 @@ def validate(s):
 def profile_path(scenario):
     """The profile file the scenario plays (a shipped name resolved)."""
     from clutch_driver_input.profiles import shipped
-    if Path(scenario.profile).suffix:
+    if Path(scenario.profile).is_absolute():
         return Path(scenario.profile)
     try:
         return shipped(scenario.profile)
@@ -366,15 +379,25 @@ def simulate_arguments(s):
                 lining_temperature_C=float(s.lining_temperature_C))
 
 
+def _profile(s):
+    from clutch_driver_input.profiles import ProfileError, load_profile
+    try:
+        return load_profile(profile_path(s))
+    except (ProfileError, OSError) as error:
+        raise ScenarioError(s.path, 'profile', str(error)) from None
+
+
 def clamp_loads(s):
     """The clamp loads [N] the profile player commands at each period start."""
     from clutch_bringup.coupled import profile_loads
-    from clutch_driver_input.profiles import ProfileError, load_profile
-    try:
-        profile = load_profile(profile_path(s))
-    except (ProfileError, OSError) as error:
-        raise ScenarioError(s.path, 'profile', str(error)) from None
-    return profile_loads(profile, s.periods, s.period_ns)
+    return profile_loads(_profile(s), s.periods, s.period_ns)
+
+
+def driver_inputs(s):
+    """{engine_torque_demands_Nm, brake_torques_Nm} the profile player commands with them
+    (keyword arguments of coupled.simulate)."""
+    from clutch_bringup.coupled import profile_driver_inputs
+    return profile_driver_inputs(_profile(s), s.periods, s.period_ns)
 
 
 def scenario_text(s):
@@ -385,8 +408,28 @@ def scenario_text(s):
             + yaml.safe_dump({'scenario': values}, default_flow_style=False, sort_keys=False))
 
 
-def params_file_text(parameters_by_node):
-    """A ROS 2 params file (--params-file) for {node name: parameters}."""
-    return yaml.safe_dump({name: {'ros__parameters': params}
+def params_file_text(parameters_by_node, namespace=''):
+    """A ROS 2 params file (--params-file) for {node name: parameters} in a namespace."""
+    return yaml.safe_dump({f'{namespace}/{name}': {'ros__parameters': params}
                            for name, params in parameters_by_node.items()},
                           default_flow_style=False, sort_keys=False)
+
+
+def ros_arguments(s):
+    """The --ros-args of every node of the suite beyond its parameters: a rig in a namespace
+    has its nodes there and its simulated time on <namespace>/clock (/clock is one per ROS
+    graph, and two rigs in lockstep would share it)."""
+    if not s.namespace:
+        return []
+    return ['-r', f'__ns:={s.namespace}', '-r', '/clock:=clock']
+
+
+def run_label(s):
+    """The run's name: the scenario's, and every override that changes what it runs (so a
+    worn-lining run of engagement_new is not named engagement_new)."""
+    parts = [s.name]
+    for key in LABEL_KEYS:
+        if key in s.overrides:
+            value = str(getattr(s, key)).strip('/')
+            parts.append(f'{key}_{Path(value).name or value}')
+    return '-'.join(parts)

@@ -43,9 +43,21 @@ class IncompleteBag(SuiteFailure):
 def run_names(s, name=None, now=None):
     """(bag directory, run-files directory) of a run: <output_dir>/<name>-<timestamp>."""
     stamp = (now or datetime.now()).strftime('%Y%m%d-%H%M%S')
-    base = name or f'{s.name}-{stamp}'
+    base = name or f'{scn.run_label(s)}-{stamp}'
     bag_dir = Path(s.output_dir) / base
     return bag_dir, Path(s.output_dir) / f'{base}.run'
+
+
+def write_run_files(s, bag_dir, run_dir):
+    """The run's files beside its bag: params.yaml (every node's parameters, keyed by node
+    name in the scenario's namespace) and the resolved scenario.yaml; returns params.yaml."""
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=False)
+    parameters = {node: params for (_, _, node), params in scn.node_parameters(s, bag_dir).items()}
+    params_file = run_dir / 'params.yaml'
+    params_file.write_text(scn.params_file_text(parameters, s.namespace))
+    (run_dir / 'scenario.yaml').write_text(scn.scenario_text(s))
+    return params_file
 
 
 class Suite:
@@ -66,16 +78,11 @@ class Suite:
     def write_run_files(self):
         if self.bag_dir.exists():
             raise SuiteFailure('', f'{self.bag_dir} already exists; choose another --name')
-        self.run_dir.mkdir(parents=True, exist_ok=False)
-        parameters = {node: params for (_, _, node), params
-                      in scn.node_parameters(self.s, self.bag_dir).items()}
-        self.params_file = self.run_dir / 'params.yaml'
-        self.params_file.write_text(scn.params_file_text(parameters))
-        (self.run_dir / 'scenario.yaml').write_text(scn.scenario_text(self.s))
+        self.params_file = write_run_files(self.s, self.bag_dir, self.run_dir)
 
     def start_node(self, package, executable, extra_args=()):
         node = NodeProcess(executable, package, executable, self.params_file, self.run_dir,
-                           extra_args)
+                           extra_args, scn.ros_arguments(self.s))
         self.nodes[executable] = node
         return node
 
@@ -209,11 +216,14 @@ class Suite:
         if self.s.time_mode != 'lockstep':
             return counts
         expected = self.s.periods + 1
-        short = {t: counts.get(t, 0) for t in PERIOD_TOPICS if counts.get(t, 0) < expected}
+        ns = self.s.namespace
+        period_topics = [ns + t for t in PERIOD_TOPICS]
         if not self.s.thermal_coupling:
-            short.pop('/clutch_temperatures', None)
-        if self.s.controller == 'profile_player' and counts.get('/clamp_load', 0) < self.s.periods:
-            short['/clamp_load'] = counts.get('/clamp_load', 0)
+            period_topics.remove(f'{ns}/clutch_temperatures')
+        short = {t: counts.get(t, 0) for t in period_topics if counts.get(t, 0) < expected}
+        clamp_load = f'{ns}/clamp_load'
+        if self.s.controller == 'profile_player' and counts.get(clamp_load, 0) < self.s.periods:
+            short[clamp_load] = counts.get(clamp_load, 0)
         if short:
             raise IncompleteBag('recorder', f'the bag misses messages: expected {expected} per '
                                             f'topic, got {short}')

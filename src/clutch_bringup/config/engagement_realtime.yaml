@@ -1,6 +1,7 @@
 # The paper's engagement in real time (HIL): the dynamics node steps on the wall clock at
-# 1 kHz, the profile player publishes stamped with /clock (or replace it by your own
-# controller: controller: external, and set controller_source_id to its ClampLoad.source_id).
+# 1 kHz with stamps on the system clock, t = 0 at the controller's first command; the
+# profile player publishes one command per period (or replace it by your own controller:
+# controller: external, and set controller_source_id to its ClampLoad.source_id).
 scenario:
   description: paper engagement (Fig. 2 clamp load), new lining, realtime at 1 kHz
   lining: new

@@ -3,13 +3,19 @@
     ros2 launch clutch_bringup engagement.launch.py                       # engagement_new
     ros2 launch clutch_bringup engagement.launch.py lining:=worn
     ros2 launch clutch_bringup engagement.launch.py scenario:=/path/my_scenario.yaml
+    ros2 launch clutch_bringup engagement.launch.py time_mode:=realtime composed:=true
+    ros2 launch clutch_bringup engagement.launch.py namespace:=/rig1      # a second rig
+    ros2 launch clutch_bringup engagement.launch.py profile:=bags/run1    # replay a log
 
 Reads the scenario with clutch_bringup.scenario and gives every node exactly the
-parameters run_suite gives it (scenario.node_parameters). Differences from run_suite:
-all nodes start at once (lockstep: the recorder may miss the first messages if it
-discovers the topics after the dynamics node has started; run_suite orders the start),
-and the profile player starts playing by itself. The launch ends when the dynamics node
-exits at duration_s.
+parameters, namespace and remappings run_suite gives it (scenario.node_parameters,
+scenario.ros_arguments), and names the bag like run_suite (the scenario and every
+override: engagement_new-lining_worn-<stamp>). All nodes start at once, as run_suite
+starts them: the dynamics node holds t = 0 until the recorder and the thermal node have
+subscribed (wait_for_subscribers), the profile player until the dynamics node has, so the
+bag is complete whatever the start order. composed:=true runs them in one composed_suite
+process. The launch ends when the dynamics node (or the composed process) exits at
+duration_s.
 """
 from datetime import datetime
 
@@ -21,23 +27,36 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from clutch_bringup import scenario as scn
+from clutch_bringup.suite import run_names, write_run_files
+
+OVERRIDES = ('lining', 'time_mode', 'controller', 'profile', 'namespace')
 
 
 def nodes_for(context):
-    overrides = {key: LaunchConfiguration(key).perform(context) or None
-                 for key in ('lining', 'time_mode', 'controller')}
+    overrides = {key: LaunchConfiguration(key).perform(context) or None for key in OVERRIDES}
+    composed = LaunchConfiguration('composed').perform(context)
+    overrides['composed'] = {'true': True, 'false': False}.get(composed.lower()) if composed else None
     s = scn.load_scenario(LaunchConfiguration('scenario').perform(context), **overrides)
     name = LaunchConfiguration('name').perform(context) or \
-        f"{s.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
-    actions, dynamics = [], None
-    for (package, executable, node_name), parameters in scn.node_parameters(
-            s, s.output_dir / name).items():
-        node = Node(package=package, executable=executable, name=node_name,
-                    parameters=[parameters], output='screen')
-        dynamics = node if executable == 'dynamics_node' else dynamics
-        actions.append(node)
+        f"{scn.run_label(s)}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    bag_dir, run_dir = run_names(s, name)
+    params_file = str(write_run_files(s, bag_dir, run_dir))     # node-name keyed, as run_suite
+    nodes = scn.node_parameters(s, bag_dir)
+    common = dict(namespace=s.namespace or None, parameters=[params_file], output='screen',
+                  remappings=[('/clock', 'clock')] if s.namespace else [])
+    if s.composed:
+        # no name=: a __node remap would rename every node of the process
+        ends = Node(package='clutch_bringup', executable='composed_suite',
+                    arguments=['--nodes', ','.join(node for (_, _, node) in nodes)], **common)
+        actions = [ends]
+    else:
+        actions = []
+        for package, executable, node_name in nodes:
+            actions.append(Node(package=package, executable=executable, name=node_name, **common))
+            if executable == 'dynamics_node':
+                ends = actions[-1]
     actions.append(RegisterEventHandler(OnProcessExit(
-        target_action=dynamics, on_exit=[EmitEvent(event=Shutdown(reason='dynamics_node finished'))])))
+        target_action=ends, on_exit=[EmitEvent(event=Shutdown(reason='the run has ended'))])))
     return actions
 
 
@@ -45,10 +64,15 @@ def generate_launch_description():
     return LaunchDescription([
         DeclareLaunchArgument('scenario', default_value='engagement_new',
                               description='scenario file or shipped name (share/clutch_bringup/config)'),
-        DeclareLaunchArgument('lining', default_value='', description='override: new | worn'),
+        DeclareLaunchArgument('lining', default_value='', description='override: new | worn | state:0.3 | CSV'),
         DeclareLaunchArgument('time_mode', default_value='', description='override: lockstep | realtime'),
         DeclareLaunchArgument('controller', default_value='',
                               description='override: profile_player | external'),
+        DeclareLaunchArgument('profile', default_value='',
+                              description='override: a shipped profile, a profile file or a recorded bag'),
+        DeclareLaunchArgument('namespace', default_value='', description='the rig namespace, e.g. /rig1'),
+        DeclareLaunchArgument('composed', default_value='',
+                              description='override: true (one process) | false (a process per node)'),
         DeclareLaunchArgument('name', default_value='', description='bag directory name'),
         OpaqueFunction(function=nodes_for),
     ])

@@ -13,6 +13,7 @@ def add_arguments(parser):
     parser.add_argument('--json', action='store_true', help='print the reports as JSON')
     parser.add_argument('-o', '--output-dir', type=Path, default=None,
                         help='also write the overlaid PNG figures into this directory')
+    cli_args.add_namespace_argument(parser)
     cli_args.add_progress_argument(parser)
 
 

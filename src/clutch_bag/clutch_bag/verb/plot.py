@@ -10,11 +10,12 @@ def add_arguments(parser):
     cli_args.add_bag_argument(parser)
     parser.add_argument('-o', '--output-dir', type=Path, default=Path('.'),
                         help='directory for the PNG files (default: current directory)')
+    cli_args.add_namespace_argument(parser)
     cli_args.add_progress_argument(parser)
 
 
 def main(*, args):
-    series = engagement.collect(args.bag, progress=args.progress)
+    series = engagement.collect(args.bag, progress=args.progress, namespace=args.namespace)
     for path in plots.plot_all([series], [args.bag.name], args.output_dir, args.bag.name):
         print(path)
     return 0

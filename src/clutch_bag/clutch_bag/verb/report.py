@@ -21,11 +21,12 @@ final_vehicle_speed_m_s: DrivelineState.vehicle_speed of the last message."""
 def add_arguments(parser):
     cli_args.add_bag_argument(parser)
     parser.add_argument('--json', action='store_true', help='print the report as JSON')
+    cli_args.add_namespace_argument(parser)
     cli_args.add_progress_argument(parser)
 
 
 def print_reports(bags, args):
-    series = [engagement.collect(bag, progress=args.progress) for bag in bags]
+    series = [engagement.collect(bag, progress=args.progress, namespace=args.namespace) for bag in bags]
     reports = [engagement.report(s) for s in series]
     for bag, s in zip(bags, series):
         for note in s.skipped:
