@@ -75,5 +75,9 @@ def playback_profile(profiles, depth):
 
 
 def subscription_profile(endpoint_profiles, depth):
-    """The QoS to record a topic with, compatible with every publisher offering it."""
-    return playback_profile([qos_to_dict(p) for p in endpoint_profiles], depth)
+    """The QoS to record a topic with, compatible with every publisher offering it; history
+    keep-last `depth`, or keep-all for depth 0."""
+    profile = playback_profile([qos_to_dict(p) for p in endpoint_profiles], max(depth, 1))
+    if depth == 0:
+        profile.history = HistoryPolicy.KEEP_ALL
+    return profile

@@ -10,7 +10,13 @@ after ``kill -9`` run ``inspect recover BAG``.
 
 Accounting (on /diagnostics at 1 Hz and at exit, never silent): ``received`` messages
 delivered to the callbacks, ``written`` messages in the bag, ``write_failed`` = received
-− written, and ``dds_lost`` samples the middleware reported as lost (message_lost event).
+− written, ``missing`` messages that never arrived on topics stamped on a period grid
+(clutch_bag.stamp_gaps: the suite's periodic topics, named at exit), and ``dds_lost``
+samples the middleware reported as lost (message_lost event: a reliable writer that
+dropped samples before they were acknowledged; often the same samples as ``missing``,
+so the total lost counts the larger of the two). Subscriptions keep every
+sample the middleware delivers (history keep-all unless queue_depth is set), so a
+recorder starved for a moment loses nothing that reached its process.
 
 Run: ``install/clutch_bag/lib/clutch_bag/recorder --ros-args -p output:=bags/run1``
 """
@@ -26,6 +32,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.event_handler import SubscriptionEventCallbacks
 
 from clutch_bag import qos_ros, qos_yaml, schemas
+from clutch_bag.stamp_gaps import StampGrid, has_header_first
 from clutch_bag.bag_writer import COMPRESSIONS, BagWriteError, BagWriter
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
@@ -41,7 +48,8 @@ PARAMETERS = ParameterTable(
     Parameter('exclude_regex', '', 'do not record topics in which this regex is found (empty: none)',
               read_only=False),
     Parameter('discovery_period_s', 0.5, 'period of the graph polling for new topics [s]', 0.05, 60.0),
-    Parameter('queue_depth', 1000, 'subscription history depth per topic [messages]', 1, 100000),
+    Parameter('queue_depth', 0, 'subscription history depth per topic [messages]; 0 = keep all '
+              '(bounded by the middleware resource limits): a starved moment drops nothing', 0, 100000),
     Parameter('chunk_size_bytes', 16384, 'MCAP chunk size [bytes]: a full chunk is written to '
               'disk (finishing one costs about 0.1 ms per 16 KiB); it bounds what a hard kill '
               'loses', 4096, 64 * 1024 * 1024),
@@ -105,6 +113,7 @@ class Recorder(SuiteNode):
         self.closed = False
         self.received = {}          # topic -> messages delivered to the callback
         self.dds_lost = {}          # topic -> samples the middleware reported lost
+        self.grids = {}             # channel id -> (topic, StampGrid) of header-stamped topics
         self.ignored = {}           # topic -> why it is not recorded (reported once)
         self.subscriptions_by_topic = {}
         self.pending = []           # (channel id, CDR bytes, log time [ns]) not written yet
@@ -182,6 +191,8 @@ class Recorder(SuiteNode):
             topic, type_name, definition, qos_yaml.dump_profiles(offered), offered, type_hash)
         self.received[topic] = 0
         self.dds_lost[topic] = 0
+        if has_header_first(definition):
+            self.grids[channel_id] = (topic, StampGrid())
 
         def topic_callback(data):
             self.received[topic] += 1
@@ -201,8 +212,11 @@ class Recorder(SuiteNode):
         """Write what was received since the last time (in the slack between deadlines: an
         MCAP chunk that fills up is finished here, not inside a subscription callback)."""
         pending, self.pending = self.pending, []
+        grids = self.grids
         for channel_id, data, log_time_ns in pending:
             self.writer.write(channel_id, data, log_time_ns)
+            if channel_id in grids:
+                grids[channel_id][1].add(data)
 
     def flush_timer_callback(self):
         self.write_pending()
@@ -215,11 +229,21 @@ class Recorder(SuiteNode):
         written = self.writer.message_count
         return {'received': received, 'written': written,
                 'write_failed': received - written - len(self.pending),
+                'missing': sum(grid.missing for _, grid in self.grids.values()),
                 'dds_lost': sum(self.dds_lost.values())}
+
+    def missing_by_topic(self):
+        return {topic: grid.missing for topic, grid in self.grids.values() if grid.missing}
+
+    @staticmethod
+    def lost(counts):
+        """Messages lost in all: the grid count and the middleware's count see the same
+        samples where both see them (a reliable writer's GAP), so the larger one counts."""
+        return counts['write_failed'] + max(counts['missing'], counts['dds_lost'])
 
     def diagnostics_timer_callback(self):
         counts = self.accounting()
-        lost = counts['write_failed'] + counts['dds_lost']
+        lost = self.lost(counts)
         status = DiagnosticStatus(
             level=DiagnosticStatus.WARN if lost else DiagnosticStatus.OK,
             name=f'{self.get_name()}: bag recording', hardware_id=str(self.writer.bag_dir),
@@ -242,11 +266,13 @@ class Recorder(SuiteNode):
         self.write_pending()
         self.writer.close()
         counts = self.accounting()
-        lost = counts['write_failed'] + counts['dds_lost']
+        lost = self.lost(counts)
+        missing = ', '.join(f'{topic} {n}' for topic, n in self.missing_by_topic().items())
         summary = (f'bag {self.writer.bag_dir}: {counts["written"]} messages on '
                    f'{len(self.subscriptions_by_topic)} topics; received {counts["received"]},'
                    f' written {counts["written"]}, lost {lost} (write failures '
-                   f'{counts["write_failed"]}, middleware {counts["dds_lost"]})')
+                   f'{counts["write_failed"]}, missing from the period grid {counts["missing"]}'
+                   f'{f" ({missing})" if missing else ""}, middleware {counts["dds_lost"]})')
         print(summary, file=sys.stderr, flush=True)
         return lost == 0
 

@@ -5,7 +5,7 @@ recorder:
     include_regex: ''    # record topics whose full name fully matches this regex; empty = the topics of this node's namespace and below, and /diagnostics, /rosout, /parameter_events (in the root namespace: every topic)
     exclude_regex: ''    # do not record topics in which this regex is found (empty: none)
     discovery_period_s: 0.5    # period of the graph polling for new topics [s]
-    queue_depth: 1000    # subscription history depth per topic [messages]
+    queue_depth: 0    # subscription history depth per topic [messages]; 0 = keep all (bounded by the middleware resource limits): a starved moment drops nothing
     chunk_size_bytes: 16384    # MCAP chunk size [bytes]: a full chunk is written to disk (finishing one costs about 0.1 ms per 16 KiB); it bounds what a hard kill loses
     flush_period_s: 1.0    # write the chunk in progress at least this often [s]; bounds what a hard kill loses at low data rates
     compression: none    # MCAP chunk compression
