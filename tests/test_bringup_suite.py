@@ -123,7 +123,8 @@ def test_lockstep_bag_equals_the_offline_simulation_exactly(lockstep_runs):
     assert f'bag {bag}' in output
     recorded = raw_messages(bag, MODEL_TOPICS)
     for topic, messages in expected_bytes(result).items():
-        assert len(recorded[topic]) == len(messages) == 301, topic
+        # every period; /clock once per thermal coupling block (10 ms) and at the end
+        assert len(recorded[topic]) == len(messages) == (31 if topic == '/clock' else 301), topic
         for k, (data, expected) in enumerate(zip(recorded[topic], messages)):
             assert data == expected, f'{topic}[{k}]: the recorded CDR bytes differ'
 

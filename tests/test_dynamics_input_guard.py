@@ -154,3 +154,20 @@ def test_driver_inputs_ride_with_the_clamp_load_and_a_bad_one_rejects_the_comman
     assert 'max_brake_torque_Nm' in guard.last_message
     assert (guard.held_at(0), guard.held_driver) == (1000.0, (None, 0.0))
     assert (guard.held_at(4), guard.held_driver) == (2000.0, (-40.0, 8000.0))
+
+
+def test_before_the_first_command_and_on_silence_the_throttle_closes_and_the_brake_holds():
+    guard = make_guard(input_timeout_s=0.1, closed_throttle_Nm=-40.0)
+    guard.command_at(0)
+    assert guard.driver_at() == (-40.0, 0.0), 'no controller yet: throttle closed'
+    guard.offer(MS, MS, 3000.0, SOURCE, 250.0, 1500.0)
+    guard.command_at(MS)
+    assert guard.driver_at() == (250.0, 1500.0)
+    for k in range(2, 103):
+        guard.command_at(k * MS)
+    assert guard.ramping and guard.driver_at() == (-40.0, 1500.0), 'silent: throttle closed, brake held'
+    guard.offer(103 * MS, 103 * MS, 3000.0, SOURCE, None, 0.0)
+    guard.command_at(103 * MS)
+    assert not guard.ramping and guard.driver_at() == (None, 0.0), 'the controller is back in charge'
+    # without a closed-throttle value (the offline guard) nothing is substituted
+    assert make_guard().driver_at() == (None, 0.0)

@@ -161,10 +161,9 @@ def test_lockstep_equals_the_pure_simulator_loop_bit_for_bit_run_after_run(proce
     for states, contacts, clocks in runs:
         assert [stamp_ns(m.header) for m in states] == [k * PERIOD_NS for k in range(periods + 1)]
         assert [stamp_ns(m.header) for m in contacts] == [k * PERIOD_NS for k in range(periods + 1)]
-        # /clock: the time up to which the node has computed, whenever it stops to wait
-        clock_stamps = [clock_ns(c) for c in clocks]
-        assert clock_stamps[0] == 0 and clock_stamps[-1] == periods * PERIOD_NS
-        assert clock_stamps == sorted(set(clock_stamps))
+        # /clock: the time reached at the start of each thermal coupling block (10 ms by
+        # default) and at the end, the same every run
+        assert [clock_ns(c) for c in clocks] == [k * 10 * PERIOD_NS for k in range(periods // 10 + 1)]
         for state, contact, sample in zip(states, contacts, expected):
             assert_equal_to_sample(state, contact, sample)
     assert any(c.state == ClutchContact.STATE_LOCKED for c in runs[0][1])   # engagement happens
@@ -172,7 +171,8 @@ def test_lockstep_equals_the_pure_simulator_loop_bit_for_bit_run_after_run(proce
 
 def test_lockstep_thermal_coupling_uses_the_temperature_of_each_period(processes, bench):
     periods = 60
-    node = start_node(processes, 'time_mode:=lockstep', 'lining:=worn', f'duration_s:={periods / 1000}')
+    node = start_node(processes, 'time_mode:=lockstep', 'lining:=worn', f'duration_s:={periods / 1000}',
+                      'thermal_coupling_period_s:=0.0')
 
     def answer(contact):          # the thermal node's part: same stamp, a made-up temperature
         stamp = stamp_ns(contact.header)
@@ -374,7 +374,7 @@ def test_lockstep_future_and_off_grid_temperatures_are_dropped_and_counted(proce
     """A hostile clutch_temperatures publisher cannot grow the pending-temperature map."""
     periods = 5
     node = start_node(processes, 'time_mode:=lockstep', f'duration_s:={periods / 1000}',
-                      'future_tolerance_s:=0.01')
+                      'future_tolerance_s:=0.01', 'thermal_coupling_period_s:=0.0')
 
     def answer(contact):
         bench.publish_temperature(stamp_ns(contact.header), 20.0)

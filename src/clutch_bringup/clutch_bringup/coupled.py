@@ -40,6 +40,7 @@ class CoupledResult:
     clamp_load_N: np.ndarray
     simulator: DrivelineSimulator
     network: ThermalNetwork
+    coupling_periods: int = 1       # the thermal coupling period [periods] of the run
 
     @property
     def t(self):
@@ -139,7 +140,7 @@ def simulate(clamp_loads_N, *, engine_torque_demands_Nm=None, brake_torques_Nm=N
                              row[omega + i_disc])
             thermal[k + 1] = thermal_row(th)
             coupling.offer_temperature(inputs.t_end_ns, th.disc_temperature)
-    return CoupledResult(stamps, dynamics, thermal, loads, sim, net)
+    return CoupledResult(stamps, dynamics, thermal, loads, sim, net, coupling_periods)
 
 
 def profile_times_s(periods, period_ns=1_000_000):

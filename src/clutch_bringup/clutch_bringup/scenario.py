@@ -13,12 +13,13 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
       duration_s: 1.0              # simulated time [s]
       publish_rate_hz: 1000.0      # periods per second [Hz] (the period grid of every node)
       lookahead_periods: 50        # profile player, lockstep: commands ahead of /clock
+                                   # (>= the thermal coupling period in periods)
       output_dir: bags             # bags go to <output_dir>/<name>-<timestamp>/ (relative
                                    # to the working directory, like ros2 bag record)
       controller: profile_player   # profile_player | external (your own clamp_load publisher)
       controller_source_id: profile_player   # ClampLoad.source_id accepted ('' = any)
       thermal_coupling: true       # temperature -> mu(T) feedback
-      thermal_coupling_period_s: 0.0     # the temperature is held over blocks this long
+      thermal_coupling_period_s: 0.01    # the temperature is held over blocks this long
                                          # [s], whole periods; 0 = one period
       composed: false              # true: every node in one process (composed_suite)
       namespace: ''                # ROS namespace of the rig ('' = the root), e.g. /rig1
@@ -100,7 +101,7 @@ class Scenario:
     controller: str = 'profile_player'
     controller_source_id: str = 'profile_player'
     thermal_coupling: bool = True
-    thermal_coupling_period_s: float = 0.0
+    thermal_coupling_period_s: float = 0.01
     lining_temperature_C: float = 20.0
     peer_timeout_s: float = 60.0
     composed: bool = False
@@ -259,6 +260,11 @@ def validate(s):
             s.coupling_periods * s.period_ns - s.thermal_coupling_period_s * NS_PER_S) > 1.0:
         raise ScenarioError(p, 'thermal_coupling_period_s', f'{s.thermal_coupling_period_s!r} s is '
                             f'not a whole number of periods ({s.period_s!r} s)')
+    if s.time_mode == 'lockstep' and s.controller == 'profile_player' \
+            and s.lookahead_periods < s.coupling_periods:
+        raise ScenarioError(p, 'lookahead_periods', f'{s.lookahead_periods} is shorter than the thermal '
+                            f'coupling period ({s.coupling_periods} periods): lockstep /clock comes '
+                            'once per coupling period, so the player must publish at least that far ahead')
     _number(p, 'lining_temperature_C', s.lining_temperature_C, -60.0, 400.0)
     _number(p, 'peer_timeout_s', s.peer_timeout_s, 0.1, 3600.0)
     if not isinstance(s.namespace, str) or not NAMESPACE.fullmatch(s.namespace):

@@ -18,10 +18,12 @@ SUITE_TOPICS = {'/clamp_load': 'clutch_msgs/msg/ClampLoad',
 
 def expected_bytes(result):
     """{topic: [CDR bytes per row of result]} of the dynamics and thermal nodes' topics
-    (/clock: one per row, the simulated time of the row)."""
+    (/clock: the simulated time of every thermal coupling block's first row and of the
+    last row, as the dynamics node publishes it in lockstep)."""
     writers = SampleWriters(result.simulator)
     stamps = [int(s) for s in result.stamp_ns]
-    out = {'/clock': [cdr.write_clock(s) for s in stamps],
+    last, block = len(stamps) - 1, result.coupling_periods
+    out = {'/clock': [cdr.write_clock(s) for k, s in enumerate(stamps) if k % block == 0 or k == last],
            '/driveline_state': [writers.driveline_state(row, s)
                                 for row, s in zip(result.dynamics, stamps)],
            '/clutch_contact': [writers.clutch_contact(row, s)

@@ -58,7 +58,8 @@ PARAMETERS = ParameterTable(
     Parameter('period_s', 0.001, "publish period and grid spacing [s] (0.001 = 1 kHz), equal to "
               "the dynamics node's period", 1e-5, 1.0),
     Parameter('lookahead_periods', 50, 'lockstep: commands published ahead of /clock [periods] '
-              '(<= the QoS depth 1000)', 1, 1000),
+              "(>= the dynamics node's thermal coupling period in periods, <= the QoS depth 1000)",
+              1, 1000),
     Parameter('source_id', 'profile_player', 'ClampLoad.source_id of every message', read_only=False),
     Parameter('on_shutdown', 'release', "last message on stop / Ctrl-C / SIGTERM: 'release' (0 N, "
               "pedal 1) or 'hold' (the last value again)", choices=ON_SHUTDOWN, read_only=False),

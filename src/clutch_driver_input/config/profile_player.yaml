@@ -4,7 +4,7 @@ profile_player:
     profile: gkinis2019_fig2    # profile to play: a shipped profile name, a .csv/.yaml path, or a recorded bag (its clamp_load); setting it at run time loads and plays the new profile from its t = 0
     time_mode: realtime    # 'realtime' (system-clock stamps, steady-clock deadlines) or 'lockstep' (publish ahead of /clock)
     period_s: 0.001    # publish period and grid spacing [s] (0.001 = 1 kHz), equal to the dynamics node's period
-    lookahead_periods: 50    # lockstep: commands published ahead of /clock [periods] (<= the QoS depth 1000)
+    lookahead_periods: 50    # lockstep: commands published ahead of /clock [periods] (>= the dynamics node's thermal coupling period in periods, <= the QoS depth 1000)
     source_id: profile_player    # ClampLoad.source_id of every message
     on_shutdown: release    # last message on stop / Ctrl-C / SIGTERM: 'release' (0 N, pedal 1) or 'hold' (the last value again)
     autostart: true    # start playing at once (otherwise wait for ~/start)

@@ -12,12 +12,15 @@ node.get_clock().now() gives without use_sim_time); t = 0 is the first clamp_loa
 accepted source. Start: wait (start_wait_s) until the outputs' subscribers (and the nodes
 named in wait_for_subscribers) have matched, start_settle_s more; then subscribe
 clamp_load and wait (controller_wait_s) for the controller's first command: t = 0 is the
-first point of its period grid (its stamp + whole periods) not yet past. Each period is computed when the steady clock reaches its end (an absolute
-deadline), behind periods caught up (1 + max_catch_up_periods per tick) and counted.
+first point of its period grid (its stamp + whole periods) not yet past (none within
+controller_wait_s: t = 0 at once, clutch open, throttle closed). Each period is computed
+when the steady clock reaches its end (an absolute deadline), behind periods caught up
+(1 + max_catch_up_periods per tick) and counted.
 time_mode lockstep (deterministic): once the input peers and every output subscriber the
 graph knows of have matched (peer_timeout_s) and start_settle_s more, publish the initial
 state at t = 0; then compute every period whose inputs are held and publish /clock = the
-next period's start whenever it has to wait. A thermal node that stops answering does not
+time reached at the start of every thermal coupling block and at the end (deterministic:
+the same /clock messages every run; a controller may answer each). A thermal node that stops answering does not
 stall the run (thermal_wait_timeout_s); without clamp_load time stops and /clock is
 repeated every CLOCK_REPEAT_S so that a restarted player picks the run up.
 """
@@ -79,9 +82,11 @@ PARAMETERS = ParameterTable(
               'system clock (HIL); lockstep: a period when its inputs are there, simulated '
               'time on /clock (deterministic)', choices=TIME_MODES),
     Parameter('publish_rate_hz', 1000.0, 'periods per second [Hz]: the time grid', 1.0, 100000.0),
-    Parameter('thermal_coupling_period_s', 0.0, 'the lining temperature is held over blocks '
+    Parameter('thermal_coupling_period_s', 0.01, 'the lining temperature is held over blocks '
               'of this many seconds, a whole number of periods (0 = one period); lockstep '
-              "waits for the temperature stamped at each block's start", 0.0, 10.0),
+              "waits for the temperature stamped at each block's start. 10 ms changes the "
+              "paper's engagement by < 0.1 % (judder) and < 1e-4 degC against one period, and "
+              'runs lockstep faster', 0.0, 10.0),
     Parameter('duration_s', 0.0, 'simulated time to run [s], then the final state and exit 0; '
               '0 = until stopped', 0.0, 1e9),
     Parameter('thermal_coupling', True, 'use clutch_temperatures for mu(T) (off: the lining '
@@ -120,7 +125,8 @@ PARAMETERS = ParameterTable(
     Parameter('future_tolerance_s', 1.0, 'reject clamp_load stamped more than this after the '
               "current time [s] (>= the player's look-ahead)", 1e-6, 1e6, read_only=False),
     Parameter('input_timeout_s', 0.1, 'realtime: after this silence of clamp_load [s] ramp to '
-              'safe_clamp_load_N', 1e-3, 1e6, read_only=False),
+              'safe_clamp_load_N and close the throttle (engine demand -engine_motoring_torque_Nm: '
+              'the idle governor holds idle; the brake torque holds)', 1e-3, 1e6, read_only=False),
     Parameter('safe_clamp_load_N', 0.0, 'clamp load ramped to on silence [N] (0 = open the clutch)',
               0.0, 1e6, read_only=False),
     Parameter('safe_ramp_rate_N_s', 20000.0, 'rate of the silence ramp [N/s]', 1e-3, 1e9,
@@ -239,6 +245,7 @@ class DynamicsNode(SuiteNode):
         return GuardSettings(
             max_clamp_load_N=values['max_clamp_load_N'],
             max_brake_torque_Nm=self.simulator.params.max_brake_torque_Nm,
+            closed_throttle_Nm=-self.simulator.params.engine_motoring_torque_Nm,
             accepted_source_id=values['accepted_source_id'],
             stale_timeout_s=values['stale_timeout_s'],
             future_tolerance_s=values['future_tolerance_s'],
@@ -488,16 +495,16 @@ class DynamicsNode(SuiteNode):
             self.coupling.published(time.monotonic_ns())
 
     def advance_lockstep(self):
-        """Compute every period whose inputs are held; /clock when it has to wait."""
+        """Compute every period whose inputs are held; /clock = the time reached at each
+        thermal coupling block's start and at the end (the same messages every run)."""
         if self.phase != 'running' or self.done:
             return
-        computed = False
         while (inputs := self.coupling.next_period(time.monotonic_ns())) is not None:
-            computed = True
-            if not self.compute(inputs):
+            running = self.compute(inputs)
+            if self.exit_code == 0 and (self.coupling.at_block_start() or not running):
+                self.clock_publisher.publish(cdr.write_clock(self.coupling.t_ns()))
+            if not running:
                 break
-        if computed and self.clock_publisher is not None:
-            self.clock_publisher.publish(cdr.write_clock(self.coupling.t_ns()))
 
     def lockstep_watchdog_timer_callback(self):
         """lockstep: repeat /clock while clamp_load is missing; give up on a silent thermal node."""
@@ -561,7 +568,7 @@ class DynamicsNode(SuiteNode):
         elif guard.ramping:
             status.level = DiagnosticStatus.WARN
             status.message = (f'no clamp_load for more than input_timeout_s: ramping to '
-                              f'{guard.settings.safe_clamp_load_N} N')
+                              f'{guard.settings.safe_clamp_load_N} N, throttle closed')
         elif rejected or counts[Reaction.CLAMPED] or self.malformed:
             status.level = DiagnosticStatus.WARN
             status.message = f'clamp_load input problems: {guard.last_message}'

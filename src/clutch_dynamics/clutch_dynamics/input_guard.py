@@ -21,8 +21,11 @@ The driver inputs of a command (ClampLoad.engine_torque_demand when commanded, a
 brake_torque) are judged with it: a non-finite demand or brake torque is `non_finite`, a
 negative brake torque `negative` (the whole command rejected), a brake torque above
 max_brake_torque_Nm `clamped` (used at the maximum). They are held with the clamp load
-(`held_driver`: (demand [N m] or None, brake torque [N m])); the silence ramp moves only
-the clamp load.
+(`held_driver`: (demand [N m] or None, brake torque [N m])). `driver_at()` is what is in
+force: the held inputs, or, before the first command and while the silence ramp runs, the
+closed throttle (closed_throttle_Nm, e.g. minus the engine's motoring torque: the idle
+governor then holds idle) with the held brake torque. A controller that dies therefore
+leaves the clutch opening, the engine returning to idle and the brakes as they were.
 
 Rejected and ignored commands change nothing: the last good command stays in force (zero-
 order hold). Negative loads are rejected rather than clamped to 0 N, because a sign error
@@ -77,6 +80,9 @@ class GuardSettings:
     input_timeout_s: float = 0.1
     safe_clamp_load_N: float = 0.0
     safe_ramp_rate_N_s: float = 20000.0
+    #: engine torque demand [N m] before the first command and on silence (None: not
+    #: commanded, i.e. the parameters' mean torque)
+    closed_throttle_Nm: object = None
 
     def problem(self):
         """A one-line description of what is wrong with these settings, or ''."""
@@ -233,6 +239,15 @@ class ClampLoadGuard:
             self._ramp_taken = None
         self._output_N, self._output_t_ns = output, t_ns
         return output
+
+    def driver_at(self):
+        """(engine torque demand [N m] or None, brake torque [N m]) in force with the last
+        command_at / held_at: the held command's, or the closed throttle and the held brake
+        before the first command and while the silence ramp runs."""
+        demand, brake = self.held_driver
+        if (self._taken == 0 or self.ramping) and self.settings.closed_throttle_Nm is not None:
+            demand = self.settings.closed_throttle_Nm
+        return demand, brake
 
     @property
     def ramping(self):

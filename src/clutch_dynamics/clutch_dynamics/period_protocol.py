@@ -128,7 +128,7 @@ class _Coupling:
 
     def _take(self, clamp_load_N, temperature_C):
         inputs = PeriodInputs(self.k, self.t_ns(self.k + 1), clamp_load_N, temperature_C,
-                              *self.guard.held_driver)
+                              *self.guard.driver_at())
         self.k += 1
         return inputs
 

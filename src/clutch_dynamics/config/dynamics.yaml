@@ -6,7 +6,7 @@ dynamics_node:
     parameters_file: ''    # driveline parameter YAML; '' = the paper's (gkinis2019_parameters.yaml)
     time_mode: realtime    # realtime: periods on the wall clock, stamps on the system clock (HIL); lockstep: a period when its inputs are there, simulated time on /clock (deterministic)
     publish_rate_hz: 1000.0    # periods per second [Hz]: the time grid
-    thermal_coupling_period_s: 0.0    # the lining temperature is held over blocks of this many seconds, a whole number of periods (0 = one period); lockstep waits for the temperature stamped at each block's start
+    thermal_coupling_period_s: 0.01    # the lining temperature is held over blocks of this many seconds, a whole number of periods (0 = one period); lockstep waits for the temperature stamped at each block's start. 10 ms changes the paper's engagement by < 0.1 % (judder) and < 1e-4 degC against one period, and runs lockstep faster
     duration_s: 0.0    # simulated time to run [s], then the final state and exit 0; 0 = until stopped
     thermal_coupling: true    # use clutch_temperatures for mu(T) (off: the lining stays at default_lining_temperature_C)
     default_lining_temperature_C: 20.0    # lining temperature for mu(T) [degC] without clutch_temperatures
@@ -22,7 +22,7 @@ dynamics_node:
     accepted_source_id: profile_player    # the only ClampLoad.source_id taken; '' = any; change at run time to hand control over
     stale_timeout_s: 1.0    # reject clamp_load stamped more than this before the current time [s]
     future_tolerance_s: 1.0    # reject clamp_load stamped more than this after the current time [s] (>= the player's look-ahead)
-    input_timeout_s: 0.1    # realtime: after this silence of clamp_load [s] ramp to safe_clamp_load_N
+    input_timeout_s: 0.1    # realtime: after this silence of clamp_load [s] ramp to safe_clamp_load_N and close the throttle (engine demand -engine_motoring_torque_Nm: the idle governor holds idle; the brake torque holds)
     safe_clamp_load_N: 0.0    # clamp load ramped to on silence [N] (0 = open the clutch)
     safe_ramp_rate_N_s: 20000.0    # rate of the silence ramp [N/s]
     # engine_mean_torque_Nm: 250.0    # Mean engine torque T_m [N m] (Eq. 29) demanded while ClampLoad.engine_torque_commanded is false; default from parameters_file

@@ -1,0 +1,272 @@
+"""Realtime as a user runs it: every node its own executable started one by one with its
+shipped defaults (what `ros2 run` does), in any order, and sessions of minutes.
+
+Start orders (thermal first, recorder last, thermal late, player first): the heat of all
+friction work reaches the thermal books (or the thermal node books it late and says so on
+/diagnostics), time starts at the player's first command whoever came first, and the bag
+holds one clutch_temperatures per clutch_contact and one clamp_load per period. Sessions:
+the dynamics node alone with the clutch open for 120 s holds the engine at idle; the
+consecutive-engagement profile (20 engagements, brake to rest, engine back to idle) stays
+physical and agrees with the offline simulation of the same profile.
+"""
+import math
+import re
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from clutch_msgs.msg import ClutchContact
+
+from clutch_bag.bag_reader import BagReader, MessageDecoder
+from clutch_bag.engagement import collect, report
+from clutch_bringup import coupled, coupled_metrics
+from clutch_common.qos import SUITE_QOS
+from clutch_driver_input.profiles import find_profile, load_profile
+
+from conftest import executable
+from ros_bench import TestNode, stamp_ns
+
+PERIOD_NS = 1_000_000
+DURATION_S = 1.5
+PROFILE = 'gkinis2019_fig2'
+IDLE_RAD_S = 100.0               # engine_idle_speed_rad_s of the shipped parameters
+CUTOFF_RAD_S = 470.0             # engine_cutoff_speed_rad_s
+INITIAL_C = 20.0                 # thermal_node initial_temperature_C
+WARN = 1                         # DiagnosticStatus.WARN as read from a bag
+
+
+def ros_run(processes, package, name, *parameters, ros_args=()):
+    """The executable as `ros2 run package name --ros-args -p ...` starts it."""
+    args = ['--ros-args', *ros_args]
+    for parameter in parameters:
+        args += ['-p', parameter]
+    return processes.start(package, name, *args)
+
+
+def dynamics(processes, *parameters, duration_s=DURATION_S):
+    return ros_run(processes, 'clutch_dynamics', 'dynamics_node', f'duration_s:={duration_s}', *parameters)
+
+
+def thermal(processes):
+    return ros_run(processes, 'clutch_thermal', 'thermal_node')
+
+
+def player(processes):
+    return ros_run(processes, 'clutch_driver_input', 'profile_player', f'profile:={PROFILE}')
+
+
+def recorder(processes, bag):
+    return ros_run(processes, 'clutch_bag', 'recorder', f'output:={bag}')
+
+
+class ContactWatch(TestNode):
+    """Sees the dynamics node's clutch_contact (to start a node at a known simulated time)."""
+
+    def __init__(self):
+        super().__init__('start_order_watch')
+        self.last_ns = None
+        self.first_ns = None
+        self.node.create_subscription(ClutchContact, 'clutch_contact', self.callback, SUITE_QOS)
+
+    def callback(self, msg):
+        self.last_ns = stamp_ns(msg.header)
+        self.first_ns = self.first_ns or self.last_ns
+
+    def simulated_s(self):
+        return 0.0 if self.first_ns is None else (self.last_ns - self.first_ns) / 1e9
+
+
+def end_session(processes, nodes, dynamics_proc, timeout_s=60.0):
+    """Wait for the dynamics node's end (duration_s), then Ctrl-C the rest, recorder last."""
+    try:
+        assert dynamics_proc.wait(timeout_s) == 0, processes.output(dynamics_proc)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f'dynamics_node did not finish:\n{processes.output(dynamics_proc)}')
+    time.sleep(0.5)                              # the thermal node answers the final state
+    for proc in sorted(nodes, key=lambda p: p.args[0].endswith('recorder')):
+        assert processes.interrupt(proc, 30.0) == 0, processes.output(proc)
+
+
+def read_bag(bag):
+    """{topic: [decoded messages]} of the suite's topics, and the thermal node's statuses."""
+    decoder = MessageDecoder()
+    out = {}
+    for raw in BagReader(bag, progress=False).messages():
+        out.setdefault(raw.channel.topic, []).append(decoder.decode(raw))
+    statuses = [s for array in out.get('/diagnostics', []) for s in array.status
+                if s.hardware_id == 'clutch_thermal']
+    return out, statuses
+
+
+def values(status):
+    return {kv.key: kv.value for kv in status.values}
+
+
+def offline_report(offset_periods, periods):
+    """The offline coupled run of the profile from `offset_periods` in (the realtime run's
+    t = 0 lies that many periods after the player's first command)."""
+    profile = load_profile(find_profile(PROFILE))
+    loads = coupled.profile_loads(profile, offset_periods + periods)[offset_periods:]
+    return coupled_metrics.report(coupled.simulate(loads))
+
+
+def assert_every_joule_and_one_message_each(messages, late_expected):
+    contacts, temperatures = messages['/clutch_contact'], messages['/clutch_temperatures']
+    work = contacts[-1].friction_work
+    assert work > 1000.0, 'the clutch engaged'
+    # the thermal node's books: every joule of friction work is heat generated, once
+    assert temperatures[-1].heat_generated == pytest.approx(work, rel=1e-9)
+    assert stamp_ns(temperatures[-1].header) == stamp_ns(contacts[-1].header)
+    assert max(t.disc_temperature for t in temperatures) > INITIAL_C + 0.3
+    if not late_expected:
+        # one answer per contact, each at its contact's stamp, from t = 0 on
+        periods = round(DURATION_S * 1e9 / PERIOD_NS)
+        assert [stamp_ns(c.header) for c in contacts] == [stamp_ns(t.header) for t in temperatures]
+        assert len(contacts) == periods + 1
+        # one command per period: stamped on the player's grid, none missing from the first on
+        loads = [stamp_ns(c.header) for c in messages['/clamp_load']]
+        steps = set(np.diff(loads))
+        assert steps == {PERIOD_NS}, f'clamp_load stamp steps {sorted(steps)[:5]} [ns]'
+        assert loads[0] <= stamp_ns(contacts[0].header) and loads[-1] >= stamp_ns(contacts[-1].header)
+
+
+#: start orders: (node, pause [s] after starting it); the dynamics node waits for the
+#: recorder and the thermal node to subscribe (wait_for_subscribers), as run_suite sets it
+ORDERS = {
+    'thermal first, 3 s before the others': (('thermal', 3.0), ('recorder', 0.0), ('dynamics', 0.0),
+                                              ('player', 0.0)),
+    'recorder last': (('dynamics', 0.0), ('player', 0.0), ('thermal', 0.0), ('recorder', 2.0)),
+    'player first, 2 s before the others': (('player', 2.0), ('recorder', 0.0), ('thermal', 0.0),
+                                            ('dynamics', 0.0)),
+}
+
+
+@pytest.mark.parametrize('order', list(ORDERS))
+def test_any_start_order_books_every_joule_and_starts_time_at_the_first_command(processes, tmp_path,
+                                                                                  order):
+    bag = tmp_path / 'bag'
+    starters = {'thermal': lambda: thermal(processes), 'recorder': lambda: recorder(processes, bag),
+                'player': lambda: player(processes),
+                'dynamics': lambda: dynamics(processes, 'wait_for_subscribers:=recorder,thermal_node')}
+    nodes = {}
+    for name, pause_s in ORDERS[order]:
+        nodes[name] = starters[name]()
+        time.sleep(pause_s)
+    end_session(processes, [p for n, p in nodes.items() if n != 'dynamics'], nodes['dynamics'])
+    messages, statuses = read_bag(bag)
+    assert_every_joule_and_one_message_each(messages, late_expected=False)
+    assert float(values(statuses[-1])['heat booked late [J]']) == 0.0
+    # t = 0 is on the player's grid at its first command (or the first grid point after
+    # the dynamics node was ready): the engagement is the offline one from there
+    offset = (stamp_ns(messages['/clutch_contact'][0].header) - stamp_ns(messages['/clamp_load'][0].header))
+    assert offset % PERIOD_NS == 0 and 0 <= offset <= 50 * PERIOD_NS, offset
+    recorded = report(collect(bag, progress=False))
+    expected = offline_report(offset // PERIOD_NS, round(DURATION_S * 1e9 / PERIOD_NS))
+    assert recorded['lockup_times_s'] and expected['final_lockup_s'] is not None
+    assert recorded['lockup_times_s'][-1] == pytest.approx(expected['final_lockup_s'], abs=0.005)
+    assert recorded['friction_work_J'] == pytest.approx(expected['friction_work_J'], rel=0.02)
+
+
+def test_a_thermal_node_started_during_the_run_books_the_earlier_work_and_says_so(processes, tmp_path):
+    bag = tmp_path / 'bag'
+    rec = recorder(processes, bag)
+    dyn = dynamics(processes, 'wait_for_subscribers:=recorder', duration_s=4.0)
+    play = player(processes)
+    watch = ContactWatch()
+    try:
+        assert watch.spin_until(lambda: watch.simulated_s() > 0.3, 30.0), processes.output(dyn)
+        late = thermal(processes)
+    finally:
+        watch.close()
+    end_session(processes, [play, late, rec], dyn)
+    messages, statuses = read_bag(bag)
+    assert_every_joule_and_one_message_each(messages, late_expected=True)
+    # booked late: the friction work carried by the first contact it heard (its WARN line
+    # names the stamp; the recorder may have missed the first answers of a new publisher)
+    late_J = float(values(statuses[-1])['heat booked late [J]'])
+    said = re.search(r'first clutch_contact \(stamp ([0-9.]+) s\) carries ([0-9.e+-]+) J',
+                     processes.output(late))
+    assert said, processes.output(late)
+    heard_ns = round(float(said.group(1)) * 1e9)
+    carried = next(c.friction_work for c in messages['/clutch_contact']
+                   if abs(stamp_ns(c.header) - heard_ns) < 1000)
+    assert carried > 0.0 and float(said.group(2)) == carried
+    assert late_J == pytest.approx(carried, abs=1e-3)
+    assert any('booked late' in s.message and s.level == WARN for s in statuses), \
+        [s.message for s in statuses]
+
+
+# ---------------------------------------------------------------- sessions of minutes
+
+OPEN_CLUTCH_S = 120.0
+CONSECUTIVE_PROFILE = 'gkinis2019_fig8_consecutive'
+
+
+@pytest.fixture(scope='module')
+def sessions(tmp_path_factory):
+    """Two realtime sessions at once, each in a namespace of its own: the dynamics node
+    alone with the clutch open (no controller: it starts with the clutch open after
+    controller_wait_s) and the consecutive-engagement profile through the composed suite."""
+    from conftest import ProcessGroup
+    tmp = tmp_path_factory.mktemp('sessions')
+    group = ProcessGroup(tmp)
+    try:
+        open_bag = tmp / 'open'
+        ns = ('-r', '__ns:=/open')
+        ros_run(group, 'clutch_bag', 'recorder', f'output:={open_bag}', ros_args=ns)
+        alone = ros_run(group, 'clutch_dynamics', 'dynamics_node', f'duration_s:={OPEN_CLUTCH_S}',
+                        'controller_wait_s:=1.0', 'wait_for_subscribers:=recorder', ros_args=ns)
+        suite = group.spawn('run_suite', [executable('clutch_bringup', 'run_suite'), 'engagement_realtime',
+                                          '--profile', CONSECUTIVE_PROFILE, '--namespace', '/consecutive',
+                                          '--composed', '--duration', '80', '--output-dir', tmp,
+                                          '--name', 'consecutive'])
+        assert suite.wait(300) == 0, group.output(suite)
+        assert alone.wait(120) == 0, group.output(alone)
+        group.interrupt(group.procs[0], 30.0)
+        yield {'open': open_bag, 'consecutive': tmp / 'consecutive', 'alone': group.output(alone)}
+    finally:
+        group.close()
+
+
+def driveline(bag):
+    decoder = MessageDecoder()
+    speeds, vehicle = [], []
+    engine = None
+    for raw in BagReader(bag, progress=False).messages():
+        if raw.channel.topic.endswith('/driveline_state'):
+            msg = decoder.decode(raw)
+            engine = list(msg.inertia_names).index('engine') if engine is None else engine
+            speeds.append(msg.angular_velocity[engine])
+            vehicle.append(msg.vehicle_speed)
+    return np.array(speeds), np.array(vehicle)
+
+
+def test_the_dynamics_node_alone_holds_the_engine_at_idle_for_minutes(sessions):
+    engine, vehicle = driveline(sessions['open'])
+    assert len(engine) == round(OPEN_CLUTCH_S * 1e9 / PERIOD_NS) + 1
+    assert np.isfinite(engine).all()
+    assert engine.max() < CUTOFF_RAD_S and engine.min() > 0.5 * IDLE_RAD_S
+    assert abs(np.mean(engine[-10000:]) - IDLE_RAD_S) < 5.0, 'the idle governor holds idle'
+    assert np.max(np.abs(vehicle)) < 1e-6, 'the clutch is open: the vehicle stands'
+    assert 'clutch open' in sessions['alone'], 'the start without a controller is said'
+
+
+def test_consecutive_engagements_stay_physical_and_agree_with_the_offline_series(sessions):
+    engine, vehicle = driveline(sessions['consecutive'])
+    assert np.isfinite(engine).all() and np.isfinite(vehicle).all()
+    assert engine.max() < CUTOFF_RAD_S and vehicle.max() < 15.0 and vehicle.min() > -0.1
+    recorded = report(collect(sessions['consecutive'], progress=False))
+    profile = load_profile(find_profile(CONSECUTIVE_PROFILE))
+    periods = round(80.0 * 1e9 / PERIOD_NS)
+    expected = coupled_metrics.report(coupled.simulate(
+        coupled.profile_loads(profile, periods), **coupled.profile_driver_inputs(profile, periods)))
+    # every one of the 20 engagements locks up when the offline one does (within the start
+    # offset and jitter of a realtime run); a release may add a brief re-lock, a marginal
+    # event that a period's jitter decides (the offline series has none)
+    for offline_lockup in expected['lockup_times_s']:
+        assert min(abs(t - offline_lockup) for t in recorded['lockup_times_s']) < 0.05, \
+            (offline_lockup, recorded['lockup_times_s'])
+    assert recorded['friction_work_J'] == pytest.approx(expected['friction_work_J'], rel=0.02)
+    assert recorded['peak_disc_temperature_C'] == pytest.approx(expected['peak_disc_temperature_C'], abs=1.0)
+    assert math.isfinite(recorded['energy_balance_residual_J'])
