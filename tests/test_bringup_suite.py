@@ -19,6 +19,7 @@ from clutch_bag.bag_reader import BagReader, MessageDecoder
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
+from clutch_common import cdr
 from conftest import executable
 from ros_bench import OrdinaryController
 
@@ -41,9 +42,9 @@ def start_runner(scenario_path, name, *args):
     return proc
 
 
-def run_complete(scenario_path, name):
+def run_complete(scenario_path, name, *args):
     """Run the suite to the end (exit 0: every period of the scenario is in the bag)."""
-    code, output = finish(start_runner(scenario_path, name))
+    code, output = finish(start_runner(scenario_path, name, *args))
     assert code == 0, output
     return Path(scenario_path).parent / name, output
 
@@ -111,7 +112,8 @@ def lockstep_runs(tmp_path_factory):
     """Two runs of a 0.3 s lockstep scenario, and its offline simulation."""
     tmp = tmp_path_factory.mktemp('lockstep')
     path = write_scenario(tmp, 'short', duration_s=0.3, time_mode='lockstep', lining='new')
-    outputs = [run_complete(path, name) for name in ('run1', 'run2')]
+    # one run composed (the default), one in separate processes: the same bag
+    outputs = [run_complete(path, 'run1'), run_complete(path, 'run2', '--separate')]
     s = scn.load_scenario(path)
     result = coupled.simulate(scn.clamp_loads(s), **scn.simulate_arguments(s))
     return outputs, result
@@ -130,9 +132,15 @@ def test_lockstep_bag_equals_the_offline_simulation_exactly(lockstep_runs):
 
 
 def test_two_lockstep_runs_record_identical_messages(lockstep_runs):
+    """Composed and separate: every message of the run's periods is the same, byte for
+    byte (the player's commands beyond the end, its look-ahead and its final release,
+    depend on when it was stopped)."""
     (bag1, _), (bag2, _) = lockstep_runs[0]
     topics = MODEL_TOPICS + ('/clamp_load',)
     first, second = raw_messages(bag1, topics), raw_messages(bag2, topics)
+    for commands in (first, second):
+        commands['/clamp_load'] = [m for m in commands['/clamp_load']
+                                   if cdr.read_clamp_load(m).stamp_ns < 300 * 1_000_000]
     for topic in topics:
         assert first[topic] and first[topic] == second[topic], topic
 
@@ -171,11 +179,16 @@ def test_realtime_runs_at_wall_clock_pace_with_an_ordinary_controller(tmp_path):
     assert last.clamp_load == 2500.0, "the controller's clamp load is in use"
 
 
-def test_ctrl_c_leaves_a_finalized_bag_and_no_orphans(tmp_path):
-    path = write_scenario(tmp_path, 'long', duration_s=30.0, time_mode='lockstep')
+#: composed: the process whose log shows the dynamics node's lines
+DYNAMICS_LOG = {'true': 'composed_suite.log', 'false': 'dynamics_node.log'}
+
+
+@pytest.mark.parametrize('composed', ['true', 'false'])
+def test_ctrl_c_leaves_a_finalized_bag_and_no_orphans(tmp_path, composed):
+    path = write_scenario(tmp_path, 'long', duration_s=30.0, time_mode='lockstep', composed=composed)
     proc = start_runner(path, 'cut')
     run_dir = tmp_path / 'cut.run'
-    wait_for_log(run_dir / 'dynamics_node.log', 'peers matched')
+    wait_for_log(run_dir / DYNAMICS_LOG[composed], 'peers matched')
     time.sleep(1.0)
     os.killpg(proc.pid, signal.SIGINT)
     code, output = finish(proc, timeout=60)
@@ -187,11 +200,12 @@ def test_ctrl_c_leaves_a_finalized_bag_and_no_orphans(tmp_path):
     assert suite_processes(run_dir) == []
 
 
-def test_a_killed_runner_leaves_no_nodes_behind(tmp_path):
-    path = write_scenario(tmp_path, 'orphans', duration_s=30.0, time_mode='lockstep')
+@pytest.mark.parametrize('composed', ['true', 'false'])
+def test_a_killed_runner_leaves_no_nodes_behind(tmp_path, composed):
+    path = write_scenario(tmp_path, 'orphans', duration_s=30.0, time_mode='lockstep', composed=composed)
     proc = start_runner(path, 'orphans')
     run_dir = tmp_path / 'orphans.run'
-    wait_for_log(run_dir / 'dynamics_node.log', 'peers matched')
+    wait_for_log(run_dir / DYNAMICS_LOG[composed], 'peers matched')
     os.killpg(proc.pid, signal.SIGKILL)
     finish(proc)
     deadline = time.monotonic() + 30
@@ -202,7 +216,7 @@ def test_a_killed_runner_leaves_no_nodes_behind(tmp_path):
 
 
 def test_a_killed_node_fails_the_run_and_is_named(tmp_path):
-    path = write_scenario(tmp_path, 'crash', duration_s=30.0, time_mode='lockstep')
+    path = write_scenario(tmp_path, 'crash', duration_s=30.0, time_mode='lockstep', composed='false')
     proc = start_runner(path, 'crash')
     run_dir = tmp_path / 'crash.run'
     wait_for_log(run_dir / 'dynamics_node.log', 'peers matched')

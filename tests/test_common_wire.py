@@ -40,12 +40,14 @@ for _type in ('clutch_msgs/msg/ClampLoad', 'clutch_msgs/msg/ClutchContact',
 
 
 def reference_bytes(msg):
-    """The CDR bytes of an rclpy message as Fast DDS puts them on the wire: rclpy's
-    serialization (which can leave uninitialised padding) read back, then written by
-    rosbags' independent CDR writer (zero padding, exact size)."""
+    """The CDR bytes of an rclpy message as a subscriber in another process receives them:
+    rclpy's serialization (which can leave uninitialised padding) read back, written by
+    rosbags' independent CDR writer (zero padding, exact size), then zeros up to a multiple
+    of 4 bytes, as Fast DDS pads the serialized payload between processes."""
     type_name = type(msg).__module__.split('.')[0] + '/msg/' + type(msg).__name__
-    return bytes(STORE.serialize_cdr(STORE.deserialize_cdr(serialize_message(msg), type_name),
-                                     type_name))
+    exact = bytes(STORE.serialize_cdr(STORE.deserialize_cdr(serialize_message(msg), type_name),
+                                      type_name))
+    return exact + bytes(-len(exact) % 4)
 
 
 @settings(max_examples=60, deadline=None)
@@ -121,15 +123,17 @@ def test_malformed_bytes_are_a_cdr_error_never_another_exception(data):
 
 
 def test_truncated_and_unterminated_messages_are_rejected():
-    data = cdr.write_clamp_load(1, 2.0, 0.0, 'abc')
+    data = cdr.write_clamp_load(1, 2.0, 0.0, 'abcdef')
+    exact = data[:data.index(b'abcdef') + 7]                # without the trailing padding
+    assert len(data) % 4 == 0 and data[len(exact):] == bytes(len(data) - len(exact))
     with pytest.raises(cdr.CdrError):
-        cdr.read_clamp_load(data[:-3])
+        cdr.read_clamp_load(exact[:-3])
     with pytest.raises(cdr.CdrError, match='NUL'):
-        cdr.read_clamp_load(data[:-1] + b'x')
+        cdr.read_clamp_load(exact[:-1] + b'x')
     with pytest.raises(cdr.CdrError, match='encapsulation'):
         cdr.read_clamp_load(b'\x00\x00' + data[2:])
-    huge = bytearray(cdr.write_clamp_load(1, 2.0, 0.0, ''))
-    struct.pack_into('<I', huge, len(huge) - 5, 2**31)     # source_id length far too big
+    huge = bytearray(cdr.write_clamp_load(1, 2.0, 0.0, 'abc'))   # 'abc' + NUL: no padding
+    struct.pack_into('<I', huge, len(huge) - 8, 2**31)     # source_id length far too big
     with pytest.raises(cdr.CdrError):
         cdr.read_clamp_load(bytes(huge))
 

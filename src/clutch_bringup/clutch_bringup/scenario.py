@@ -21,7 +21,8 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
       thermal_coupling: true       # temperature -> mu(T) feedback
       thermal_coupling_period_s: 0.01    # the temperature is held over blocks this long
                                          # [s], whole periods; 0 = one period
-      composed: false              # true: every node in one process (composed_suite)
+      composed: true               # every node in one process (composed_suite); false:
+                                   # a process per node (4x slower in lockstep)
       namespace: ''                # ROS namespace of the rig ('' = the root), e.g. /rig1
       lining_temperature_C: 20.0   # mu(T) temperature while thermal_coupling is off [degC]
       dynamics: {engine_mean_torque_Nm: 250.0}   # dynamics_node physics parameters
@@ -104,7 +105,7 @@ class Scenario:
     thermal_coupling_period_s: float = 0.01
     lining_temperature_C: float = 20.0
     peer_timeout_s: float = 60.0
-    composed: bool = False
+    composed: bool = True
     namespace: str = ''              # ROS namespace of every node ('' = the root)
     overrides: dict = field(default_factory=dict)   # what was changed from the file
     dynamics: dict = field(default_factory=dict)

@@ -3,11 +3,14 @@
 The nodes publish serialized bytes and take raw bytes on their per-period paths: building
 an rclpy message object and having rclpy convert it costs more than the physics of a
 period (measured: 23 us to build and publish a DrivelineState against 13 us for the same
-bytes published raw). These are exactly the bytes rclpy and Fast DDS put on the wire for
-the same message (tests compare them byte for byte): XCDR1 plain CDR, little endian
-(encapsulation ``00 01 00 00``), every primitive aligned to its size counted from the
-end of the 4-byte encapsulation header, strings as uint32 length (with the NUL) + UTF-8
-+ NUL, sequences as uint32 count + elements, no trailing padding.
+bytes published raw). These are exactly the bytes a subscriber in another process
+receives for the same rclpy message (tests compare them byte for byte): XCDR1 plain CDR,
+little endian (encapsulation ``00 01 00 00``), every primitive aligned to its size counted
+from the end of the 4-byte encapsulation header, strings as uint32 length (with the NUL)
++ UTF-8 + NUL, sequences as uint32 count + elements, and zero bytes up to a multiple of 4
+(Fast DDS pads the serialized payload so between processes; within one process it would
+pass the bytes unpadded, so a composed suite and separate processes record the same
+bytes only because the writers pad).
 
 Writers are `struct.Struct` layouts built once per fixed shape (a lining name, a list of
 inertia names); readers walk the bytes with `CdrReader` and raise `CdrError` on anything
@@ -70,7 +73,9 @@ class _Layout:
         self.pos += 1
 
     def struct(self):
-        return struct.Struct(''.join(self.parts))
+        """The format, with the trailing zeros up to a multiple of 4 bytes."""
+        pad = (-self.pos) % 4
+        return struct.Struct(''.join(self.parts) + (f'{pad}x' if pad else ''))
 
 
 def _encoded(text):
@@ -161,8 +166,9 @@ def write_clamp_load(stamp_ns, clamp_load_N, pedal_position, source_id,
     source = _encoded(source_id)
     sec, nanosec = split_ns(stamp_ns)
     commanded = engine_torque_demand_Nm is not None
-    # header ends at 13: pad to 16; the bool at 32 is padded to the float64 at 40
-    layout = struct.Struct(f'<4siIIx3xdd?7xddI{len(source)}sx')
+    # header ends at 13: pad to 16; the bool at 32 is padded to the float64 at 40; the
+    # string ends the payload at 60 + len + 1, padded to a multiple of 4
+    layout = struct.Struct(f'<4siIIx3xdd?7xddI{len(source)}sx{(-(len(source) + 1)) % 4}x')
     return layout.pack(ENCAPSULATION, sec, nanosec, 1, clamp_load_N, pedal_position, commanded,
                        engine_torque_demand_Nm if commanded else 0.0, brake_torque_Nm,
                        len(source) + 1, source)
