@@ -25,7 +25,10 @@ Stick-slip (after Modelica.Mechanics.Rotational's friction state machine):
                          (mu(0) is the static coefficient), so the torque is continuous.
   any -> OPEN            when the clamp load is zero; OPEN -> slipping/locked when it is not.
 A slip mode only accepts a zero crossing after its slip was strictly non-zero in its own
-direction (`armed`), so a mode entered at zero slip cannot switch back at once (no chatter).
+direction (`armed`), so a mode entered at zero slip cannot switch back at once (no chatter);
+but a slip that goes the other way before it ever grew (the torque to stay locked fell
+back under the capacity within the step) is a return through zero, located likewise: the
+friction torque never drives the slip it opposes.
 """
 import numpy as np
 from numba import njit
@@ -386,6 +389,12 @@ def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, 
                 state[1] = 1
             f1 = sign * (v1[i1] - v1[i2])
             if state[1] == 1 and f1 <= 0.0:
+                kind = 0
+            elif state[1] == 0 and f1 < 0.0:
+                # entered at zero slip (an unlock, a zero-slip start) and already the other
+                # way at the step's end: the torque to stay locked fell back under the
+                # capacity within the step, so the slip returned through zero and the
+                # clutch sticks there (Modelica: forward sliding only while w_rel > 0)
                 kind = 0
         elif mode == LOCKED:
             f1 = _event_margin(1, 1.0, q1, v1, clamp_load, temperature, model, work)
