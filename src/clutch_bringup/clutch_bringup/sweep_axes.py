@@ -208,6 +208,9 @@ class _TimeScaledProfile:
     def clamp_load_at(self, t_s):
         return self.profile.clamp_load_at(t_s * self.ratio)
 
+    def driver_inputs_at(self, t_s):
+        return self.profile.driver_inputs_at(t_s * self.ratio)
+
 
 def peak_of(profile):
     """(first time the profile reaches its highest clamp load [s], that load [N])."""
@@ -231,20 +234,33 @@ def profile_of(s):
         raise AxisError('profile', str(error)) from None
 
 
+def played_profile(config):
+    """The point's profile as it is played: time-scaled by engagement_time_s if given."""
+    s = config.scenario
+    profile = profile_of(s)
+    if config.engagement_time_s is None:
+        return profile
+    peak_time_s, _ = peak_of(profile)
+    if not peak_time_s > 0.0:
+        raise AxisError(ENGAGEMENT_TIME, f'profile {s.profile} has its peak clamp load at '
+                        't = 0 s: no engagement to stretch')
+    return _TimeScaledProfile(profile, peak_time_s / config.engagement_time_s)
+
+
+def driver_inputs(config):
+    """The point's engine torque demands and brake torques (coupled.simulate keywords), on
+    the played profile's time scale."""
+    s = config.scenario
+    return coupled.profile_driver_inputs(played_profile(config), s.periods, s.period_ns)
+
+
 def clamp_loads(config):
     """Clamp loads [N] of the point's periods: its profile as coupled.profile_loads plays
     it, time-scaled and load-scaled by the point's axes. Without those axes exactly
     scenario.clamp_loads of the scenario."""
     s = config.scenario
-    profile = profile_of(s)
-    peak_time_s, peak_N = peak_of(profile)
-    played = profile
-    if config.engagement_time_s is not None:
-        if not peak_time_s > 0.0:
-            raise AxisError(ENGAGEMENT_TIME, f'profile {s.profile} has its peak clamp load at '
-                            't = 0 s: no engagement to stretch')
-        played = _TimeScaledProfile(profile, peak_time_s / config.engagement_time_s)
-    loads = coupled.profile_loads(played, s.periods, s.period_ns)
+    _, peak_N = peak_of(profile_of(s))
+    loads = coupled.profile_loads(played_profile(config), s.periods, s.period_ns)
     if config.clamp_load_peak_N is not None:
         if not peak_N > 0.0:
             raise AxisError(CLAMP_LOAD_PEAK, f'profile {s.profile} never applies a clamp load')

@@ -80,8 +80,10 @@ def run(config):
     sweep_axes.check_models(config, simulator.params, simulator.lining,
                             network.params if network is not None else None)
     loads = sweep_axes.clamp_loads(config)
-    result = coupled.simulate(loads, period_ns=arguments['period_ns'],
+    result = coupled.simulate(loads, **sweep_axes.driver_inputs(config),
+                              period_ns=arguments['period_ns'],
                               thermal_coupling=arguments['thermal_coupling'],
+                              coupling_periods=arguments['coupling_periods'],
                               lining_temperature_C=arguments['lining_temperature_C'],
                               simulator=simulator, network=network)
     finite = np.isfinite(result.dynamics).all(axis=1)
