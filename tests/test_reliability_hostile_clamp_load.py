@@ -1,7 +1,7 @@
 """Hostile clamp_load over DDS (hypothesis): messages with NaN, +-inf, negative, huge loads,
 stamps from the future, the past or zero, random source ids, every field random, published
 to a running dynamics_node in lockstep. Every time the clamp load the node puts in use
-equals what ClampLoadGuard (DESIGN.md, "External input is untrusted") decides for the same
+equals what ClampLoadGuard (external input is untrusted) decides for the same
 sequence, computed here, and no output is ever non-finite.
 
 Each example: one hostile message H, then one good command G (source profile_player,

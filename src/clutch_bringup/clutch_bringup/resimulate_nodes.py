@@ -5,7 +5,7 @@ zero-order hold) becomes a profile on the period grid (CSV next to the new bag),
 profile player plays in lockstep; run_suite then runs and records the suite as usual.
 clutch_bag's player is not used: it publishes on wall-clock timing from its first message
 without waiting for subscribers, so in lockstep the first commands are lost before the
-dynamics node has matched it (see the bring-up report). On the period grid the profile's
+dynamics node has matched it. On the period grid the profile's
 linear interpolation returns the held values exactly, so the run is exact.
 """
 from pathlib import Path

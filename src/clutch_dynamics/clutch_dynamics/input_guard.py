@@ -1,6 +1,6 @@
 """Validation of the untrusted clamp-load input of the dynamics node (no rclpy).
 
-DESIGN.md, "External input is untrusted": any process may publish ``clamp_load``. Every
+External input is untrusted: any process may publish ``clamp_load``. Every
 command offered to `ClampLoadGuard.offer` gets exactly one reaction, counted under a
 `Reaction` name and described in a one-line message:
 

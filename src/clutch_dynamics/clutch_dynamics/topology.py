@@ -1,6 +1,6 @@
 """Driveline topology: inertias, shafts, gear pairs and the clutch, read from YAML.
 
-The driveline is data, not code (DESIGN.md). A topology file lists physical inertias,
+The driveline is data, not code. A topology file lists physical inertias,
 torsional shafts (k, c) between two inertias, rigid gear pairs and the clutch. Every
 inertia that is not the input of a gear pair is a generalised coordinate; a gear input
 turns with ratio x its output (Gkinis et al. 2019, Eqs. 10-11: theta4 = n1 theta5,

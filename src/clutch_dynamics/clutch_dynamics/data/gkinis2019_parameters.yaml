@@ -13,8 +13,8 @@ clutch:
   # Table A1 lists 10.1 m/s flywheel speed at the 960 rpm (100.5 rad/s) idle: 0.1 m,
   # the inner radius of the friction material of Table A4.
   sliding_speed_radius [m]: 0.1
-  # Input validation: clamp loads above this are clamped to it (DESIGN.md: external
-  # input is untrusted). 20 % above the 10 kN full load of Table A1.
+  # Input validation: clamp loads above this are clamped to it (external input is
+  # untrusted). 20 % above the 10 kN full load of Table A1.
   max_clamp_load [N]: 12000.0
 
 engine:
@@ -57,7 +57,7 @@ road_load:
   grade [rad]: 0.0                    # delta (Eq. 27); the grade force m g sin(delta) is added
   gravity [m/s^2]: 9.81
   # ASSUMPTION: rolling resistance F_r sign(V) is regularised as F_r tanh(V / v_s) so the
-  # standing vehicle does not chatter (NOTES-performance): below v_s it acts like a stiff
+  # standing vehicle does not chatter (a sign() switches every step at rest): below v_s it acts like a stiff
   # viscous damper. 1 mm/s.
   standstill_speed [m/s]: 0.001
   # ASSUMPTION: the service brake (ClampLoad.brake_torque): its torque acts against each
