@@ -15,6 +15,12 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests draw the same examples every run (a seed derived from the test), keep no
+# example database between runs, and so pass or fail the same way on every machine.
+settings.register_profile('clutch-hil', derandomize=True, database=None)
+settings.load_profile('clutch-hil')
 
 REPO = Path(__file__).resolve().parents[1]
 _DOMAIN_LOCK_DIR = Path(tempfile.gettempdir())

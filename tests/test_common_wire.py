@@ -23,7 +23,7 @@ from clutch_dynamics.simulator import DrivelineSimulator
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 stamps = st.integers(min_value=0, max_value=2**31 * 10**9 - 1)
-names = st.text(st.characters(blacklist_characters='\x00'), max_size=12)   # ROS strings: no NUL
+names = st.text(st.characters(codec='utf-8', exclude_characters='\x00'), max_size=12)  # ROS strings: UTF-8, no NUL
 
 
 def stamped(msg, stamp_ns):
