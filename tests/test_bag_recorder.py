@@ -309,28 +309,35 @@ def test_second_ctrl_c_while_closing_still_finalizes_the_bag(processes, tmp_path
 def test_a_starved_recorder_counts_every_message_that_never_reached_it(node, processes, tmp_path):
     """The recorder's process stopped (SIGSTOP) for 2.5 s under a 1 kHz grid-stamped topic
     whose publisher keeps 1000 samples: what the publisher dropped meanwhile never reaches
-    the bag, and the recorder counts it: written + missing = published, to the message."""
+    the bag, and the recorder counts it: written + missing = published from the first
+    message it received on, to the message."""
+    from clutch_bag.bag_reader import BagReader
     from clutch_common import cdr
     from clutch_common.qos import SUITE_QOS
     bag = tmp_path / 'starved'
     recorder = start_recorder(processes, bag, 'include_regex:=/clamp_load')
     publisher = node.create_publisher(ClampLoad, 'clamp_load', SUITE_QOS)
     wait_for(lambda: publisher.get_subscription_count() > 0, what='recorder on /clamp_load')
-    time.sleep(0.5)         # the subscriber's side of a DDS match lags the publisher's
-    published = 4000
+    # the subscriber's side of a DDS match lags the publisher's (over a second on a busy
+    # machine, once in CI): what is sent before it is not the recorder's to count, so it is
+    # stopped 3 s into the stream, and the books start at the first message in the bag
+    published, stopped, resumed = 6500, 3000, 5500
     start = time.monotonic()
     for k in range(published):
-        if k == 1000:
+        if k == stopped:
             os.killpg(recorder.pid, signal.SIGSTOP)
-        if k == 3500:
+        if k == resumed:
             os.killpg(recorder.pid, signal.SIGCONT)
         publisher.publish(cdr.write_clamp_load(k * 1_000_000, 100.0, 0.0, 'grid_publisher'))
         time.sleep(max(0.0, start + (k + 1) * 0.001 - time.monotonic()))
     output = stop(processes, recorder)
     node.destroy_publisher(publisher)
     written = recorded_topics(bag)['/clamp_load']
+    first = next(BagReader(bag, progress=False).messages({'/clamp_load'}))
+    first_k = cdr.read_clamp_load(first.data).stamp_ns // 1_000_000
+    assert first_k < stopped - 1000, f'the recorder matched only at message {first_k}\n{output}'
     missing = int(re.search(r'missing from the period grid (\d+)', output).group(1))
-    assert missing > 0 and written + missing == published, output
+    assert missing > 0 and written + missing == published - first_k, output
     assert f'/clamp_load {missing}' in output
     # the middleware saw the same drop (a reliable writer's GAP); counted once in the total
     assert f'middleware {missing})' in output and f'lost {missing} ' in output
