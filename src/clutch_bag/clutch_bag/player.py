@@ -164,7 +164,7 @@ class Player(SuiteNode):
             self.pending = self._next_message()
             if self.pending is None:
                 self.get_logger().info(f'played {self.published} messages from {self.bag}')
-                self.done = True
+                self.end()
                 return None
         if self.wall_start_ns is None:
             self.wall_start_ns = now

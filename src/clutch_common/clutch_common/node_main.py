@@ -10,9 +10,12 @@ What every node gets from it:
   ``ros2 launch`` adds its own SIGINT), only set a flag. The spin loop sees it within
   MAX_WAIT_S, every node finishes what it was doing (`SuiteNode.finish`), and the process
   exits 0. Nothing ever raises KeyboardInterrupt inside a callback or inside rclpy's C++;
-- one EventsExecutor for all nodes of the process, spun with spin_once and woken for the
-  absolute steady-clock deadlines nodes ask for (`SuiteNode.deadline_ns`): a period tick
-  never accumulates drift and never waits behind a timer queue;
+- one EventsExecutor for all nodes of the process, which serves every event in its own
+  loop until the next wake-up: the absolute steady-clock deadlines nodes ask for
+  (`SuiteNode.deadline_ns`; a period tick never accumulates drift and never waits behind a
+  timer queue), the next housekeeping task, or a node that started a deadline or ended
+  (`SpinWake`). One Python round per wake-up, not per message: this made lockstep 1.5x
+  faster than one spin_once per message;
 - housekeeping (diagnostics, a bag flush, graph polling: `SuiteNode.create_housekeeping`)
   and the garbage collector run in the slack between deadlines: once the messages of the
   last deadline have been served (HOUSEKEEPING_DELAY_NS after it) and never in the last
@@ -34,6 +37,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 from rclpy.utilities import remove_ros_args
 
 from clutch_common.entry import stop_request
@@ -66,6 +70,26 @@ class Housekeeping:
         self.due_ns = max(self.due_ns + self.period_ns, now_ns)
 
 
+class SpinWake:
+    """Ends the executor's current wait early. The spin loop serves events inside the
+    executor until its next wake-up (a deadline, a housekeeping task, MAX_WAIT_S); a
+    callback that makes a deadline appear (a realtime start) or ends its node's job calls
+    wake(), so neither waits for the wait to run out."""
+
+    def __init__(self):
+        self.future = Future()
+
+    def renewed(self):
+        """The future the next wait ends on."""
+        if self.future.done():
+            self.future = Future()
+        return self.future
+
+    def wake(self):
+        if not self.future.done():
+            self.future.set_result(True)
+
+
 class SuiteNode(Node):
     """Base of every node of the suite: what run_nodes() asks of a node, and its small
     shared habits (a throttled warning)."""
@@ -83,8 +107,9 @@ class SuiteNode(Node):
         super().__init__(name, **kwargs)
         if self.PARAMETERS is not None:
             self.add_on_set_parameters_callback(self.PARAMETERS.set_parameters_callback)
-        self.done = False           # the node's job is over: its process ends
+        self.done = False           # the node's job is over: its process ends (see end())
         self.exit_code = EXIT_OK
+        self.spin_wake = SpinWake()  # replaced by the process's one in run_nodes
         self.housekeeping = []      # Housekeeping tasks, run by the spin loop
         self._next_warn_ns = 0
         self._warnings_held_back = 0
@@ -104,8 +129,19 @@ class SuiteNode(Node):
 
     def deadline_ns(self):
         """Next absolute deadline [ns, time.monotonic_ns] at which deadline_callback must run,
-        or None. Asked after every event the executor dispatches."""
+        or None. Asked after every wait of the spin loop: a callback that makes a deadline
+        appear where there was none calls deadline_started()."""
         return None
+
+    def deadline_started(self):
+        """A callback made deadline_ns() return a time where it returned None: the spin
+        loop's current wait ends now (it may have been planned up to MAX_WAIT_S long)."""
+        self.spin_wake.wake()
+
+    def end(self, exit_code=EXIT_OK):
+        """The node's job is over (its process ends): done, with exit_code, at once."""
+        self.done, self.exit_code = True, exit_code
+        self.spin_wake.wake()
 
     def deadline_callback(self, now_ns):
         """Called by the spin loop once now_ns >= deadline_ns()."""
@@ -176,6 +212,9 @@ def node_of_traceback(error, nodes):
 
 def _spin(executor, nodes, stop):
     tasks = [task for node in nodes for task in node.housekeeping] + garbage_collection()
+    wake = SpinWake()
+    for node in nodes:
+        node.spin_wake = wake
     last_deadline_run = 0
     while stop.reason is None and not any(node.done for node in nodes):
         now = time.monotonic_ns()
@@ -201,7 +240,9 @@ def _spin(executor, nodes, stop):
         if next_deadline is not None:
             wakes.append(next_deadline)
         wait_ns = min([MAX_WAIT_S * NS_PER_S] + [wake - now for wake in wakes])
-        executor.spin_once(timeout_sec=max(0.0, wait_ns / NS_PER_S))
+        # serve every event until the next wake-up in the executor's own loop (one Python
+        # round per wake-up, not per message)
+        executor.spin_until_future_complete(wake.renewed(), timeout_sec=max(0.0, wait_ns / NS_PER_S))
 
 
 def garbage_collection():

@@ -171,6 +171,7 @@ class ProfilePlayer(SuiteNode):
         self.destroy_timer(self._start_timer)
         self._grid_origin_ns = self._next_stamp_ns = time.time_ns()
         self._start_wall_ns = time.monotonic_ns()
+        self.deadline_started()
         self.get_logger().info(f'playing from {self._grid_origin_ns / NS_PER_S:.6f} s system time')
 
     def deadline_ns(self):

@@ -47,7 +47,7 @@ from clutch_dynamics.friction import FrictionMode
 from clutch_dynamics.input_guard import ClampLoadGuard, GuardSettings, Reaction
 from clutch_dynamics.parameters import load_parameters
 from clutch_dynamics.period_protocol import (CouplingSettings, Divergence, LockstepCoupling,
-                                             RealtimeCoupling, advance_period)
+                                             PeriodInputs, RealtimeCoupling, advance_period)
 from clutch_dynamics.simulator import DrivelineSimulator
 
 TIME_MODES = ('realtime', 'lockstep')
@@ -73,7 +73,8 @@ GUARD_PARAMETERS = ('accepted_source_id', 'stale_timeout_s', 'future_tolerance_s
                     'input_timeout_s', 'safe_clamp_load_N', 'safe_ramp_rate_N_s')
 
 PARAMETERS = ParameterTable(
-    Parameter('lining', 'new', "lining: 'new' / 'worn' (Table 1) or the path of a CSV table "
+    Parameter('lining', 'new', "lining: 'new' / 'worn' (Table 1), a lining state between them "
+              "('state:0.3', 0 = new, 1 = worn) or the path of a CSV table "
               '(temperature [degC],sliding_speed [m/s],friction_coefficient [-])'),
     Parameter('topology_file', '', "driveline topology YAML; '' = the paper's powertrain"),
     Parameter('parameters_file', '', "driveline parameter YAML; '' = the paper's "
@@ -269,10 +270,11 @@ class DynamicsNode(SuiteNode):
         return SetParametersResult(successful=True)
 
     def compile_kernel(self):
-        """Run one period on a throwaway copy so numba compiles before timing starts."""
+        """Run one period on a throwaway copy, the way compute() runs it, so that numba has
+        compiled (or loaded from its cache) every function before timing starts."""
         scratch = DrivelineSimulator(self.simulator.topology, self.simulator.params,
                                      self.simulator.lining)
-        scratch.advance(self.period_ns / NS_PER_S, 1000.0, 20.0)
+        advance_period(scratch, PeriodInputs(0, self.period_ns, 1000.0, 20.0), scratch.record())
 
     # ---- inputs -------------------------------------------------------------------------
     def subscribe_clamp_load(self):
@@ -438,6 +440,7 @@ class DynamicsNode(SuiteNode):
         self.destroy_timer(self.start_timer)
         wall_now, system_now = time.monotonic_ns(), self.system_now_ns()
         self.coupling.start(wall_now - (system_now - origin_ns))
+        self.deadline_started()
         self.publish_row(self.row, origin_ns)
         self.get_logger().info(f'realtime: t = 0 at {origin_ns / NS_PER_S:.6f} s system time '
                                f'({why})')
@@ -473,7 +476,7 @@ class DynamicsNode(SuiteNode):
             advance_period(self.simulator, inputs, row)
         except Divergence as error:
             self.stop(1, f'divergence: {error}; integration stopped, last finite state at '
-                         f'{self.row[kernel.R_T]!r} s')
+                         f'{float(self.row[kernel.R_T])!r} s')
             return False
         self.row = row
         self.publish_row(row, self.origin_ns + inputs.t_end_ns)
@@ -525,7 +528,8 @@ class DynamicsNode(SuiteNode):
             self.advance_lockstep()
 
     def stop(self, exit_code, error_message):
-        self.done, self.exit_code, self.error_message = True, exit_code, error_message
+        self.error_message = error_message
+        self.end(exit_code)
         if error_message:
             self.get_logger().error(error_message)
         else:
@@ -587,7 +591,7 @@ class DynamicsNode(SuiteNode):
             status.message = f'running; lining temperature: {coupling.temperature_source}'
         row = self.row
         if self.done and not self.error_message:
-            status.message = f'finished at t = {row[kernel.R_T]!r} s; {status.message}'
+            status.message = f'finished at t = {float(row[kernel.R_T])!r} s; {status.message}'
         v0 = kernel.R_SCALARS + len(self.simulator.names)
         values = {
             'time_mode': self.time_mode, 't [s]': repr(float(row[kernel.R_T])),

@@ -39,7 +39,8 @@ DISC = cdr.CONTACT_FIELDS.index('disc_speed')
 
 PARAMETERS = ParameterTable(
     Parameter('lining', 'new', "lining of the network, a key of the parameter file's linings "
-              "('new' / 'worn'); must equal ClutchContact.lining of the dynamics"),
+              "('new' / 'worn') or a lining state between them ('state:0.3'); must equal "
+              'ClutchContact.lining of the dynamics'),
     Parameter('parameters_file', '', f'thermal parameter YAML; empty = shipped {DEFAULT_PARAMETERS.name}'),
     Parameter('ambient_temperature_C', 20.0, 'air temperature around the clutch housing [degC]',
               -60.0, 200.0),
