@@ -134,7 +134,7 @@ def test_realtime_waits_for_its_subscriber_and_a_delayed_player_catches_up_witho
 
 
 def test_lockstep_publishes_exactly_the_grid_up_to_the_lookahead(processes, observer):
-    start_player(processes, 'time_mode:=lockstep', 'lookahead_periods:=5')
+    start_player(processes, 'time_mode:=lockstep', 'lookahead_periods:=5', 'wait_for_subscriber:=player_observer')
     observer.wait_for_player(lockstep=True)
     observer.spin_for(0.3)
     assert observer.messages == []                      # no /clock yet: nothing to publish
@@ -153,7 +153,7 @@ def test_lockstep_publishes_exactly_the_grid_up_to_the_lookahead(processes, obse
 
 
 def test_pause_resume_stop_start_in_lockstep(processes, observer):
-    start_player(processes, 'time_mode:=lockstep', 'lookahead_periods:=2')
+    start_player(processes, 'time_mode:=lockstep', 'lookahead_periods:=2', 'wait_for_subscriber:=player_observer')
     observer.wait_for_player(lockstep=True)
     profile = load_profile(shipped('gkinis2019_fig2'))
     t = lambda k: CLOCK0_NS + k * PERIOD_NS   # noqa: E731 — grid stamp k
@@ -184,7 +184,7 @@ def test_pause_resume_stop_start_in_lockstep(processes, observer):
 
 
 def test_loading_another_profile_by_parameter_and_rejecting_a_bad_one(processes, observer, tmp_path):
-    start_player(processes, 'time_mode:=lockstep', 'lookahead_periods:=2')
+    start_player(processes, 'time_mode:=lockstep', 'lookahead_periods:=2', 'wait_for_subscriber:=player_observer')
     observer.wait_for_player(lockstep=True)
     observer.publish_clock(CLOCK0_NS)
     observer.wait(lambda: len(observer.messages) >= 3)

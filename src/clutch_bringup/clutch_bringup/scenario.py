@@ -352,7 +352,10 @@ def profile_player_parameters(s):
     """ROS parameters of profile_player."""
     return {'profile': s.profile, 'time_mode': s.time_mode, 'period_s': s.period_s,
             'lookahead_periods': int(s.lookahead_periods),
-            'source_id': s.controller_source_id or 'profile_player'}
+            'source_id': s.controller_source_id or 'profile_player',
+            # the recorder too: a command sent before its subscription matched is lost to
+            # the bag (a separate recorder discovered the player's topic late: 330 missing)
+            'wait_for_subscriber': 'dynamics_node,recorder'}
 
 
 def recorder_parameters(s, bag_dir):

@@ -1,18 +1,19 @@
 """profile_player: publishes a clamp-load profile on `clamp_load` (clutch_msgs/ClampLoad).
 
 One command per period of the grid, stamped on the grid, in both time modes:
+In both, the first command waits until the nodes named in wait_for_subscriber (the
+dynamics node; run_suite adds the recorder) have subscribed to clamp_load, every subscriber
+the graph knows of has matched, and start_settle_s more has passed: the subscriber's side
+of a DDS match lags the publisher's, and a command sent meanwhile is lost to it.
 - realtime: stamps are this machine's system clock (the dynamics node's realtime time
-  base). Playback starts once the node named in wait_for_subscriber (the dynamics node)
-  has subscribed to clamp_load and start_settle_s has passed, so that its first command is
-  the dynamics node's t = 0; then every grid stamp origin + k * period_s is published when
+  base); the first command is the dynamics node's t = 0; then every grid stamp
+  origin + k * period_s is published when
   the steady clock reaches it (an absolute deadline), and stamps a busy moment delayed are
   all published at once with their own stamps (catch-up), never skipped.
 - lockstep: follows /clock (from the dynamics node). For each clock value it publishes
   every command on the period grid t0 + k * period_s (t0 = the first clock received) up to
   clock + lookahead_periods * period_s, without gaps (after ~/start it resumes at the
-  clock's grid point), so the dynamics node never waits for its input. It publishes only
-  once clamp_load has a subscriber (a message sent before the dynamics node's subscription
-  matched would be lost, and lockstep would wait for it).
+  clock's grid point), so the dynamics node never waits for its input.
 
 Services (std_srvs/Trigger): ~/start, ~/stop, ~/pause, ~/resume. Pause freezes profile
 time while publishing continues (the clamp load holds); stop publishes the on_shutdown
@@ -64,11 +65,11 @@ PARAMETERS = ParameterTable(
     Parameter('on_shutdown', 'release', "last message on stop / Ctrl-C / SIGTERM: 'release' (0 N, "
               "pedal 1) or 'hold' (the last value again)", choices=ON_SHUTDOWN, read_only=False),
     Parameter('autostart', True, 'start playing at once (otherwise wait for ~/start)'),
-    Parameter('wait_for_subscriber', 'dynamics_node', "realtime: start playing once this node "
-              "(name in this node's namespace, or /fully/qualified) subscribes to clamp_load; "
-              "'' = at once"),
-    Parameter('start_settle_s', 0.3, "realtime: after that subscriber has matched, wait this long "
-              "[s] before the first command (the subscriber's side of a DDS match lags)", 0.0, 10.0),
+    Parameter('wait_for_subscriber', 'dynamics_node', "the first command waits until these "
+              "nodes (comma-separated; names in this node's namespace, or /fully/qualified) "
+              "subscribe to clamp_load and every known subscriber has matched; '' = no node"),
+    Parameter('start_settle_s', 0.3, "after those subscribers have matched, wait this long [s] "
+              "before the first command (the subscriber's side of a DDS match lags)", 0.0, 10.0),
 )
 
 
@@ -84,7 +85,7 @@ class ProfilePlayer(SuiteNode):
         self._source_id = p['source_id']
         self._period_ns = round(p['period_s'] * NS_PER_S)
         self._lookahead_ns = p['lookahead_periods'] * self._period_ns
-        self._wait_for = p['wait_for_subscriber'].strip()
+        self._wait_for = [name.strip() for name in p['wait_for_subscriber'].split(',') if name.strip()]
         try:
             self._profile_name = p['profile']
             self._profile = load_profile(find_profile(self._profile_name))
@@ -100,7 +101,8 @@ class ProfilePlayer(SuiteNode):
         self._clock_ns = None              # lockstep: latest /clock [ns]
         self._resync_to_clock = False      # lockstep: started again, skip to the clock
         self._start_wall_ns = None         # realtime: steady clock of the first grid stamp
-        self._matched_since_ns = None
+        self._matched_since_ns = None      # steady clock since which the subscribers matched
+        self._subscribers_ready = False    # the first command may go out
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self._time_mode == 'lockstep':
@@ -122,8 +124,7 @@ class ProfilePlayer(SuiteNode):
         self.add_post_set_parameters_callback(self.apply_parameters_callback)
         if p['autostart']:
             self._playhead.start()
-        waiting = (f", starting when {self._wait_for} subscribes"
-                   if self._time_mode == 'realtime' and self._wait_for else '')
+        waiting = f", starting when {', '.join(self._wait_for)} subscribe" if self._wait_for else ''
         self.get_logger().info(
             f"{self._playhead.state.value} '{self._profile_name}' ({self._profile.signal}, "
             f'{self._profile.duration:.3f} s) every {self._period_ns / 1e6:g} ms, '
@@ -147,26 +148,31 @@ class ProfilePlayer(SuiteNode):
             brake_torque_Nm))
         self._stats.record(time.monotonic_ns())
 
-    # realtime ------------------------------------------------------------------------
-    def subscriber_ready(self):
-        """True when the wait_for_subscriber node has subscribed to clamp_load and every
-        subscriber the graph knows of has matched our publisher."""
-        if not self._wait_for:
-            return True
+    # start: the subscribers first (both modes) -----------------------------------------
+    def subscribers_ready(self):
+        """True once the wait_for_subscriber nodes have subscribed to clamp_load, every
+        subscriber the graph knows of has matched our publisher, and start_settle_s has
+        passed since (then for good)."""
+        if self._subscribers_ready or (not self._wait_for and self._time_mode == 'realtime'):
+            return True       # realtime with no node to wait for: at once
         infos = self.get_subscriptions_info_by_topic(self._clamp_load_publisher.topic_name)
         own = self.get_namespace().rstrip('/')
         names = {info.node_name for info in infos if info.node_namespace.rstrip('/') == own}
         names |= {f"{info.node_namespace.rstrip('/')}/{info.node_name}" for info in infos}
-        return self._wait_for in names and self._clamp_load_publisher.get_subscription_count() >= len(infos)
-
-    def start_timer_callback(self):
+        matched = self._clamp_load_publisher.get_subscription_count()
         now = time.monotonic_ns()
-        if not self.subscriber_ready():
+        if not (set(self._wait_for) <= names and matched >= len(infos) and matched > 0):
             self._matched_since_ns = None
-            return
+            return False
         if self._matched_since_ns is None:
             self._matched_since_ns = now
-        if now - self._matched_since_ns < self.get_parameter('start_settle_s').value * NS_PER_S:
+        settle_ns = self.get_parameter('start_settle_s').value * NS_PER_S
+        self._subscribers_ready = now - self._matched_since_ns >= settle_ns
+        return self._subscribers_ready
+
+    # realtime ------------------------------------------------------------------------
+    def start_timer_callback(self):
+        if not self.subscribers_ready():
             return
         self.destroy_timer(self._start_timer)
         self._grid_origin_ns = self._next_stamp_ns = time.time_ns()
@@ -212,8 +218,10 @@ class ProfilePlayer(SuiteNode):
         return at_clock_ns if self._next_stamp_ns is None else max(self._next_stamp_ns, at_clock_ns)
 
     def _publish_lookahead(self):
-        if (self._clock_ns is None or self._playhead.state is PlayerState.STOPPED
-                or self._clamp_load_publisher.get_subscription_count() == 0):
+        # the subscribers are looked at from the start, before the first /clock: the gate is
+        # open by the time the dynamics node starts time (else it would repeat /clock 0)
+        if (not self.subscribers_ready() or self._clock_ns is None
+                or self._playhead.state is PlayerState.STOPPED):
             return
         stamp_ns = self._next_grid_stamp_ns()
         while stamp_ns <= self._clock_ns + self._lookahead_ns:
@@ -318,7 +326,7 @@ class ProfilePlayer(SuiteNode):
                                   level=DiagnosticStatus.OK, message=state)
         playing = self._playhead.state is PlayerState.PLAYING
         if self._time_mode == 'realtime' and self._grid_origin_ns is None and playing:
-            status.message = f'{state}, waiting for {self._wait_for} to subscribe'
+            status.message = f"{state}, waiting for {', '.join(self._wait_for)} to subscribe"
         elif (self._time_mode == 'realtime' and playing and stats['count'] > 0
                 and stats['rate_hz'] < RATE_WARN_FRACTION * NS_PER_S / self._period_ns):
             status.level, status.message = DiagnosticStatus.WARN, f'{state}, publish rate below target'

@@ -8,5 +8,5 @@ profile_player:
     source_id: profile_player    # ClampLoad.source_id of every message
     on_shutdown: release    # last message on stop / Ctrl-C / SIGTERM: 'release' (0 N, pedal 1) or 'hold' (the last value again)
     autostart: true    # start playing at once (otherwise wait for ~/start)
-    wait_for_subscriber: dynamics_node    # realtime: start playing once this node (name in this node's namespace, or /fully/qualified) subscribes to clamp_load; '' = at once
-    start_settle_s: 0.3    # realtime: after that subscriber has matched, wait this long [s] before the first command (the subscriber's side of a DDS match lags)
+    wait_for_subscriber: dynamics_node    # the first command waits until these nodes (comma-separated; names in this node's namespace, or /fully/qualified) subscribe to clamp_load and every known subscriber has matched; '' = no node
+    start_settle_s: 0.3    # after those subscribers have matched, wait this long [s] before the first command (the subscriber's side of a DDS match lags)
