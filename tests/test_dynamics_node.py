@@ -12,6 +12,7 @@ from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, Drivel
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from clutch_common.qos import SUITE_QOS
@@ -21,6 +22,10 @@ from conftest import executable
 from ros_bench import TestNode, set_stamp, stamp_ns
 
 PERIOD_NS = 1_000_000
+#: the test's readers keep every sample that reaches the process (like the recorder): a test
+#: starved by a busy machine for over a second must not lose what the node published
+READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
 TABLE_A1_N = (400.0, 900.0, 2250.0, 3750.0, 5000.0, 7000.0, 10000.0)
 CONTACT_FIELDS = ('friction_torque', 'flywheel_speed', 'disc_speed', 'slip_speed', 'sliding_speed',
                   'friction_coefficient', 'clamp_load', 'lining_temperature', 'friction_power',
@@ -41,9 +46,9 @@ class DynamicsBench(TestNode):
         self.states, self.contacts, self.clocks, self.diagnostics = [], [], [], []
         self.contact_callbacks = []
         self.subscriptions = [
-            self.node.create_subscription(DrivelineState, 'driveline_state', self.states.append, SUITE_QOS),
-            self.node.create_subscription(ClutchContact, 'clutch_contact', self.contact_callback, SUITE_QOS),
-            self.node.create_subscription(Clock, '/clock', self.clocks.append, SUITE_QOS)]
+            self.node.create_subscription(DrivelineState, 'driveline_state', self.states.append, READER_QOS),
+            self.node.create_subscription(ClutchContact, 'clutch_contact', self.contact_callback, READER_QOS),
+            self.node.create_subscription(Clock, '/clock', self.clocks.append, READER_QOS)]
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics_callback, 10)
         self.clamp_publisher = None
         self.temperature_publisher = None
@@ -251,6 +256,9 @@ def test_realtime_engagement_from_an_external_controller_after_handover(processe
     assert handover_at[0] - origin < 2.0e9, 'the test was too slow to hand over in time'
     assert bench.spin_until(lambda: node.poll() is not None, 30.0), processes.output(node)
     assert node.returncode == 0
+    # the node waited for our acknowledgements before it exited: what it published is in our
+    # reader's history, to be taken (a busy machine leaves hundreds there)
+    bench.spin_until(lambda: len(bench.contacts) >= 3001, 10.0)
     states = [c.state for c in bench.contacts]
     assert ClutchContact.STATE_LOCKED in states, processes.output(node)
     assert bench.contacts[0].clamp_load == 0.0      # before the handover the intruder is ignored

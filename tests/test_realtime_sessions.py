@@ -30,6 +30,7 @@ from ros_bench import TestNode, stamp_ns
 PERIOD_NS = 1_000_000
 DURATION_S = 1.5
 PROFILE = 'gkinis2019_fig2'
+COUPLING_PERIODS = 10            # the dynamics node's default thermal_coupling_period_s, 10 ms
 IDLE_RAD_S = 100.0               # engine_idle_speed_rad_s of the shipped parameters
 CUTOFF_RAD_S = 470.0             # engine_cutoff_speed_rad_s
 INITIAL_C = 20.0                 # thermal_node initial_temperature_C
@@ -103,14 +104,6 @@ def values(status):
     return {kv.key: kv.value for kv in status.values}
 
 
-def offline_report(offset_periods, periods):
-    """The offline coupled run of the profile from `offset_periods` in (the realtime run's
-    t = 0 lies that many periods after the player's first command)."""
-    profile = load_profile(find_profile(PROFILE))
-    loads = coupled.profile_loads(profile, offset_periods + periods)[offset_periods:]
-    return coupled_metrics.report(coupled.simulate(loads))
-
-
 def assert_every_joule_and_one_message_each(messages, late_expected):
     contacts, temperatures = messages['/clutch_contact'], messages['/clutch_temperatures']
     work = contacts[-1].friction_work
@@ -161,8 +154,15 @@ def test_any_start_order_books_every_joule_and_starts_time_at_the_first_command(
     # the dynamics node was ready): the engagement is the offline one from there
     offset = (stamp_ns(messages['/clutch_contact'][0].header) - stamp_ns(messages['/clamp_load'][0].header))
     assert offset % PERIOD_NS == 0 and 0 <= offset <= 50 * PERIOD_NS, offset
+    periods = round(DURATION_S * 1e9 / PERIOD_NS)
+    profile = coupled.profile_loads(load_profile(find_profile(PROFILE)), offset // PERIOD_NS + periods)
+    held = np.array([c.clamp_load for c in messages['/clutch_contact'][1:]])   # period k's, at t_k+1
+    # the node holds the profile's commands (a rising ramp) in their order and none before
+    # its stamp: a command a busy player sent late is held periods later, never early
+    on_grid = profile[offset // PERIOD_NS:]
+    assert np.isin(held, profile).all() and np.all(held <= on_grid) and np.all(np.diff(held) >= 0)
     recorded = report(collect(bag, progress=False))
-    expected = offline_report(offset // PERIOD_NS, round(DURATION_S * 1e9 / PERIOD_NS))
+    expected = coupled_metrics.report(coupled.simulate(held, coupling_periods=COUPLING_PERIODS))
     assert recorded['lockup_times_s'] and expected['final_lockup_s'] is not None
     assert recorded['lockup_times_s'][-1] == pytest.approx(expected['final_lockup_s'], abs=0.005)
     assert recorded['friction_work_J'] == pytest.approx(expected['friction_work_J'], rel=0.02)
