@@ -25,7 +25,7 @@ import rclpy
 from clutch_msgs.msg import DrivelineState
 from rclpy.experimental import EventsExecutor
 
-from bench_suite import cpu_s
+from bench_common import cpu_seconds
 from clutch_common.qos import SUITE_QOS
 
 PUBLISHES_PER_PERIOD, DELIVERIES_PER_PERIOD = 5, 9
@@ -67,14 +67,14 @@ def measure(subscribers, count, rate_hz):
     time.sleep(1.0)                                     # let discovery settle
     message = sample_message()
     pids = [child.pid for child in children] + [os.getpid()]
-    before = [cpu_s(pid) for pid in pids]
+    before = [cpu_seconds(pid) for pid in pids]
     start = time.monotonic()
     for k in range(count):
         publisher.publish(message)
         if rate_hz:
             time.sleep(max(0.0, start + (k + 1) / rate_hz - time.monotonic()))
     time.sleep(0.5)
-    after = [cpu_s(pid) for pid in pids]
+    after = [cpu_seconds(pid) for pid in pids]
     received = [int(child.communicate(timeout=30)[0] or 0) for child in children]
     node.destroy_node()
     per_message = [1e6 * (b - a) / count for a, b in zip(before, after)]

@@ -72,8 +72,8 @@ def log_time(lines, text):
 
 
 def lockstep(args, out_dir):
-    path = write_scenario(out_dir, 'engagement_new', duration_s=args.duration,
-                          thermal_coupling_period_s=args.coupling_period_s)
+    coupling = {} if args.coupling_period_s is None else {'thermal_coupling_period_s': args.coupling_period_s}
+    path = write_scenario(out_dir, 'engagement_new', duration_s=args.duration, **coupling)
     s = scn.load_scenario(path)
     expected = expected_bytes(coupled.simulate(scn.clamp_loads(s), **scn.simulate_arguments(s)))
     factors = []
@@ -90,7 +90,7 @@ def lockstep(args, out_dir):
               f'simulation: {equal}')
     kind = 'separate processes' if args.separate else 'composed'
     print(f'lockstep, engagement_new ({args.duration:g} s, thermal coupling period '
-          f'{args.coupling_period_s * 1e3:g} ms, {kind}, recorder on): real-time factor '
+          f'{s.coupling_periods * s.period_ns / 1e6:g} ms, {kind}, recorder on): real-time factor '
           f'min {min(factors):.2f}x median {np.median(factors):.2f}x max {max(factors):.2f}x')
 
 
@@ -122,8 +122,9 @@ def main():
     parser.add_argument('mode', choices=('lockstep', 'realtime'))
     parser.add_argument('--separate', action='store_true', help='every node its own process')
     parser.add_argument('--duration', type=float, help='simulated time [s] (lockstep 3, realtime 10)')
-    parser.add_argument('--coupling-period-s', type=float, default=0.0,
-                        help='lockstep: thermal coupling period [s] (0 = one period)')
+    parser.add_argument('--coupling-period-s', type=float, default=None,
+                        help="lockstep: thermal coupling period [s] (0 = one period; default: the "
+                             "scenario's, 10 ms)")
     parser.add_argument('--priority', type=int, default=0, help='realtime: SCHED_FIFO priority (0 off)')
     parser.add_argument('--repeat', type=int, default=3, help='lockstep: runs')
     parser.add_argument('--discovery-period-s', type=float, default=0.05,

@@ -1,206 +1,224 @@
-"""Soak: the realtime suite (dynamics_node at 1 kHz, thermal_node, profile_player repeating
-the Fig. 8 engagement cycle, recorder) for --minutes of wall time (default 10). Prints the
-message counts per topic (published, from each node's own /diagnostics counters, against
-recorded, from the bag), the recorder's accounting, the RSS of every process at start (after a 5 s warm-up) and
-end (last sample, 1 s before the end at most), and the share of periods on time.
+"""Soak: the realtime suite (dynamics_node at 1 kHz, thermal_node, profile_player, recorder)
+for --minutes of wall (= simulated) time, through run_suite.
 
-    source scripts/env.sh && python benchmarks/soak.py [--minutes 10] [--keep-bag DIR]
+    run_suite engagement_realtime --profile gkinis2019_fig8_consecutive --duration <soak>
+              --composed (default) | --separate
 
-Published counts: driveline_state, clutch_contact and /clock = dynamics periods + 1 (the
-initial state), exact from the node's final diagnostics (duration_s ends the run);
-clamp_load = the player's published_count once /clock has stopped, plus its final
-on_shutdown message (the player is stopped after the count is read); clutch_temperatures is
-the thermal node's count at its last diagnostics, compared with the recorded messages
-received by then (the thermal node keeps integrating on the wall clock after the end).
+(the Fig. 8 profile is 80 s of 20 engagements; after it its last value holds). While it
+runs, the RSS (/proc/<pid>/status VmRSS) and CPU of the node processes (those whose command
+line names the run's params file, <bag>.run/params.yaml: one composed_suite, or a process
+per node) are sampled every --sample-s seconds. At the end it prints:
+
+  - per topic (clamp_load, driveline_state, clutch_contact, clutch_temperatures): published
+    (the publishing node's last /diagnostics counter in the bag: periods + 1 for the
+    dynamics outputs, published_count of the player, published temperatures of the thermal
+    node), messages in the bag, missing as the recorder counted them (its period-grid gaps),
+    and unaccounted = published - in the bag - missing (expected 0: every published message
+    in the bag or counted missing);
+  - the recorder's accounting line (received, written, lost: write failures, missing from
+    the period grid, middleware);
+  - RSS of each node process at the start (first sample after the dynamics node's t = 0)
+    and at the end (last sample), and its CPU share;
+  - the share of periods on time: the dynamics node's own (its /diagnostics in the bag:
+    1 - late periods / periods, lateness of its 1 s windows) and at the recorder
+    (driveline_state log time minus stamp, both the system clock, <= 1 period).
+
+Run:  source scripts/env.sh
+      python benchmarks/soak.py [--minutes 10] [--separate] [--keep DIR]
 """
 import argparse
-import math
-import os
+import re
 import shutil
-import signal
-import subprocess
 import tempfile
 import time
 from pathlib import Path
 
-import rclpy
-from ament_index_python.packages import get_package_prefix
-from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, DrivelineState
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.executors import SingleThreadedExecutor
-from rosgraph_msgs.msg import Clock
+from bench_common import (BenchError, Children, NodeTiming, cpu_seconds, entry, executable,
+                          lateness_figures, processes_naming, ros_environment, rss_kib)
 
-from clutch_bag.bag_reader import BagReader
-from clutch_driver_input.profiles import shipped
-from clutch_common.qos import SUITE_QOS
-
-CYCLE_S = 2.0          # one Fig. 8 cycle of gkinis2019_fig8_consecutive.yaml
-TOPICS = {'/clock': Clock, '/driveline_state': DrivelineState, '/clutch_contact': ClutchContact,
-          '/clutch_temperatures': ClutchTemperatures, '/clamp_load': ClampLoad}
+PROFILE = 'gkinis2019_fig8_consecutive'
+NAME = 'soak'
+TOPICS = ('/clamp_load', '/driveline_state', '/clutch_contact', '/clutch_temperatures')
+PERIOD_NS = 1_000_000
+START_TIMEOUT_S = 180.0        # run_suite until the dynamics node's t = 0 (and end margin)
+T0_LINE = 'realtime: t = 0'
+MISSING = re.compile(r'missing from the period grid (\d+)(?: \(([^)]*)\))?')
 
 
-def rss_kib(pid):
-    """Resident set size [KiB] of a process, from /proc/<pid>/status (None when gone)."""
+class Sampler:
+    """RSS and CPU samples of the run's node processes: the first after t = 0 and the last."""
+
+    def __init__(self):
+        self.first, self.last, self.names = {}, {}, {}
+
+    def sample(self, params_file, running):
+        for pid, name in processes_naming(str(params_file)).items():
+            rss, cpu = rss_kib(pid), cpu_seconds(pid)
+            if rss is None or cpu is None:
+                continue
+            self.names[pid] = name
+            record = (time.monotonic(), rss, cpu)
+            if running:
+                self.first.setdefault(pid, record)
+                self.last[pid] = record
+
+    def rows(self):
+        for pid, (t0, rss0, cpu0) in self.first.items():
+            t1, rss1, cpu1 = self.last[pid]
+            yield self.names[pid], pid, rss0, rss1, (cpu1 - cpu0) / (t1 - t0) if t1 > t0 else float('nan')
+
+
+def run(args, out_dir, children):
+    """run_suite the soak, sampling the node processes; returns the Sampler."""
+    seconds = args.minutes * 60.0
+    run_dir = out_dir / f'{NAME}.run'
+    params_file = run_dir / 'params.yaml'
+    command = [executable('clutch_bringup', 'run_suite'), 'engagement_realtime', '--profile', PROFILE,
+               '--duration', f'{seconds:g}', '--name', NAME, '--output-dir', out_dir,
+               '--separate' if args.separate else '--composed']
+    suite = children.start('run_suite', command, stop_timeout_s=120.0)
+    dynamics_log = run_dir / ('dynamics_node.log' if args.separate else 'composed_suite.log')
+    sampler, t0, started = Sampler(), None, time.monotonic()
+    next_sample = next_report = started
+    while suite.poll() is None:
+        time.sleep(0.2)
+        now = time.monotonic()
+        if t0 is None and dynamics_log.exists() and T0_LINE in dynamics_log.read_text(errors='replace'):
+            t0 = now
+            print(f'soak: t = 0 after {now - started:.1f} s of start-up; running {seconds:g} s '
+                  f'({"separate processes" if args.separate else "composed"}); bag and logs in '
+                  f'{out_dir}', flush=True)
+        if now >= next_sample and params_file.exists():
+            sampler.sample(params_file, running=t0 is not None)
+            next_sample = now + args.sample_s
+        if t0 is not None and now >= next_report:
+            if now > t0 + 1.0:
+                rss = ', '.join(f'{sampler.names[pid]} {record[1] / 1024:.1f}'
+                                for pid, record in sampler.last.items())
+                print(f'  {now - t0:.0f} s of {seconds:g}: RSS [MiB] {rss}', flush=True)
+            next_report = now + 60.0
+        if now > started + START_TIMEOUT_S + (seconds if t0 else 0.0):
+            raise BenchError(f'run_suite did not finish in time\n{children.tail("run_suite")}')
+    if suite.returncode != 0:
+        raise BenchError(f'run_suite exit code {suite.returncode}\n{children.tail("run_suite")}')
+    return sampler
+
+
+def read_bag(bag):
+    """({topic: messages}, {hardware_id: [diagnostics values]}, driveline_state lateness [ns])."""
+    from clutch_bag.bag_reader import BagError, BagReader
+    from clutch_common import cdr
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+
+    counts, diagnostics, lateness = dict.fromkeys(TOPICS, 0), {}, []
     try:
-        for line in Path(f'/proc/{pid}/status').read_text().splitlines():
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1])
-    except FileNotFoundError:
-        return None
-    return None
+        for raw in BagReader(bag, progress=False).messages(set(TOPICS) | {'/diagnostics'}):
+            topic = raw.channel.topic
+            if topic == '/diagnostics':
+                array = deserialize_message(bytes(raw.data), DiagnosticArray)
+                for status in array.status:
+                    values = {kv.key: kv.value for kv in status.values}
+                    values['_message'] = status.message
+                    diagnostics.setdefault(status.hardware_id, []).append(values)
+                continue
+            counts[topic] += 1
+            if topic == '/driveline_state':
+                lateness.append(raw.log_time_ns - cdr.CdrReader(raw.data).header_stamp_ns())
+    except BagError as error:
+        raise BenchError(f'the bag of the run: {error}') from None
+    return counts, diagnostics, lateness
 
 
-def soak_profile(directory, seconds):
-    """The Fig. 8 cycle repeated long enough to cover the soak (a YAML profile)."""
-    path = Path(directory) / 'soak_profile.yaml'
-    path.write_text(
-        'description: soak, the Fig. 8 cycle repeated\n'
-        f'samples_file: {shipped("gkinis2019_fig2")}\n'
-        'interpolation: linear\n'
-        f'repeat:\n  count: {math.ceil(seconds / CYCLE_S) + 1}\n'
-        '  hold [s]: 0.0\n  release [s]: 0.1\n  dwell [s]: 0.9\n')
-    return path
+def recorder_line(run_dir):
+    for name in ('recorder.log', 'composed_suite.log'):
+        path = run_dir / name
+        if path.exists():
+            lines = [line for line in path.read_text(errors='replace').splitlines()
+                     if line.startswith('bag ')]
+            if lines:
+                return lines[-1]
+    return ''
 
 
-class Processes:
-    def __init__(self, log_dir):
-        self.log_dir, self.procs = Path(log_dir), {}
+def report(args, out_dir, sampler):
+    bag, run_dir = out_dir / NAME, out_dir / f'{NAME}.run'
+    counts, diagnostics, lateness = read_bag(bag)
+    line = recorder_line(run_dir)
+    missing = {}
+    match = MISSING.search(line)
+    for part in (match.group(2) or '').split(',') if match else ():
+        if part.strip():
+            topic, _, n = part.strip().rpartition(' ')
+            missing[topic] = int(n)
 
-    def start(self, name, package, executable, *parameters):
-        exe = Path(get_package_prefix(package)) / 'lib' / package / executable
-        args = [str(exe), '--ros-args']
-        for parameter in parameters:
-            args += ['-p', parameter]
-        log = open(self.log_dir / f'{name}.log', 'w')
-        self.procs[name] = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT,
-                                            stdin=subprocess.DEVNULL, start_new_session=True)
-
-    def rss(self):
-        return {name: rss_kib(proc.pid) for name, proc in self.procs.items()}
-
-    def interrupt(self, name, timeout_s=15.0):
-        proc = self.procs[name]
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-        try:
-            return proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            return proc.wait()
-
-    def log(self, name):
-        return (self.log_dir / f'{name}.log').read_text()
-
-
-class DiagnosticsWatch:
-    """The latest /diagnostics values of each node (by hardware_id) and when they came."""
-
-    def __init__(self, node):
-        self.latest, self.arrival_ns = {}, {}
-        node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics_callback, 100)
-
-    def diagnostics_callback(self, msg):
-        for status in msg.status:
-            self.latest[status.hardware_id] = {kv.key: kv.value for kv in status.values}
-            self.latest[status.hardware_id]['_message'] = status.message
-            self.arrival_ns[status.hardware_id] = time.time_ns()
-
-
-def spin_until(executor, condition, timeout_s):
-    deadline = time.monotonic() + timeout_s
-    while not condition() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
-    return condition()
+    def last(hardware_id, key):
+        values = [v for v in diagnostics.get(hardware_id, []) if key in v]
+        return int(values[-1][key]) if values else None
+    periods = last('clutch_dynamics', 'periods')
+    published = {'/clamp_load': last('clutch_driver_input', 'published_count'),
+                 '/driveline_state': None if periods is None else periods + 1,
+                 '/clutch_contact': None if periods is None else periods + 1,
+                 '/clutch_temperatures': last('clutch_thermal', 'published temperatures')}
+    kind = 'separate processes' if args.separate else 'composed'
+    print(f'\nsoak: engagement_realtime with {PROFILE}, {args.minutes:g} min, {kind}')
+    print(f'{"topic":22s} {"published":>10s} {"in bag":>10s} {"missing":>8s} {"unaccounted":>12s}')
+    for topic in TOPICS:
+        n, lost = published[topic], missing.get(topic, 0)
+        text = f'{n:10d}' if n is not None else f'{"?":>10s}'
+        rest = f'{n - counts[topic] - lost:12d}' if n is not None else f'{"?":>12s}'
+        print(f'{topic:22s} {text} {counts[topic]:10d} {lost:8d} {rest}')
+    print('  (published: the last /diagnostics counter of the publishing node in the bag; '
+          'unaccounted < 0: its last message came after its last diagnostics)')
+    print(f'recorder: {line or "(no accounting line in its log)"}')
+    print(f'\n{"process":16s} {"pid":>7s} {"RSS start [MiB]":>16s} {"RSS end [MiB]":>14s} '
+          f'{"change":>8s} {"CPU [% core]":>13s}')
+    for name, pid, rss0, rss1, cpu in sampler.rows():
+        print(f'{name:16s} {pid:7d} {rss0 / 1024:16.1f} {rss1 / 1024:14.1f} '
+              f'{(rss1 - rss0) / 1024:+8.1f} {100 * cpu:13.1f}')
+    print(f'  (sampled every {args.sample_s:g} s; start = the first sample after t = 0)')
+    timing = NodeTiming.of(diagnostics.get('clutch_dynamics', []))
+    print('\ndynamics_node (its /diagnostics in the bag):')
+    for text in timing.lines():
+        print(f'  {text}')
+    on_time, p50, p99, worst = lateness_figures(lateness[1:], PERIOD_NS)   # [0]: state at t = 0
+    print(f'at the recorder (driveline_state log time - stamp): {len(lateness)} samples; on time '
+          f'(<= 1 period late) {100 * on_time:.3f} %; lateness p50 {p50:.3f} ms, p99 {p99:.3f} ms, '
+          f'max {worst:.3f} ms')
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--minutes', type=float, default=10.0, help='wall (= simulated) minutes to run')
-    parser.add_argument('--keep-bag', metavar='DIR', help='move the bag here instead of deleting it')
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], epilog=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--minutes', type=float, default=10.0,
+                        help='wall (= simulated) minutes of the soak (default 10)')
+    parser.add_argument('--separate', action='store_true',
+                        help='every node its own process (default: composed in one)')
+    parser.add_argument('--sample-s', type=float, default=5.0,
+                        help='RSS / CPU sampling period [s] (default 5)')
+    parser.add_argument('--keep', metavar='DIR',
+                        help='write the bag and logs below DIR (kept) instead of a temporary directory')
     args = parser.parse_args()
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    seconds = args.minutes * 60.0
-    work = Path(tempfile.mkdtemp(prefix='clutch-soak-'))
-    bag = work / 'bag'
-    procs = Processes(work)
-    rclpy.init()
-    node = rclpy.create_node('soak_monitor')
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    watch = DiagnosticsWatch(node)
+    if args.minutes <= 0 or args.sample_s <= 0:
+        parser.error('--minutes and --sample-s must be > 0')
+    ros_environment()
+    out_dir = Path(args.keep or tempfile.mkdtemp(prefix='clutch-soak-')).absolute()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if (out_dir / NAME).exists() or (out_dir / f'{NAME}.run').exists():
+        raise BenchError(f'{out_dir / NAME} already exists: choose another --keep directory')
+    failed = False
     try:
-        # announce the topics so the recorder subscribes before anything is published
-        announced = [node.create_publisher(cls, topic, SUITE_QOS) for topic, cls in TOPICS.items()]
-        procs.start('recorder', 'clutch_bag', 'recorder', f'output:={bag}', 'discovery_period_s:=0.1')
-        if not spin_until(executor, lambda: all(p.get_subscription_count() for p in announced), 30.0):
-            raise SystemExit('soak: the recorder did not subscribe:\n' + procs.log('recorder'))
-        procs.start('thermal_node', 'clutch_thermal', 'thermal_node', 'time_mode:=realtime')
-        procs.start('profile_player', 'clutch_driver_input', 'profile_player',
-                    f'profile:={soak_profile(work, seconds)}', 'use_sim_time:=true')
-        procs.start('dynamics_node', 'clutch_dynamics', 'dynamics_node', f'duration_s:={seconds}')
-        for publisher in announced:
-            node.destroy_publisher(publisher)
-        if not spin_until(executor, lambda: 'clutch_dynamics' in watch.latest, 60.0):
-            raise SystemExit('soak: no diagnostics from dynamics_node:\n' + procs.log('dynamics_node'))
-        spin_until(executor, lambda: False, 5.0)            # warm-up before the first RSS
-        rss_start = procs.rss()
-        print(f'soak: running {args.minutes:g} min realtime; logs and bag in {work}', flush=True)
-        dynamics = procs.procs['dynamics_node']
-        next_report = time.monotonic() + 60.0
-        rss_end, next_rss = dict(rss_start), time.monotonic() + 1.0
-        while dynamics.poll() is None:
-            executor.spin_once(timeout_sec=0.1)
-            if time.monotonic() > next_rss:            # the last sample before the end
-                rss_end.update({k: v for k, v in procs.rss().items() if v is not None})
-                next_rss += 1.0
-            if time.monotonic() > next_report:
-                d = watch.latest['clutch_dynamics']
-                print(f"  t = {float(d['t [s]']):.0f} s, periods {d['periods']}, late {d['late periods']}, "
-                      f"overruns {d['overruns']}", flush=True)
-                next_report += 60.0
-        spin_until(executor, lambda: False, 2.5)            # final diagnostics of the others
-        dynamics_values = watch.latest['clutch_dynamics']
-        player_values = watch.latest['clutch_driver_input']
-        thermal_values = watch.latest['clutch_thermal']
-        thermal_arrival_ns = watch.arrival_ns['clutch_thermal']
-        for name in ('profile_player', 'thermal_node', 'recorder'):
-            procs.interrupt(name)
+        with Children(log_dir=out_dir) as children:
+            sampler = run(args, out_dir, children)
+        report(args, out_dir, sampler)
+    except BenchError as error:
+        failed = True
+        raise BenchError(f'{error}\n(bag and logs kept in {out_dir})') from None
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        for name in procs.procs:
-            procs.interrupt(name)
-
-    print(f'dynamics_node exit code {dynamics.returncode}: {dynamics_values["_message"]}')
-    recorded = dict.fromkeys(TOPICS, 0)
-    temperatures_by_then = 0
-    for message in BagReader(bag, progress=False).messages(topics=list(TOPICS)):
-        recorded[message.channel.topic] += 1
-        if message.channel.topic == '/clutch_temperatures' and message.log_time_ns <= thermal_arrival_ns:
-            temperatures_by_then += 1
-    periods = int(dynamics_values['periods'])
-    published = {'/clock': periods + 1, '/driveline_state': periods + 1, '/clutch_contact': periods + 1,
-                 '/clamp_load': int(player_values['published_count']) + 1}   # + on_shutdown
-    print(f'\n{"topic":24s} {"published":>10s} {"recorded":>10s} {"missing":>8s}')
-    for topic, count in published.items():
-        print(f'{topic:24s} {count:10d} {recorded[topic]:10d} {count - recorded[topic]:8d}')
-    thermal_published = int(thermal_values['published temperatures'])
-    print(f'{"/clutch_temperatures":24s} {thermal_published:10d} {temperatures_by_then:10d} '
-          f'{thermal_published - temperatures_by_then:8d}   (at its last diagnostics; '
-          f'{recorded["/clutch_temperatures"]} recorded in all)')
-    summary = [line for line in procs.log('recorder').splitlines() if line.startswith('bag ')]
-    print('recorder: ' + (summary[-1] if summary else '(no summary line)'))
-    print(f'\n{"process":16s} {"RSS start [MiB]":>16s} {"RSS end [MiB]":>14s}')
-    for name in procs.procs:
-        print(f'{name:16s} {rss_start[name] / 1024:16.1f} {rss_end[name] / 1024:14.1f}')
-    late = int(dynamics_values['late periods'])
-    print(f'\nperiods {periods}, late (> 1 period behind the wall clock) {late}, overruns '
-          f'{dynamics_values["overruns"]}, max lag {dynamics_values["max lag [periods]"]} periods; '
-          f'on time {100.0 * (1 - late / max(periods, 1)):.3f} %')
-    if args.keep_bag:
-        shutil.move(str(bag), args.keep_bag)
-    shutil.rmtree(work, ignore_errors=True)
+        if not args.keep and not failed:
+            shutil.rmtree(out_dir, ignore_errors=True)
+    return 0
 
 
 if __name__ == '__main__':
-    main()
+    entry(main)
