@@ -12,10 +12,9 @@ What every node gets from it:
   exits 0. Nothing ever raises KeyboardInterrupt inside a callback or inside rclpy's C++;
 - one EventsExecutor for all nodes of the process, woken for the absolute steady-clock
   deadlines nodes ask for (`SuiteNode.deadline_ns`; a period tick never accumulates drift
-  and never waits behind a timer queue) and the next housekeeping task. While no deadline
-  is pending (lockstep) it serves every event in its own loop until the next wake-up or a
-  node that started a deadline or ended (`SpinWake`): one Python round per wake-up, not per
-  message, made lockstep 1.5x faster; with deadlines, one event per round (`_spin`);
+  and never waits behind a timer queue) and the next housekeeping task;
+  it serves every event in its own loop until the next wake-up or a node that started a
+  deadline or ended (`SpinWake`): one Python round per wake-up, not per message;
 - housekeeping (diagnostics, a bag flush, graph polling: `SuiteNode.create_housekeeping`)
   and the garbage collector run in the slack between deadlines: once the messages of the
   last deadline have been served (HOUSEKEEPING_DELAY_NS after it) and never in the last
@@ -240,17 +239,12 @@ def _spin(executor, nodes, stop):
         if next_deadline is not None:
             wakes.append(next_deadline)
         timeout_s = max(0.0, min([MAX_WAIT_S * NS_PER_S] + [t - now for t in wakes]) / NS_PER_S)
-        if next_deadline is None:
-            # no deadline (lockstep, a realtime node before its start): serve every event
-            # until the next wake-up in the executor's own loop, one Python round per
-            # wake-up instead of one per message
-            executor.spin_until_future_complete(spin_wake.renewed(), timeout_sec=timeout_s)
-        else:
-            # deadlines every period: one event per round. rclpy's (Jazzy) EventsExecutor
-            # leaks about 32 bytes per spin_until_future_complete call (measured: 100 000
-            # calls +3.1 MiB, spin_once none), which at one call per period grew a
-            # realtime node by 3.5 MiB a minute
-            executor.spin_once(timeout_sec=timeout_s)
+        # serve every event until the next wake-up in the executor's own loop: one Python
+        # round per wake-up, not per message (one spin_once per message made realtime
+        # engagements lag and lockstep 1.5x slower). rclpy's (Jazzy) EventsExecutor leaks
+        # about 32 bytes per call (100 000 calls +3.1 MiB): a realtime node grows about
+        # 2-3.5 MiB a minute; known, not fixed here
+        executor.spin_until_future_complete(spin_wake.renewed(), timeout_sec=timeout_s)
 
 
 def garbage_collection():
