@@ -1,15 +1,15 @@
 """profile_player: publishes a clamp-load profile on `clamp_load` (clutch_msgs/ClampLoad).
 
-One command per period of the grid, stamped on the grid, in both time modes:
-In both, the first command waits until the nodes named in wait_for_subscriber (the
-dynamics node; run_suite adds the recorder) have subscribed to clamp_load, every subscriber
-the graph knows of has matched, and start_settle_s more has passed: the subscriber's side
-of a DDS match lags the publisher's, and a command sent meanwhile is lost to it.
+One command per period of the grid, stamped on the grid, in both time modes. The first
+command waits until the nodes named in wait_for_subscriber (the dynamics node; run_suite
+adds the recorder) have subscribed to clamp_load, every subscriber the graph knows of has
+matched, and start_settle_s more has passed: the subscriber's side of a DDS match lags the
+publisher's, and a command sent meanwhile is lost to it. Then:
 - realtime: stamps are this machine's system clock (the dynamics node's realtime time
   base); the first command is the dynamics node's t = 0; then every grid stamp
-  origin + k * period_s is published when
-  the steady clock reaches it (an absolute deadline), and stamps a busy moment delayed are
-  all published at once with their own stamps (catch-up), never skipped.
+  origin + k * period_s is published when the steady clock reaches it (an absolute
+  deadline), and stamps a busy moment delayed are all published at once with their own
+  stamps (catch-up), never skipped.
 - lockstep: follows /clock (from the dynamics node). For each clock value it publishes
   every command on the period grid t0 + k * period_s (t0 = the first clock received) up to
   clock + lookahead_periods * period_s, without gaps (after ~/start it resumes at the
