@@ -168,6 +168,8 @@ class ProfilePlayer(SuiteNode):
             self._matched_since_ns = now
         settle_ns = self.get_parameter('start_settle_s').value * NS_PER_S
         self._subscribers_ready = now - self._matched_since_ns >= settle_ns
+        if self._subscribers_ready:
+            self.get_logger().info(f'{matched} subscriber(s) of clamp_load matched: publishing')
         return self._subscribers_ready
 
     # realtime ------------------------------------------------------------------------

@@ -51,9 +51,9 @@ from clutch_dynamics.period_protocol import (CouplingSettings, Divergence, Locks
 from clutch_dynamics.simulator import DrivelineSimulator
 
 TIME_MODES = ('realtime', 'lockstep')
-CLOCK_REPEAT_S = 2.0        # lockstep: repeat /clock this often [s, wall] while clamp_load is missing
-#                             (longer than any start-up delay of the player: a repeat is a message
-#                             a run records only when a player was lost)
+CLOCK_REPEAT_S = 0.5        # lockstep: repeat /clock this often [s, wall] while clamp_load is missing
+#                             (a player that missed /clock 0, whose subscription matched late, or
+#                             a restarted one picks the run up)
 FLUSH_S = 2                 # at the end: wait at most this long for acknowledgements [s]
 #: stamps this far from the system clock are not a clock problem of a few ms [ns]
 FOREIGN_CLOCK_NS = 1000 * NS_PER_S
