@@ -9,6 +9,7 @@ in the test watches clutch_contact, clutch_temperatures and /diagnostics.
 import os
 import signal
 import subprocess
+import time
 
 from clutch_msgs.msg import ClutchContact, ClutchTemperatures
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -135,6 +136,12 @@ def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
             'clutch_dynamics', 'waiting for clamp_load'), 10.0)
         assert observer.spin_until(lambda: observer.diagnostic_says(
             'clutch_thermal', 'no clutch_contact for', DiagnosticStatus.WARN), 10.0)
+        # what was published before the stall may still be on its way to a busy test process:
+        # take it first (until 0.5 s pass without a contact), then time must stand still
+        drained, give_up = len(observer.contacts) - 1, time.monotonic() + 10.0
+        while len(observer.contacts) != drained and time.monotonic() < give_up:
+            drained = len(observer.contacts)
+            observer.spin_for(0.5)
         stopped_at = len(observer.contacts)
         observer.spin_for(1.0)
         assert len(observer.contacts) == stopped_at
