@@ -18,7 +18,7 @@ from clutch_bag.bag_reader import BagReader, MessageDecoder
 from clutch_common.qos import SUITE_QOS
 
 from conftest import executable
-from ros_bench import TestNode
+from ros_bench import TestNode, stamp_ns
 
 DEFAULT_LINING_C = 25.0        # dynamics default, distinct from the thermal start of 20 degC
 
@@ -112,6 +112,7 @@ def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
         assert observer.wait_contacts(300, 60.0), processes.output(nodes['dynamics'])
 
         # thermal node killed: lockstep does not deadlock; the temperature is held, then default
+        killed_after_ns = stamp_ns(observer.contacts[-1].header)
         kill_9(nodes['thermal'])
         assert observer.spin_until(lambda: observer.diagnostic_says(
             'clutch_dynamics', 'thermal_node lost', DiagnosticStatus.WARN), 10.0), \
@@ -166,9 +167,12 @@ def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
     # the log of the run (the observer may drop samples when it lags; the recorder did not):
     # after the thermal node died the last temperature was held for temperature_timeout_s
     # (0.2 s = 200 periods of simulated time), then the default was used
-    lining = [c.lining_temperature for c in read_topic(bag.with_name(bag.name + '_recovered'),
-                                                      '/clutch_contact')]
-    first_default = lining.index(DEFAULT_LINING_C)
+    contacts = read_topic(bag.with_name(bag.name + '_recovered'), '/clutch_contact')
+    lining = [c.lining_temperature for c in contacts]
+    # the first default after the kill (a thermal node slow to answer the first block on a
+    # busy machine makes the run start on the default for thermal_wait_timeout_s)
+    first_default = next(i for i, c in enumerate(contacts)
+                         if stamp_ns(c.header) > killed_after_ns and lining[i] == DEFAULT_LINING_C)
     held = lining[first_default - 1]
     run = next(i for i in range(first_default - 1, -1, -1) if lining[i] != held)
     assert first_default - 1 - run >= 200, lining[run - 3:first_default + 3]
