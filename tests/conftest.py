@@ -87,7 +87,9 @@ class ProcessGroup:
         proc = subprocess.Popen(
             [str(a) for a in argv],
             stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            start_new_session=True, env={**os.environ, **(env or {})})
+            start_new_session=True,
+            # a hung process dumps every thread's Python stack on SIGABRT (see interrupt)
+            env={**os.environ, 'PYTHONFAULTHANDLER': '1', **(env or {})})
         proc.log = log
         self.procs.append(proc)
         return proc
@@ -100,12 +102,18 @@ class ProcessGroup:
 
     @staticmethod
     def interrupt(proc, timeout=10.0):
-        """Ctrl-C the process group and wait; return the exit code (None if it hung)."""
+        """Ctrl-C the process group and wait; return the exit code (None if it hung: then
+        its Python stacks are dumped into its output by SIGABRT, for the report)."""
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGINT)
         try:
             return proc.wait(timeout)
         except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGABRT)
+            try:
+                proc.wait(5.0)
+            except subprocess.TimeoutExpired:
+                pass
             return None
 
     def close(self):

@@ -120,8 +120,10 @@ def publish_all(node, topics, count=COUNT):
 
 def stop(processes, recorder):
     time.sleep(1.0)    # let the last messages arrive
-    assert processes.interrupt(recorder) == 0
-    return processes.output(recorder)
+    code = processes.interrupt(recorder)
+    output = processes.output(recorder)
+    assert code == 0, output
+    return output
 
 
 @pytest.fixture(scope='module')

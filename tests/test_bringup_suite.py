@@ -65,9 +65,14 @@ def finish(proc, timeout=90):
 
 
 def raw_messages(bag, topics):
+    """CDR bytes per topic; /clock without its repeats: while lockstep waits for clamp_load
+    the last time is repeated every CLOCK_REPEAT_S of wall time (for a late or restarted
+    player), so how many repeats a run holds depends on the machine, not on the model."""
     out = {t: [] for t in topics}
     for m in BagReader(bag, progress=False).messages(set(topics)):
-        out[m.channel.topic].append(m.data)
+        messages = out[m.channel.topic]
+        if not (m.channel.topic == '/clock' and messages and messages[-1] == m.data):
+            messages.append(m.data)
     return out
 
 
