@@ -103,6 +103,19 @@ def test_silence_ramps_to_the_safe_load_at_the_ramp_rate_and_a_new_command_ends_
     assert guard.command_at(205 * MS) == 7000.0 and not guard.ramping
 
 
+def test_every_silence_is_counted_with_the_longest_one():
+    guard = make_guard(input_timeout_s=0.1)
+    assert guard.silences == 0 and guard.longest_silence_ns(50 * MS) == 0
+    for k in range(0, 1000):
+        now = k * MS
+        if k < 200 or 500 <= k < 600 or k >= 900:      # silent 0.2-0.5 s and 0.6-0.9 s
+            guard.offer(now, now, 1000.0, SOURCE)
+        guard.command_at(now)
+    assert guard.silences == 2
+    assert guard.longest_silence_ns(999 * MS) == 301 * MS   # from 0.199 s to 0.5 s
+    assert guard.longest_silence_ns(2000 * MS) == 1001 * MS  # one going on counts too
+
+
 def test_infinite_input_timeout_holds_forever():
     guard = make_guard(input_timeout_s=math.inf)
     guard.offer(0, 0, 5000.0, SOURCE)

@@ -217,6 +217,7 @@ class DynamicsNode(SuiteNode):
         self.phase_since_ns = time.monotonic_ns()
         self.matched_since_ns = None
         self.last_clock_repeat_ns = 0
+        self.last_clock = b''         # the /clock message published last (CDR), for repeats
         self.thermal_was_lost = False            # lockstep: to log the re-coupling once
 
         self.state_publisher = self.create_publisher(DrivelineState, 'driveline_state', SUITE_QOS)
@@ -460,7 +461,7 @@ class DynamicsNode(SuiteNode):
             self.destroy_timer(self.start_timer)
             self.publish_row(self.row, 0)
             self.coupling.start(time.monotonic_ns())
-            self.clock_publisher.publish(cdr.write_clock(0))
+            self.publish_clock(0)
             self.advance_lockstep()
         elif missing and timed_out:
             self.stop(1, f"lockstep: no {' and no '.join(missing)} after peer_timeout_s = "
@@ -507,9 +508,13 @@ class DynamicsNode(SuiteNode):
         while (inputs := self.coupling.next_period(time.monotonic_ns())) is not None:
             running = self.compute(inputs)
             if self.exit_code == 0 and (self.coupling.at_block_start() or not running):
-                self.clock_publisher.publish(cdr.write_clock(self.coupling.t_ns()))
+                self.publish_clock(self.coupling.t_ns())
             if not running:
                 break
+
+    def publish_clock(self, t_ns):
+        self.last_clock = cdr.write_clock(t_ns)
+        self.clock_publisher.publish(self.last_clock)
 
     def lockstep_watchdog_timer_callback(self):
         """lockstep: repeat /clock while clamp_load is missing; give up on a silent thermal node."""
@@ -519,7 +524,7 @@ class DynamicsNode(SuiteNode):
         repeat_ns = CLOCK_REPEAT_S * NS_PER_S
         if (self.coupling.waiting_for_clamp_load_since(now) > repeat_ns
                 and now - self.last_clock_repeat_ns > repeat_ns):
-            self.clock_publisher.publish(cdr.write_clock(self.coupling.t_ns()))
+            self.clock_publisher.publish(self.last_clock)   # the same time, not a new one
             self.last_clock_repeat_ns = now
         if self.coupling.thermal_wait_expired(now):
             self.thermal_was_lost = True
@@ -620,6 +625,9 @@ class DynamicsNode(SuiteNode):
                        for name, n in coupling.temperature_counts.items()})
         if realtime_mode:
             now = time.monotonic_ns()
+            values.update({'clamp_load silences': str(guard.silences),
+                           'longest clamp_load silence [s]':
+                               f'{guard.longest_silence_ns(coupling.now_ns(now)) / NS_PER_S:.3f}'})
             values.update({'overruns': str(coupling.timing.overruns),
                            'late periods': str(coupling.timing.late_periods),
                            'max lag [periods]': str(coupling.timing.max_lag_periods),

@@ -41,7 +41,9 @@ the ``now`` axis of `offer`, i.e. simulation time at arrival), the output ramps 
 held value to safe_clamp_load_N at safe_ramp_rate_N_s (never a step); default 0 N opens
 the clutch. The next accepted command ends the ramp and applies at its stamp (a controller
 that comes back is in charge again). With input_timeout_s = inf there is no ramp (lockstep:
-simulated time does not advance without input).
+simulated time does not advance without input). Every silence is counted: `silences` (ramps
+started) and `longest_silence_ns` (the longest time between two accepted commands, or since
+the last one while a silence lasts).
 
 All times are integer nanoseconds, loads in N; nothing here raises on message content and
 `command_at` never returns a non-finite value.
@@ -124,6 +126,8 @@ class ClampLoadGuard:
         self._output_t_ns = None
         self._taken = 0                  # commands that have taken effect (left _pending)
         self._ramp_taken = None          # _taken when the ramp last ran; None: no ramp
+        self.silences = 0                # silence ramps started
+        self._longest_gap_ns = 0         # longest time between two accepted commands
 
     def configure(self, settings):
         """Replace the limits at run time (e.g. hand over control: new accepted_source_id)."""
@@ -152,6 +156,8 @@ class ClampLoadGuard:
                 self._pending.pop()
             self._pending.append((stamp_ns, load, driver))
             self.newest_stamp_ns = stamp_ns
+            if self.last_accept_ns is not None:
+                self._longest_gap_ns = max(self._longest_gap_ns, now_ns - self.last_accept_ns)
             self.last_accept_ns = now_ns
         self.counts[reaction] += 1
         if message:
@@ -229,6 +235,8 @@ class ClampLoadGuard:
         s = self.settings
         ramping = self._output_t_ns is not None and (
             self.timed_out(t_ns) or self._ramp_taken == self._taken)
+        if ramping and self._ramp_taken is None:
+            self.silences += 1
         if ramping:      # silent, or a command accepted after the silence not yet in force
             max_change = s.safe_ramp_rate_N_s * (t_ns - self._output_t_ns) / NS_PER_S
             change = s.safe_clamp_load_N - self._output_N
@@ -248,6 +256,13 @@ class ClampLoadGuard:
         if (self._taken == 0 or self.ramping) and self.settings.closed_throttle_Nm is not None:
             demand = self.settings.closed_throttle_Nm
         return demand, brake
+
+    def longest_silence_ns(self, now_ns):
+        """Longest time [ns] without an accepted command since the first one, the silence
+        going on at now_ns included (0 before the first command)."""
+        if self.last_accept_ns is None:
+            return 0
+        return max(self._longest_gap_ns, now_ns - self.last_accept_ns)
 
     @property
     def ramping(self):
