@@ -21,7 +21,6 @@ recorder starved for a moment loses nothing that reached its process.
 Run: ``install/clutch_bag/lib/clutch_bag/recorder --ros-args -p output:=bags/run1``
 """
 import importlib
-import re
 import sys
 import time
 from datetime import datetime
@@ -32,6 +31,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.event_handler import SubscriptionEventCallbacks
 
 from clutch_bag import qos_ros, qos_yaml, schemas
+from clutch_bag.graph_topics import NewTopics, TopicFilter, compile_regex, own_topics_regex
 from clutch_bag.stamp_gaps import StampGrid, has_header_first
 from clutch_bag.bag_writer import COMPRESSIONS, BagWriteError, BagWriter
 from clutch_common.node_main import SuiteNode, run_nodes
@@ -71,25 +71,6 @@ def message_class(type_name):
     return getattr(importlib.import_module(f'{package}.msg'), type_short)
 
 
-def _compile(pattern, name):
-    try:
-        return re.compile(pattern)
-    except re.error as error:
-        raise ValueError(f'{name} {pattern!r} is not a valid regular expression: {error}')
-
-
-class TopicFilter:
-    """Topics to record: full match of ``include`` and no search match of ``exclude``."""
-
-    def __init__(self, include='.*', exclude=''):
-        self.include = _compile(include, 'include_regex')
-        self.exclude = _compile(exclude, 'exclude_regex') if exclude else None
-
-    def accepts(self, topic):
-        return bool(self.include.fullmatch(topic)) and not (
-            self.exclude and self.exclude.search(topic))
-
-
 class Recorder(SuiteNode):
     """Records the graph's topics into one bag; see the module docstring."""
 
@@ -104,6 +85,7 @@ class Recorder(SuiteNode):
         try:
             self.filter = TopicFilter(p['include_regex'] or self.own_topics_regex(),
                                       p['exclude_regex'])
+            self.new_topics = NewTopics(self, self._ignore)
             self.queue_depth = p['queue_depth']
             self.writer = BagWriter(p['output'] or default_output(),
                                     chunk_size_bytes=p['chunk_size_bytes'],
@@ -114,10 +96,8 @@ class Recorder(SuiteNode):
         self.received = {}          # topic -> messages delivered to the callback
         self.dds_lost = {}          # topic -> samples the middleware reported lost
         self.grids = {}             # channel id -> (topic, StampGrid) of header-stamped topics
-        self.ignored = {}           # topic -> why it is not recorded (reported once)
         self.subscriptions_by_topic = {}
         self.pending = []           # (channel id, CDR bytes, log time [ns]) not written yet
-        self.topics_seen, self.waiting_for_publisher = frozenset(), False
         self.written_at_last_flush = 0
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                            DIAGNOSTICS_QOS)
@@ -130,16 +110,13 @@ class Recorder(SuiteNode):
 
     def own_topics_regex(self):
         """The default include_regex: this node's namespace and the shared ROS topics."""
-        namespace = self.get_namespace().rstrip('/')
-        if not namespace:
-            return '.*'
-        return f'{re.escape(namespace)}/.*|/diagnostics|/rosout|/parameter_events'
+        return own_topics_regex(self.get_namespace())
 
     def parameters_callback(self, parameters):
         for parameter in parameters:
             if parameter.name in ('include_regex', 'exclude_regex'):
                 try:
-                    _compile(parameter.value, parameter.name)
+                    compile_regex(parameter.value, parameter.name)
                 except ValueError as error:
                     return SetParametersResult(successful=False, reason=str(error))
         values = {p.name: p.value for p in parameters}
@@ -152,38 +129,19 @@ class Recorder(SuiteNode):
         return SetParametersResult(successful=True)
 
     def _ignore(self, topic, reason):
-        if topic not in self.ignored:
-            self.ignored[topic] = reason
-            self.get_logger().warning(f'not recording {topic}: {reason}')
+        self.get_logger().warning(f'not recording {topic}: {reason}')
 
     def discovery_timer_callback(self):
-        """Subscribe to the topics that appeared. Cheap when nothing changed (it runs every
-        discovery_period_s in the process of a realtime suite): the graph's topic list is
-        compared with the last one and only looked into when it differs, or while an
-        accepted topic still waits for its first publisher."""
-        topics = self.get_topic_names_and_types()
-        names = frozenset(topic for topic, _ in topics)
-        if names == self.topics_seen and not self.waiting_for_publisher:
-            return
-        self.topics_seen, self.waiting_for_publisher = names, False
-        for topic, types in topics:
-            if topic in self.subscriptions_by_topic or not self.filter.accepts(topic):
-                continue
-            if len(types) != 1:
-                self._ignore(topic, f'more than one type on the topic: {types}')
-                continue
-            publishers = self.get_publishers_info_by_topic(topic)
-            if not publishers:
-                self.waiting_for_publisher = True   # its publisher's QoS decides ours
-                continue
-            self.subscribe(topic, types[0], publishers)
+        """Subscribe to the topics that appeared (graph_topics.NewTopics)."""
+        for topic, type_name, publishers in self.new_topics.poll(self.filter):
+            self.subscribe(topic, type_name, publishers)
 
     def subscribe(self, topic, type_name, publishers):
         try:
             definition = schemas.full_definition(type_name)
             msg_type = message_class(type_name)
         except (schemas.SchemaError, ImportError, AttributeError, ValueError) as error:
-            self._ignore(topic, f'type {type_name} unavailable: {error}')
+            self.new_topics.ignore(topic, f'type {type_name} unavailable: {error}')
             return
         type_hash = str(publishers[0].topic_type_hash) or schemas.installed_type_hash(type_name)
         offered = [qos_ros.qos_to_dict(p.qos_profile) for p in publishers]
