@@ -37,7 +37,7 @@ import two_hosts as th
 MODEL_TOPICS = ('/clock', '/driveline_state', '/clutch_contact', '/clutch_temperatures')
 HERE = Path(__file__).resolve().parent
 CUT_S = 2.0
-REALTIME_S = 8.0
+REALTIME_S = 10.0
 CUT_AT_S = 3.0                  # realtime: after the player's first command
 OUTSIDER_LOAD_N = 11999.0       # tests/two_hosts_outsider.py: what an outsider commands
 
@@ -194,6 +194,14 @@ def test_a_cut_link_ramps_to_the_safe_load_counts_the_silence_and_the_controller
     diagnostics = run['diagnostics']
     assert int(diagnostics['clamp_load silences']) >= 1
     assert float(diagnostics['longest clamp_load silence [s]']) >= 0.9 * CUT_S
+    # the controller is in charge again (the link's return delivers what the writer kept:
+    # the last 1000 commands; those older than stale_timeout_s are rejected, and the rest
+    # apply in order): soon, and in the last second on its newest commands
+    back_s = th.back_in_charge_s(run['contacts_b'], run['sent'], restored)
+    assert back_s is not None and back_s < REALTIME_S - CUT_AT_S - CUT_S - 1.0
+    print(f'\ntwo hosts, realtime: the controller in charge again {back_s:.3f} s after the '
+          f"link's return; longest silence {diagnostics['longest clamp_load silence [s]']} s, "
+          f"{diagnostics['clamp_load stale']} stale commands rejected")
     # the controller is in charge again: the last second's contacts use its newest commands
     stamp_of = {command.clamp_load: command.stamp_ns for _, command in run['sent']}
     last = [c for c in received if c.stamp_ns > stamps[-1] - 1e9]

@@ -47,12 +47,15 @@ def start_suite(processes, host, scenario_path, name, env):
 
 def start_source(processes, host, bag, env, recorder_include='', **player):
     """Host A: the profile player (player: its parameters) and recorder_a recording to bag
-    (recorder_include: its include_regex, '' = every topic)."""
-    only = ['-p', f'include_regex:={recorder_include}'] if recorder_include else []
-    recorder = processes.spawn('recorder_a', host.argv(
-        executable('clutch_bag', 'recorder'), '--ros-args', '-r', '__node:=recorder_a',
-        '-p', f'output:={bag}', '-p', 'discovery_period_s:=0.1', *only), env=env)
-    args = ['--ros-args', '-p', 'wait_for_subscriber:=dynamics_node,recorder,recorder_a']
+    (recorder_include: its include_regex, '' = every topic; bag None: no recorder_a)."""
+    recorder = None
+    if bag is not None:
+        only = ['-p', f'include_regex:={recorder_include}'] if recorder_include else []
+        recorder = processes.spawn('recorder_a', host.argv(
+            executable('clutch_bag', 'recorder'), '--ros-args', '-r', '__node:=recorder_a',
+            '-p', f'output:={bag}', '-p', 'discovery_period_s:=0.1', *only), env=env)
+    gate = 'dynamics_node,recorder' + (',recorder_a' if recorder else '')
+    args = ['--ros-args', '-p', f'wait_for_subscriber:={gate}']
     for key, value in player.items():
         args += ['-p', f'{key}:={value}']
     player = processes.spawn('profile_player', host.argv(
@@ -153,6 +156,18 @@ def command_latency_ms(received, sent, end_ns=math.inf):
     return np.array([(log_ns - stamp_of[c.field('clamp_load')]) / 1e6 for log_ns, c in received
                      if log_ns < end_ns and c.field('clamp_load') > 0
                      and c.field('clamp_load') in stamp_of])
+
+
+def back_in_charge_s(received, sent, restored_ns, within_ms=5.0):
+    """Seconds from restored_ns to the first period (stamp) that used a command stamped at
+    most within_ms before it: the controller in charge again after an outage; None: never."""
+    stamp_of = {command.clamp_load: command.stamp_ns for _, command in sent}
+    for _, c in received:
+        stamp = stamp_of.get(c.field('clamp_load'))
+        if (c.stamp_ns > restored_ns and stamp is not None
+                and 0 <= c.stamp_ns - stamp <= within_ms * 1e6):
+            return (c.stamp_ns - restored_ns) / 1e9
+    return None
 
 
 def timing_summary(on_time_at, latency_at):
