@@ -12,6 +12,7 @@ composed in one process or as separate processes.
 Run:  source scripts/env.sh
       python benchmarks/bench_suite.py lockstep [--separate] [--coupling-period-s 0.01] [--repeat 3]
       python benchmarks/bench_suite.py realtime [--separate] [--priority 20] [--duration 60]
+                                                [--foxglove off|idle|client|stalled]
 """
 import argparse
 import re
@@ -19,6 +20,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +33,7 @@ from clutch_bringup.suite_messages import expected_bytes
 from clutch_common import cdr
 
 LOG_TIME = re.compile(r'\[(\d+\.\d+)\]')
+REPO = Path(__file__).resolve().parents[1]
 
 
 def run_suite_executable():
@@ -50,12 +53,30 @@ def write_scenario(out_dir, base, **changes):
     return path
 
 
-def run(path, out_dir, name, composed):
-    done = subprocess.run([str(run_suite_executable()), str(path), '--output-dir', str(out_dir),
-                           '--name', name, '--composed' if composed else '--separate'],
-                          capture_output=True, text=True)
-    if done.returncode != 0:
-        sys.exit(f'run failed ({done.returncode}):\n{done.stderr}')
+def run(path, out_dir, name, composed, foxglove='off'):
+    """run_suite the scenario; foxglove (composed only): 'off', or the bridge in the suite's
+    process with no client ('idle'), one reading client ('client'), or one client that
+    stops reading after 50 messages ('stalled'), on clutch_contact and driveline_state."""
+    argv = [str(run_suite_executable()), str(path), '--output-dir', str(out_dir), '--name', name,
+            '--composed' if composed else '--separate'] + (['--foxglove'] if foxglove != 'off' else [])
+    suite = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    clients = []
+    if foxglove in ('client', 'stalled'):
+        log = out_dir / f'{name}.run' / 'composed_suite.log'
+        while not (log.exists() and 'serving the graph on ws://' in log.read_text()):
+            if suite.poll() is not None:
+                break
+            time.sleep(0.05)
+        client = [shutil.which('node'), str(REPO / 'tests' / 'interop_js' / 'live_client.mjs'),
+                  'ws://127.0.0.1:8765', '3600', '/clutch_contact,/driveline_state']
+        clients.append(subprocess.Popen(client + (['--stall-after', '50'] if foxglove == 'stalled' else []),
+                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    _, stderr = suite.communicate()
+    for client in clients:
+        client.kill()
+        client.wait()
+    if suite.returncode != 0:
+        sys.exit(f'run failed ({suite.returncode}):\n{stderr}')
     return out_dir / name
 
 
@@ -98,15 +119,16 @@ def realtime(args, out_dir):
     path = write_scenario(out_dir, 'engagement_realtime', duration_s=args.duration,
                           dynamics={'realtime_priority': args.priority},
                           recorder={'discovery_period_s': args.discovery_period_s})
-    bag = run(path, out_dir, 'realtime', not args.separate)
+    bag = run(path, out_dir, 'realtime', not args.separate, args.foxglove)
     period_ns = 1_000_000
     lateness = [raw.log_time_ns - cdr.CdrReader(raw.data).header_stamp_ns()
                 for raw in BagReader(bag, progress=False).messages({'/driveline_state'})]
     lateness_ms = np.array(lateness[1:]) / 1e6       # the first is the initial state at t = 0
     on_time = np.mean(lateness_ms <= period_ns / 1e6)
     kind = 'separate processes' if args.separate else 'composed'
+    bridge = '' if args.foxglove == 'off' else f', Foxglove bridge {args.foxglove}'
     print(f'realtime at 1 kHz, engagement_realtime ({args.duration:g} s, {kind}, SCHED_FIFO '
-          f'{args.priority or "off"}, recorder on):')
+          f'{args.priority or "off"}, recorder on{bridge}):')
     print(f'  recorded {len(lateness)} of {int(args.duration * 1000) + 1} periods; on time at the '
           f'recorder (<= 1 period late) {100 * on_time:.2f} %; lateness p50 '
           f'{np.percentile(lateness_ms, 50):.3f} ms, p99 {np.percentile(lateness_ms, 99):.3f} ms, '
@@ -129,6 +151,9 @@ def main():
     parser.add_argument('--repeat', type=int, default=3, help='lockstep: runs')
     parser.add_argument('--discovery-period-s', type=float, default=0.05,
                         help="realtime: the recorder's graph polling period [s]")
+    parser.add_argument('--foxglove', choices=('off', 'idle', 'client', 'stalled'), default='off',
+                        help='realtime, composed: the Foxglove bridge in the suite with no client, '
+                             'a reading client or one that stops reading (tests/interop_js, npm)')
     parser.add_argument('--keep', help='write the bags here instead of a temporary directory')
     args = parser.parse_args()
     args.duration = args.duration or (3.0 if args.mode == 'lockstep' else 10.0)

@@ -39,6 +39,8 @@ QUICK = (
     ('bench_flood', ['--seconds', '5'], 120),
     ('bench_suite', ['lockstep', '--duration', '1', '--repeat', '1'], 150),
     ('bench_suite', ['realtime', '--duration', '5', '--priority', '20'], 150),
+    ('bench_suite', ['realtime', '--duration', '5', '--foxglove', 'client'], 150),
+    ('bench_two_hosts', ['--duration', '5'], 150),
     ('soak', ['--minutes', '0.5'], 240),
 )
 

@@ -65,6 +65,25 @@ def ros_domain():
     lock.close()        # releases the flock
 
 
+JS_DIR = REPO / 'tests' / 'interop_js'
+JS_SETUP_HINT = 'run scripts/setup.sh (it installs the pinned npm packages of tests/interop_js)'
+
+
+def js_command(script):
+    """[node, tests/interop_js/script]: Foxglove's JavaScript libraries; fails (never
+    skips) when Node.js >= 20 or the npm packages are missing."""
+    import shutil
+    node_exe = shutil.which('node')
+    if node_exe is None:
+        pytest.fail(f'node (Node.js >= 20) is not on PATH: install it and {JS_SETUP_HINT}')
+    version = subprocess.run([node_exe, '--version'], capture_output=True, text=True).stdout
+    if int(version.lstrip('v').split('.')[0] or 0) < 20:
+        pytest.fail(f'node {version.strip()} is too old: install Node.js >= 20 and {JS_SETUP_HINT}')
+    if not (JS_DIR / 'node_modules' / '.package-lock.json').is_file():
+        pytest.fail(f'{JS_DIR.relative_to(REPO)}/node_modules is missing: {JS_SETUP_HINT}')
+    return [node_exe, str(JS_DIR / script)]
+
+
 def executable(package, name):
     """Path of an installed executable, resolved the way `ros2 run` resolves it."""
     from ament_index_python.packages import get_package_prefix

@@ -9,7 +9,6 @@ writes. scripts/setup.sh installs the npm packages (npm ci in tests/interop_js).
 """
 import json
 import math
-import shutil
 import subprocess
 import time
 from collections import defaultdict
@@ -22,12 +21,10 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
-from conftest import REPO, ProcessGroup
+from conftest import ProcessGroup, js_command
 from test_bag_recorder import (COUNT, QOS, TYPES, node, publish_all,  # noqa: F401 (node)
                                recorded_topics, start_recorder, stop, wait_for)
 
-JS_DIR = REPO / 'tests' / 'interop_js'
-SETUP_HINT = 'run scripts/setup.sh (it installs the pinned npm packages of tests/interop_js)'
 DIAGNOSTICS_FRAME = 'interop_js'          # tells our /diagnostics from the recorder's own
 #: declared during the recording: /parameter_events with every ParameterValue array type,
 #: int64 beyond 2**53 (a BigInt in JS), NaN / -inf doubles, bytes 0x00 and 0xff
@@ -56,15 +53,7 @@ def diagnostics_message(i):
 @pytest.fixture(scope='module')
 def foxglove():
     """The `node` command that runs read_bag.mjs; fails (never skips) without the setup."""
-    node_exe = shutil.which('node')
-    if node_exe is None:
-        pytest.fail(f'node (Node.js >= 20) is not on PATH: install it and {SETUP_HINT}')
-    version = subprocess.run([node_exe, '--version'], capture_output=True, text=True).stdout
-    if int(version.lstrip('v').split('.')[0] or 0) < 20:
-        pytest.fail(f'node {version.strip()} is too old: install Node.js >= 20 and {SETUP_HINT}')
-    if not (JS_DIR / 'node_modules' / '.package-lock.json').is_file():
-        pytest.fail(f'{JS_DIR.relative_to(REPO)}/node_modules is missing: {SETUP_HINT}')
-    return [node_exe, str(JS_DIR / 'read_bag.mjs')]
+    return js_command('read_bag.mjs')
 
 
 def read_with_foxglove(foxglove, mcap):

@@ -25,6 +25,7 @@ setup(
         'console_scripts': [
             'recorder = clutch_bag.executables:recorder',
             'player = clutch_bag.executables:player',
+            'foxglove_bridge = clutch_bag.executables:foxglove_bridge',
             'inspect = clutch_bag.inspect_cli:main',
         ],
     },

@@ -8,17 +8,12 @@
 // {ros2: true}) builds the definitions and @foxglove/rosmsg2-serialization MessageReader
 // decodes the CDR payloads. This is the code path of Foxglove Studio.
 //
-// Output, one JSON line per message in log-time order:
+// Output, one JSON line per message in log-time order (values as ros2_json.mjs plain()):
 //   {"topic": "/x", "log_time": "<ns>", "message": {...}}
-// BigInt (log_time, int64/uint64 fields) -> number when it is a safe integer, else a decimal
-// string; typed arrays -> plain arrays; non-finite floats -> "NaN", "Infinity", "-Infinity"
-// (JSON has no literal for them). Time/Duration fields are {sec, nanosec} (the default ROS 2
-// timeType of MessageReader).
 // Exit code 2 with one line on stderr when the file cannot be read or decoded.
 import { open } from "node:fs/promises";
 import { hasMcapPrefix, McapIndexedReader } from "@mcap/core";
-import { parse } from "@foxglove/rosmsg";
-import { MessageReader } from "@foxglove/rosmsg2-serialization";
+import { cdrReader, plain } from "./ros2_json.mjs";
 import zstd from "@foxglove/wasm-zstd";
 import lz4 from "@foxglove/wasm-lz4";
 
@@ -29,32 +24,9 @@ const decompressHandlers = {
   lz4: (data, size) => lz4(data, Number(size)),
 };
 
-function plain(value) {
-  if (typeof value === "bigint") {
-    const n = Number(value);
-    return Number.isSafeInteger(n) ? n : value.toString();
-  }
-  if (typeof value === "number") {
-    return Number.isFinite(value) ? value : String(value);
-  }
-  if (ArrayBuffer.isView(value) || Array.isArray(value)) {
-    return Array.from(value, plain);
-  }
-  if (value !== null && typeof value === "object") {
-    return Object.fromEntries(Object.entries(value).map(([k, v]) => [k, plain(v)]));
-  }
-  return value;
-}
-
 function decoderFor(channel, schema) {
-  if (channel.messageEncoding !== "cdr") {
-    throw new Error(`channel ${channel.topic}: message encoding ${channel.messageEncoding}, not cdr`);
-  }
-  if (schema === undefined || schema.encoding !== "ros2msg") {
-    throw new Error(`channel ${channel.topic}: schema ${schema?.encoding ?? "missing"}, not ros2msg`);
-  }
-  const definitions = parse(new TextDecoder().decode(schema.data), { ros2: true });
-  return new MessageReader(definitions);
+  return cdrReader(channel.topic, channel.messageEncoding, schema?.encoding,
+                   schema === undefined ? "" : new TextDecoder().decode(schema.data));
 }
 
 async function main(path) {

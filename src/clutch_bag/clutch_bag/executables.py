@@ -9,3 +9,7 @@ def recorder():
 
 def player():
     return run('clutch_bag.player:main')
+
+
+def foxglove_bridge():
+    return run('clutch_bag.foxglove_bridge:main')

@@ -4,7 +4,8 @@
         --ros-args --params-file PARAMS.yaml
 
 The rclpy counterpart of an rclcpp component container: the same node classes as the
-separate executables (dynamics_node, thermal_node, profile_player, recorder), with their
+separate executables (dynamics_node, thermal_node, profile_player, recorder, and the
+foxglove_bridge when named), with their
 names, parameters (one params file, a section per node) and topics, so `ros2 topic echo`,
 a controller in another process and the bag see exactly the graph of the separate-process
 suite. What changes is the cost of a message: a delivery between two nodes of one process
@@ -16,6 +17,7 @@ its name on stderr; the process ends when the dynamics node reaches duration_s.
 import argparse
 import sys
 
+from clutch_bag.foxglove_bridge import FoxgloveBridge
 from clutch_bag.recorder import Recorder
 from clutch_common.node_main import run_nodes
 from clutch_driver_input.profile_player import ProfilePlayer
@@ -25,7 +27,10 @@ from rclpy.utilities import remove_ros_args
 
 #: the nodes a composed suite can hold, in the order they are created (the dynamics node
 #: last, like run_suite starts it: its peers exist when it looks for them)
-NODE_CLASSES = {cls.NODE_NAME: cls for cls in (Recorder, ThermalNode, ProfilePlayer, DynamicsNode)}
+NODE_CLASSES = {cls.NODE_NAME: cls for cls in (Recorder, FoxgloveBridge, ThermalNode, ProfilePlayer,
+                                                DynamicsNode)}
+#: without --nodes: the suite (the Foxglove bridge only when asked for)
+DEFAULT_NODES = ','.join(name for name in NODE_CLASSES if name != FoxgloveBridge.NODE_NAME)
 
 
 def node_classes(names):
@@ -41,7 +46,7 @@ def node_classes(names):
 def main(args=None):
     argv = list(sys.argv if args is None else args)
     parser = argparse.ArgumentParser(prog='composed_suite', add_help=False)
-    parser.add_argument('--nodes', default=','.join(NODE_CLASSES))
+    parser.add_argument('--nodes', default=DEFAULT_NODES)
     known, rest = parser.parse_known_args(remove_ros_args(argv)[1:])
     try:
         classes = node_classes(known.nodes)
@@ -51,7 +56,7 @@ def main(args=None):
     passed = [argv[0]] + rest + (argv[argv.index('--ros-args'):] if '--ros-args' in argv else [])
     return run_nodes(classes, passed, prog='composed_suite', description=__doc__,
                      epilog=f"--nodes NAMES  comma-separated subset of {', '.join(NODE_CLASSES)} "
-                            '(default: all)')
+                            f'(default: {DEFAULT_NODES})')
 
 
 if __name__ == '__main__':

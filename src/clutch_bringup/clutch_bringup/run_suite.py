@@ -68,6 +68,9 @@ def build_parser():
                           help='every node in one process (composed_suite); overrides the scenario')
     composed.add_argument('--separate', dest='composed', action='store_false',
                           help='every node its own process; overrides the scenario')
+    parser.add_argument('--foxglove', action='store_true', default=None,
+                        help='also serve the live graph to Foxglove (foxglove_bridge, '
+                             'ws://127.0.0.1:8765); overrides the scenario')
     return parser
 
 
@@ -75,7 +78,8 @@ def load(args):
     return scn.load_scenario(args.scenario, lining=args.lining, time_mode=args.time_mode,
                              duration_s=args.duration, controller=args.controller,
                              controller_source_id=args.source_id, output_dir=args.output_dir,
-                             composed=args.composed, namespace=args.namespace,
+                             composed=args.composed, foxglove=args.foxglove,
+                             namespace=args.namespace,
                              profile=str(Path(args.profile).absolute()) if args.profile and
                              Path(args.profile).exists() else args.profile)
 

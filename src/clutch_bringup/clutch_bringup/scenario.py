@@ -23,6 +23,7 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
                                          # [s], whole periods; 0 = one period
       composed: true               # every node in one process (composed_suite); false:
                                    # a process per node (4x slower in lockstep)
+      foxglove: false              # also the Foxglove bridge (ws://127.0.0.1:8765, live view)
       namespace: ''                # ROS namespace of the rig ('' = the root), e.g. /rig1
       lining_temperature_C: 20.0   # mu(T) temperature while thermal_coupling is off [degC]
       dynamics: {engine_mean_torque_Nm: 250.0}   # dynamics_node physics parameters
@@ -69,7 +70,8 @@ RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_re
 TOP_KEYS = ('description', 'lining', 'profile', 'time_mode', 'duration_s', 'publish_rate_hz',
             'lookahead_periods', 'output_dir', 'controller', 'controller_source_id',
             'thermal_coupling', 'thermal_coupling_period_s', 'lining_temperature_C',
-            'peer_timeout_s', 'composed', 'namespace', 'dynamics', 'thermal', 'recorder')
+            'peer_timeout_s', 'composed', 'foxglove', 'namespace', 'dynamics', 'thermal',
+            'recorder')
 #: overrides that change what a run is, named in its bag's name (run_label)
 LABEL_KEYS = ('lining', 'time_mode', 'controller', 'profile', 'namespace')
 #: where shipped scenarios live inside the package (installed to share/clutch_bringup/config)
@@ -106,6 +108,7 @@ class Scenario:
     lining_temperature_C: float = 20.0
     peer_timeout_s: float = 60.0
     composed: bool = True
+    foxglove: bool = False           # also run the Foxglove bridge (clutch_bag foxglove_bridge)
     namespace: str = ''              # ROS namespace of every node ('' = the root)
     overrides: dict = field(default_factory=dict)   # what was changed from the file
     dynamics: dict = field(default_factory=dict)
@@ -272,8 +275,9 @@ def validate(s):
         raise ScenarioError(p, 'namespace', 'must be a ROS namespace such as /rig1 (letters, digits, '
                             f"'_', separated by '/'), or '' for the root; got {s.namespace!r}")
     s.namespace = '/' + s.namespace.strip('/') if s.namespace.strip('/') else ''
-    if not isinstance(s.composed, bool):
-        raise ScenarioError(p, 'composed', f'must be true or false, got {s.composed!r}')
+    for key in ('composed', 'foxglove'):
+        if not isinstance(getattr(s, key), bool):
+            raise ScenarioError(p, key, f'must be true or false, got {getattr(s, key)!r}')
     if not isinstance(s.thermal_coupling, bool):
         raise ScenarioError(p, 'thermal_coupling', f'must be true or false, got {s.thermal_coupling!r}')
     if not isinstance(s.controller_source_id, str):
@@ -367,9 +371,11 @@ def recorder_parameters(s, bag_dir):
 
 def node_parameters(s, bag_dir):
     """{(package, executable, node name): ROS parameters} of the suite for scenario s."""
-    nodes = {('clutch_bag', 'recorder', 'recorder'): recorder_parameters(s, bag_dir),
-             ('clutch_thermal', 'thermal_node', 'thermal_node'): thermal_parameters(s),
-             ('clutch_dynamics', 'dynamics_node', 'dynamics_node'): dynamics_parameters(s)}
+    nodes = {('clutch_bag', 'recorder', 'recorder'): recorder_parameters(s, bag_dir)}
+    if s.foxglove:
+        nodes[('clutch_bag', 'foxglove_bridge', 'foxglove_bridge')] = {}   # its defaults
+    nodes[('clutch_thermal', 'thermal_node', 'thermal_node')] = thermal_parameters(s)
+    nodes[('clutch_dynamics', 'dynamics_node', 'dynamics_node')] = dynamics_parameters(s)
     if s.controller == 'profile_player':
         nodes[('clutch_driver_input', 'profile_player', 'profile_player')] = profile_player_parameters(s)
     return nodes

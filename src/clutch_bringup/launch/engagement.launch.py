@@ -34,8 +34,9 @@ OVERRIDES = ('lining', 'time_mode', 'controller', 'profile', 'namespace')
 
 def nodes_for(context):
     overrides = {key: LaunchConfiguration(key).perform(context) or None for key in OVERRIDES}
-    composed = LaunchConfiguration('composed').perform(context)
-    overrides['composed'] = {'true': True, 'false': False}.get(composed.lower()) if composed else None
+    for key in ('composed', 'foxglove'):           # true | false | '' (the scenario's)
+        value = LaunchConfiguration(key).perform(context)
+        overrides[key] = {'true': True, 'false': False}.get(value.lower()) if value else None
     s = scn.load_scenario(LaunchConfiguration('scenario').perform(context), **overrides)
     name = LaunchConfiguration('name').perform(context) or \
         f"{scn.run_label(s)}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
@@ -73,6 +74,8 @@ def generate_launch_description():
         DeclareLaunchArgument('namespace', default_value='', description='the rig namespace, e.g. /rig1'),
         DeclareLaunchArgument('composed', default_value='',
                               description='override: true (one process) | false (a process per node)'),
+        DeclareLaunchArgument('foxglove', default_value='',
+                              description='override: true (also serve Foxglove on ws://127.0.0.1:8765) | false'),
         DeclareLaunchArgument('name', default_value='', description='bag directory name'),
         OpaqueFunction(function=nodes_for),
     ])

@@ -1,0 +1,153 @@
+"""foxglove_bridge: serve the live ROS graph to Foxglove on its WebSocket protocol.
+
+Every topic of its namespace (like the recorder: ``include_regex`` / ``exclude_regex``,
+new topics advertised as they appear) is a channel with ``cdr`` message encoding and its
+``ros2msg`` schema (the full text the recorder writes into bags), served by the
+`foxglove-sdk` WebSocket server (default ws://127.0.0.1:8765, this machine only unless
+``host`` says otherwise). The bridge subscribes to a ROS topic only while at least one
+client is subscribed to its channel, and forwards the raw CDR bytes as received (never
+re-encoded): with no client it costs the suite nothing but its graph polling. Each client
+has its own queue of ``message_backlog_size`` messages in the server; a client that reads
+slower than the data comes loses the oldest messages, and one that stops reading never
+holds up the bridge or the nodes it listens to.
+
+Open it in Foxglove: "Open connection" → Foxglove WebSocket → ws://127.0.0.1:8765, and
+load the layout the package ships (share/clutch_bag/config/clutch_hil.foxglove-layout.json).
+
+Run: ``install/clutch_bag/lib/clutch_bag/foxglove_bridge`` (``ros2 run clutch_bag foxglove_bridge``)
+"""
+import sys
+import threading
+import time
+from collections import defaultdict
+
+import foxglove
+
+from clutch_bag import qos_ros, schemas
+from clutch_bag.graph_topics import NewTopics, TopicFilter, own_topics_regex
+from clutch_bag.recorder import message_class
+from clutch_common.node_main import SuiteNode, run_nodes
+from clutch_common.parameters import Parameter, ParameterTable, StartupError
+
+FOLLOW_CLIENTS_PERIOD_S = 0.05   # client (un)subscriptions reach ROS within this [s]
+PARAMETERS = ParameterTable(
+    Parameter('host', '127.0.0.1', "address to serve on ('0.0.0.0': every interface; then "
+              'anyone who reaches this machine sees the topics)'),
+    Parameter('port', 8765, 'TCP port of the WebSocket server (0: any free port, logged)', 0, 65535),
+    Parameter('include_regex', '', 'serve topics whose full name fully matches this regex; '
+              "empty = the topics of this node's namespace and below, and /diagnostics, /rosout, "
+              '/parameter_events (in the root namespace: every topic)'),
+    Parameter('exclude_regex', '', 'do not serve topics in which this regex is found (empty: none)'),
+    Parameter('discovery_period_s', 0.5, 'period of the graph polling for new topics [s]', 0.05, 60.0),
+    Parameter('queue_depth', 100, 'ROS subscription history depth per served topic [messages]',
+              1, 100000),
+    Parameter('message_backlog_size', 1024, "messages queued per client; a slower client loses "
+              'the oldest', 1, 1000000),
+)
+
+
+class ClientSubscriptions:
+    """Which clients subscribe to which channel; told by the server's threads, read by the
+    node's (foxglove.websocket.ServerListener)."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._clients = defaultdict(set)       # channel id -> client ids
+
+    def on_subscribe(self, client, channel):
+        with self._lock:
+            self._clients[channel.id].add(client.id)
+
+    def on_unsubscribe(self, client, channel):
+        with self._lock:
+            self._clients[channel.id].discard(client.id)
+
+    def wanted(self):
+        """{channel id: number of subscribed clients} of channels with at least one."""
+        with self._lock:
+            return {channel: len(clients) for channel, clients in self._clients.items() if clients}
+
+
+class FoxgloveBridge(SuiteNode):
+    """Serves the graph's topics over the Foxglove WebSocket protocol; module docstring."""
+
+    NODE_NAME = 'foxglove_bridge'
+    PARAMETERS = PARAMETERS
+
+    def __init__(self):
+        super().__init__(self.NODE_NAME)
+        p = PARAMETERS.declare(self)
+        try:
+            self.filter = TopicFilter(p['include_regex'] or own_topics_regex(self.get_namespace()),
+                                      p['exclude_regex'])
+        except ValueError as error:
+            raise StartupError(str(error)) from None
+        self.queue_depth = p['queue_depth']
+        self.foxglove_context = foxglove.Context()
+        self.client_subscriptions = ClientSubscriptions()
+        try:
+            self.server = foxglove.start_server(
+                name='clutch-hil', host=p['host'], port=p['port'], context=self.foxglove_context,
+                server_listener=self.client_subscriptions, supported_encodings=['cdr'],
+                message_backlog_size=p['message_backlog_size'])
+        except Exception as error:     # the sdk raises its own types (address in use, bad host)
+            raise StartupError(f"cannot serve on ws://{p['host']}:{p['port']}: {error}") from None
+        self.channels = {}           # channel id -> (topic, foxglove.Channel, type name, publishers)
+        self.forwarding = {}         # channel id -> ROS subscription while a client listens
+        self.new_topics = NewTopics(self, self._ignore)
+        self.create_housekeeping(p['discovery_period_s'], self.discover)
+        self.create_housekeeping(FOLLOW_CLIENTS_PERIOD_S, self.follow_clients)
+        self.get_logger().info(f"serving the graph on ws://{p['host']}:{self.server.port} "
+                               '(Foxglove WebSocket protocol)')
+        self.discover()
+
+    def _ignore(self, topic, reason):
+        self.get_logger().warning(f'not serving {topic}: {reason}')
+
+    def discover(self):
+        """A channel for every topic that appeared (advertised to connected clients)."""
+        for topic, type_name, publishers in self.new_topics.poll(self.filter):
+            try:
+                definition = schemas.full_definition(type_name)
+                message_class(type_name)
+            except (schemas.SchemaError, ImportError, AttributeError, ValueError) as error:
+                self.new_topics.ignore(topic, f'type {type_name} unavailable: {error}')
+                continue
+            channel = foxglove.Channel(
+                topic, message_encoding='cdr', context=self.foxglove_context,
+                schema=foxglove.Schema(name=type_name, encoding='ros2msg',
+                                       data=definition.encode()))
+            self.channels[channel.id()] = (topic, channel, type_name, publishers)
+
+    def follow_clients(self):
+        """Subscribe to the ROS topics clients want, and drop those nobody wants any more."""
+        wanted = self.client_subscriptions.wanted()
+        for channel_id in [c for c in self.forwarding if c not in wanted]:
+            self.destroy_subscription(self.forwarding.pop(channel_id))
+            self.get_logger().info(f'{self.channels[channel_id][0]}: no client; not forwarding')
+        for channel_id, count in wanted.items():
+            if channel_id in self.forwarding or channel_id not in self.channels:
+                continue
+            topic, channel, type_name, publishers = self.channels[channel_id]
+
+            def forward(data, channel=channel):
+                channel.log(data, log_time=time.time_ns())
+
+            qos = qos_ros.subscription_profile([p.qos_profile for p in publishers],
+                                               self.queue_depth)
+            self.forwarding[channel_id] = self.create_subscription(
+                message_class(type_name), topic, forward, qos, raw=True)
+            self.get_logger().info(f'{topic}: forwarding to {count} client(s)')
+
+    def finish(self, reason):
+        self.server.stop()
+
+
+def main(args=None):
+    return run_nodes([FoxgloveBridge], args, prog='foxglove_bridge', description=__doc__,
+                     epilog='example: foxglove_bridge --ros-args -p port:=8765 '
+                            "-p exclude_regex:='/rosout|/parameter_events'")
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,156 @@
+"""The Foxglove WebSocket bridge (clutch_bag foxglove_bridge), tested with Foxglove's own
+JavaScript client library: tests/interop_js/live_client.mjs connects with
+@foxglove/ws-protocol, subscribes to topics as they are advertised and decodes the bytes
+with @foxglove/rosmsg2-serialization using the advertised ros2msg schema.
+
+- during a realtime run of the suite at 1 kHz, what the client decodes equals the bag
+  (decoded by Foxglove's MCAP reader, read_bag.mjs), message for message over the span it
+  was subscribed, while a second client that stopped reading after 50 messages stays
+  connected: it holds up neither the bridge nor the suite (every period is in the bag);
+- the bridge subscribes to a ROS topic only while a client listens to its channel.
+"""
+import json
+import math
+import re
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from clutch_msgs.msg import ClutchContact
+
+from conftest import executable, js_command
+from clutch_common.qos import SUITE_QOS
+from ros_bench import TestNode
+
+TOPICS = ('/clutch_contact', '/driveline_state')
+PORT_LINE = re.compile(r'serving the graph on ws://127\.0\.0\.1:(\d+)')
+
+
+def start_bridge(processes, *params):
+    args = ['--ros-args', '-p', 'port:=0', '-p', 'discovery_period_s:=0.1']
+    for param in params:
+        args += ['-p', param]
+    bridge = processes.start('clutch_bag', 'foxglove_bridge', *args)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        found = PORT_LINE.search(processes.output(bridge))
+        if found:
+            return bridge, f'ws://127.0.0.1:{found.group(1)}'
+        assert bridge.poll() is None, processes.output(bridge)
+        time.sleep(0.05)
+    raise AssertionError(f'the bridge never served:\n{processes.output(bridge)}')
+
+
+def start_client(processes, name, url, seconds, topics, *extra):
+    return processes.spawn(name, [*js_command('live_client.mjs'), url, seconds, ','.join(topics),
+                                  *extra])
+
+
+def client_lines(processes, proc, timeout_s=60):
+    proc.wait(timeout_s)
+    lines = [json.loads(line) for line in processes.output(proc).splitlines() if line.startswith('{')]
+    assert proc.returncode == 0 and lines and lines[-1].get('done'), processes.output(proc)[-2000:]
+    return lines[:-1], lines[-1]
+
+
+@pytest.fixture(scope='module')
+def live_run(tmp_path_factory):
+    """A 2 s realtime run (run_suite engagement_realtime) with the bridge, one reading
+    client and one that stops reading; returns the clients' messages and the bag's."""
+    from conftest import ProcessGroup
+    tmp = tmp_path_factory.mktemp('live')
+    processes = ProcessGroup(tmp)
+    try:
+        bridge, url = start_bridge(processes)
+        reading = start_client(processes, 'client', url, 14, TOPICS)
+        stalled = start_client(processes, 'stalled_client', url, 14, TOPICS, '--stall-after', 50)
+        time.sleep(1.0)
+        suite = processes.start('clutch_bringup', 'run_suite', 'engagement_realtime',
+                                '--duration', '2', '--output-dir', tmp, '--name', 'run')
+        assert suite.wait(90) == 0, processes.output(suite)
+        received, summary = client_lines(processes, reading)
+        stalled_received, _ = client_lines(processes, stalled)
+        assert processes.interrupt(bridge) == 0, processes.output(bridge)
+    finally:
+        processes.close()
+    bag = subprocess.run([*js_command('read_bag.mjs'), str(next((tmp / 'run').glob('*.mcap')))],
+                         capture_output=True, text=True, timeout=120)
+    assert bag.returncode == 0, bag.stderr
+    recorded = [json.loads(line) for line in bag.stdout.splitlines()]
+    return {'received': received, 'summary': summary, 'stalled': stalled_received,
+            'recorded': recorded, 'bag': tmp / 'run'}
+
+
+def by_topic(messages):
+    out = {topic: [] for topic in TOPICS}
+    for m in messages:
+        if m['topic'] in out:
+            out[m['topic']].append(m['message'])
+    return out
+
+
+def test_a_live_client_decodes_what_the_bag_holds_message_for_message(live_run):
+    received, recorded = by_topic(live_run['received']), by_topic(live_run['recorded'])
+    assert set(TOPICS) <= set(live_run['summary']['channels'])
+    assert len(recorded['/driveline_state']) == 2001, 'every period in the bag'
+    for topic in TOPICS:
+        live, bag = received[topic], recorded[topic]
+        assert len(live) > 1000, f'{topic}: {len(live)} messages reached the client'
+        first = bag.index(live[0])             # the span the client was subscribed
+        assert live == bag[first:first + len(live)], f'{topic}: differs from the bag'
+        assert first + len(live) == len(bag), f'{topic}: the client missed the end'
+
+
+def test_a_client_that_stops_reading_holds_up_nobody(live_run):
+    assert len(live_run['stalled']) == 50
+    # the reading client got the whole run (previous test) and the suite every period
+    assert len(by_topic(live_run['recorded'])['/clutch_contact']) == 2001
+
+
+def test_the_bridge_listens_to_a_topic_only_while_a_client_does(processes):
+    bench = TestNode('bridge_test_publisher')
+    try:
+        publisher = bench.node.create_publisher(ClutchContact, 'clutch_contact', SUITE_QOS)
+        bridge, url = start_bridge(processes)
+        bench.spin_for(1.5)                           # the bridge has seen the topic
+        assert publisher.get_subscription_count() == 0, 'subscribed with no client'
+        client = start_client(processes, 'client', url, 3, ['/clutch_contact'])
+        assert bench.spin_until(lambda: publisher.get_subscription_count() == 1, 10.0)
+        for k in range(20):
+            publisher.publish(ClutchContact(lining=f'message {k}'))
+            bench.spin_for(0.01)
+        received, _ = client_lines(processes, client)
+        assert [m['message']['lining'] for m in received] == [f'message {k}' for k in range(20)]
+        assert bench.spin_until(lambda: publisher.get_subscription_count() == 0, 10.0), \
+            'still subscribed after the client left'
+        assert processes.interrupt(bridge) == 0
+    finally:
+        bench.close()
+
+
+def test_run_suite_serves_foxglove_from_the_composed_process(tmp_path, processes):
+    """run_suite --foxglove: the bridge in the suite's process, on ws://127.0.0.1:8765."""
+    suite = processes.start('clutch_bringup', 'run_suite', 'engagement_realtime', '--foxglove',
+                            '--duration', '4', '--output-dir', tmp_path, '--name', 'run')
+    log = tmp_path / 'run.run' / 'composed_suite.log'
+    deadline = time.monotonic() + 60
+    while not (log.exists() and 'serving the graph on ws://127.0.0.1:8765' in log.read_text()):
+        assert time.monotonic() < deadline and suite.poll() is None, processes.output(suite)
+        time.sleep(0.05)
+    client = start_client(processes, 'client', 'ws://127.0.0.1:8765', 3, ['/clutch_contact'])
+    received, _ = client_lines(processes, client)
+    assert suite.wait(60) == 0, processes.output(suite)
+    assert len(received) > 500 and all(m['topic'] == '/clutch_contact' for m in received)
+
+
+def test_the_shipped_layout_is_the_generated_one_and_each_plot_has_data(live_run):
+    from ament_index_python.packages import get_package_share_directory
+    from clutch_bag.foxglove_layout import PANELS, layout_json, series_of
+    shipped = Path(get_package_share_directory('clutch_bag')) / 'config' / 'clutch_hil.foxglove-layout.json'
+    assert shipped.read_text() == layout_json(), 'run docs/make_foxglove_layout.py'
+    series = series_of(live_run['bag'])
+    for _, paths in PANELS:
+        for path, _ in paths:
+            times, values = series[path]
+            assert len(values) > 100 and all(math.isfinite(v) for v in values), path
