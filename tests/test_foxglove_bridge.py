@@ -64,14 +64,17 @@ def live_run(tmp_path_factory):
     try:
         bridge, url = start_bridge(processes)
         reading = start_client(processes, 'client', url, 14, TOPICS)
-        stalled = start_client(processes, 'stalled_client', url, 14, TOPICS, '--stall-after', 50)
+        stalled = start_client(processes, 'stalled_client', url, 120, TOPICS, '--stall-after', 50)
         time.sleep(1.0)
         suite = processes.start('clutch_bringup', 'run_suite', 'engagement_realtime',
                                 '--duration', '2', '--output-dir', tmp, '--name', 'run')
         assert suite.wait(90) == 0, processes.output(suite)
         received, summary = client_lines(processes, reading)
-        stalled_received, _ = client_lines(processes, stalled)
         assert processes.interrupt(bridge) == 0, processes.output(bridge)
+        stalled.terminate()
+        stalled.wait(10)
+        stalled_received = [json.loads(line) for line in processes.output(stalled).splitlines()
+                            if line.startswith('{')]
     finally:
         processes.close()
     bag = subprocess.run([*js_command('read_bag.mjs'), str(next((tmp / 'run').glob('*.mcap')))],
@@ -154,3 +157,26 @@ def test_the_shipped_layout_is_the_generated_one_and_each_plot_has_data(live_run
         for path, _ in paths:
             times, values = series[path]
             assert len(values) > 100 and all(math.isfinite(v) for v in values), path
+
+
+def test_ctrl_c_ends_the_bridge_while_a_client_has_stopped_reading(processes):
+    """64 MB for a client that stopped reading fill the sockets' buffers, so the sdk's
+    stop() would wait for it for ever: the bridge still exits 0 on Ctrl-C."""
+    from std_msgs.msg import String
+    bench = TestNode('bridge_test_flood')
+    try:
+        publisher = bench.node.create_publisher(String, 'flood', SUITE_QOS)
+        bridge, url = start_bridge(processes)
+        stalled = start_client(processes, 'stalled_client', url, 120, ['/flood'], '--stall-after', 1)
+        assert bench.spin_until(lambda: publisher.get_subscription_count() == 1, 20.0)
+        big = String(data='x' * 65536)
+        for _ in range(1000):
+            publisher.publish(big)
+            bench.spin_for(0.002)
+        started = time.monotonic()
+        assert processes.interrupt(bridge) == 0, processes.output(bridge)
+        assert 'did not take its last messages' in processes.output(bridge)
+        assert time.monotonic() - started < 5.0
+        stalled.terminate()
+    finally:
+        bench.close()

@@ -11,7 +11,8 @@ from conftest import executable
 NODES = [('clutch_dynamics', 'dynamics_node', 'dynamics.yaml'),
          ('clutch_thermal', 'thermal_node', 'thermal_node.yaml'),
          ('clutch_driver_input', 'profile_player', 'profile_player.yaml'),
-         ('clutch_bag', 'recorder', 'recorder.yaml')]
+         ('clutch_bag', 'recorder', 'recorder.yaml'),
+         ('clutch_bag', 'foxglove_bridge', 'foxglove_bridge.yaml')]
 
 
 def run(package, name, *args):
@@ -48,4 +49,4 @@ def test_every_node_defaults_to_the_realtime_time_base():
         parameters = yaml.safe_load(run(package, name, '--example-params').stdout)[name]['ros__parameters']
         defaults[name] = parameters.get('time_mode')
     assert defaults == {'dynamics_node': 'realtime', 'thermal_node': None,     # the same rule in both
-                        'profile_player': 'realtime', 'recorder': None}
+                        'profile_player': 'realtime', 'recorder': None, 'foxglove_bridge': None}

@@ -30,6 +30,7 @@ from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
 
 FOLLOW_CLIENTS_PERIOD_S = 0.05   # client (un)subscriptions reach ROS within this [s]
+STOP_WAIT_S = 1.0                # at exit, wait this long for the clients' queues [s]
 PARAMETERS = ParameterTable(
     Parameter('host', '127.0.0.1', "address to serve on ('0.0.0.0': every interface; then "
               'anyone who reaches this machine sees the topics)'),
@@ -140,7 +141,17 @@ class FoxgloveBridge(SuiteNode):
             self.get_logger().info(f'{topic}: forwarding to {count} client(s)')
 
     def finish(self, reason):
-        self.server.stop()
+        """Stop the server, waiting at most STOP_WAIT_S: the sdk's stop() waits for every
+        client's queue to go out, which never happens for a client that stopped reading
+        (measured: it blocked the process's exit for good). Such a connection is left to the
+        process's exit, which closes it."""
+        stopping = threading.Thread(target=self.server.stop, name='foxglove server stop',
+                                    daemon=True)
+        stopping.start()
+        stopping.join(STOP_WAIT_S)
+        if stopping.is_alive():
+            self.get_logger().warn(f'a Foxglove client did not take its last messages within '
+                                   f'{STOP_WAIT_S} s; its connection is closed at exit')
 
 
 def main(args=None):
