@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 from clutch_msgs.msg import ClutchContact
 
-from conftest import executable, js_command
+from conftest import js_command
 from clutch_common.qos import SUITE_QOS
 from ros_bench import TestNode
 

@@ -29,7 +29,6 @@ from clutch_bag.bag_reader import BagReader
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
-from clutch_common import cdr
 from conftest import ProcessGroup
 from netns_rig import Rig, RigUnavailable
 import two_hosts as th
