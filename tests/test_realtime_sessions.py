@@ -171,7 +171,9 @@ def test_any_start_order_books_every_joule_and_starts_time_at_the_first_command(
 def test_a_thermal_node_started_during_the_run_books_the_earlier_work_and_says_so(processes, tmp_path):
     bag = tmp_path / 'bag'
     rec = recorder(processes, bag)
-    dyn = dynamics(processes, 'wait_for_subscribers:=recorder', duration_s=4.0)
+    # 8 s: a thermal node started 0.3 s into the run took over 3.7 s to come up on a loaded
+    # CI machine, after the run's end, and the bag held no temperatures at all
+    dyn = dynamics(processes, 'wait_for_subscribers:=recorder', duration_s=8.0)
     play = player(processes)
     watch = ContactWatch()
     try:

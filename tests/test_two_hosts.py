@@ -66,8 +66,11 @@ def raw_messages(bag, topics):
 def lockstep_across_hosts(rig, tmp_path, duration_s, env_of, cut=False):
     """The lockstep suite on host b, its clamp load from host a; (bags, cut times or None)."""
     a, b = rig.hosts['a'], rig.hosts['b']
+    # host A's recorder too must see t = 0 (its subscriptions to host B's topics come after
+    # discovery over the link): the dynamics node waits for it, named in the scenario
     path = th.write_scenario(tmp_path, 'lockstep', profile='gkinis2019_fig2', lining='new',
-                             time_mode='lockstep', duration_s=duration_s)
+                             time_mode='lockstep', duration_s=duration_s,
+                             dynamics={'wait_for_subscribers': 'recorder,thermal_node,recorder_a'})
     processes = ProcessGroup(tmp_path)
     try:
         suite = th.start_suite(processes, b, path, 'run', env_of(b, a))

@@ -58,7 +58,7 @@ DYNAMICS_FILE_KEYS = ('topology_file', 'parameters_file')
 DYNAMICS_NODE_KEYS = ('realtime_priority', 'controller_wait_s', 'start_wait_s', 'start_settle_s',
                       'max_catch_up_periods', 'temperature_timeout_s', 'thermal_wait_timeout_s',
                       'input_timeout_s', 'safe_clamp_load_N', 'safe_ramp_rate_N_s',
-                      'stale_timeout_s', 'future_tolerance_s')
+                      'stale_timeout_s', 'future_tolerance_s', 'wait_for_subscribers')
 INTEGER_KEYS = ('realtime_priority', 'max_catch_up_periods')
 #: thermal_node parameters that are ThermalParameters overrides, with the node's defaults
 #: (the node always passes them, so the offline run must too)
@@ -297,6 +297,10 @@ def validate(s):
             s.dynamics[key] = str(_relative(p, s.dynamics[key]))
     if s.thermal.get('parameters_file'):
         s.thermal['parameters_file'] = str(_relative(p, s.thermal['parameters_file']))
+    waited = s.dynamics.get('wait_for_subscribers', '')
+    if not isinstance(waited, str):
+        raise ScenarioError(p, 'wait_for_subscribers', 'must be comma-separated node names (e.g. '
+                            f'recorder,thermal_node,recorder_a), got {waited!r}')
     for key, value in {**s.dynamics, **s.thermal}.items():
         if key in INTEGER_KEYS:
             _number(p, key, value, 0, 1000, integer=True)
@@ -326,6 +330,7 @@ def dynamics_parameters(s):
               'default_lining_temperature_C': float(s.lining_temperature_C),
               'accepted_source_id': s.controller_source_id,
               'peer_timeout_s': float(s.peer_timeout_s),
+              # the dynamics block may name more (a recorder on another host: its bag from t = 0)
               'wait_for_subscribers': 'recorder,thermal_node' if s.thermal_coupling else 'recorder'}
     for key, value in s.dynamics.items():
         params[key] = value if isinstance(value, str) or key in INTEGER_KEYS else float(value)
