@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from clutch_bag.bag_reader import BagReader, MessageDecoder
-from clutch_bringup import resimulate
+from clutch_bringup.bag_commands import ResimulationError, held_loads
 from conftest import executable
 from test_bringup_suite import run_complete
 
@@ -71,10 +71,10 @@ def test_worn_lining_changes_the_engagement_from_the_same_commands(recorded, tmp
 def test_held_loads_is_the_dynamics_nodes_zero_order_hold():
     commands = [(1_000, 10.0, 'p', None), (3_000, 30.0, 'p', None), (2_000, 99.0, 'other', None),
                 (3_000, float('nan'), 'p', None), (4_000, -1.0, 'p', None)]
-    loads = resimulate.held_loads(commands, [0, 1_000, 2_500, 3_000, 5_000], 'p')
+    loads = held_loads(commands, [0, 1_000, 2_500, 3_000, 5_000], 'p')
     np.testing.assert_array_equal(loads, [0.0, 10.0, 10.0, 30.0, 30.0])
-    with pytest.raises(resimulate.ResimulationError, match="source 'nobody'"):
-        resimulate.held_loads(commands, [0], 'nobody')
+    with pytest.raises(ResimulationError, match="source 'nobody'"):
+        held_loads(commands, [0], 'nobody')
 
 
 def test_bad_input_gets_a_message_not_a_traceback(tmp_path):

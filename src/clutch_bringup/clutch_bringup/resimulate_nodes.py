@@ -1,6 +1,6 @@
 """resimulate --through-nodes: a bag's clamp_load through the node suite in lockstep.
 
-The clamp load held at each period start (resimulate.held_loads, the dynamics node's
+The clamp load held at each period start (bag_commands.held_loads, the dynamics node's
 zero-order hold) becomes a profile on the period grid (CSV next to the new bag), which the
 profile player plays in lockstep; run_suite then runs and records the suite as usual.
 clutch_bag's player is not used: it publishes on wall-clock timing from its first message
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from clutch_bringup import resimulate
+from clutch_bringup.bag_commands import held_loads, read_commands
 from clutch_bringup.run_suite import run
 
 NS_PER_S = 1_000_000_000
@@ -30,11 +30,11 @@ def write_profile(path, loads_N, period_ns, bag):
 
 def resimulate_through_nodes(bag, s, output, name):
     """Run scenario s with the bag's clamp_load through the suite; returns (exit code, bag)."""
-    commands, last_state_ns = resimulate.read_commands(bag)
+    commands, last_state_ns = read_commands(bag)
     if last_state_ns:
         s = s.replace(duration_s=last_state_ns / NS_PER_S)
     stamps = np.arange(s.periods, dtype=np.int64) * s.period_ns
-    loads = resimulate.held_loads(commands, stamps, s.controller_source_id)
+    loads = held_loads(commands, stamps, s.controller_source_id)
     out = Path(output) if output else s.output_dir / name
     out.parent.mkdir(parents=True, exist_ok=True)
     profile = out.parent / f'{out.name}.profile.csv'
