@@ -182,7 +182,7 @@ def test_foxglove_agrees_with_rclpy_on_every_topic(recorded, decoded):
     with the same log times."""
     from mcap.reader import make_reader
     from rclpy.serialization import deserialize_message
-    from clutch_bag.recorder import message_class
+    from clutch_bag.graph_topics import message_class
     reference = defaultdict(list)
     with open(recorded.mcap, 'rb') as f:
         for schema, channel, message in make_reader(f).iter_messages():

@@ -25,12 +25,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from clutch_bag.bag_reader import BagReader
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
 from conftest import ProcessGroup
 from netns_rig import Rig, RigUnavailable
+from test_bringup_suite import raw_messages
 import two_hosts as th
 
 MODEL_TOPICS = ('/clock', '/driveline_state', '/clutch_contact', '/clutch_temperatures')
@@ -51,16 +51,6 @@ def rig():
         for name in ('a', 'b', 'c'):
             rig.add_host(name)
         yield rig
-
-
-def raw_messages(bag, topics):
-    """CDR bytes per topic; /clock without the repeats of a waiting lockstep run."""
-    out = {t: [] for t in topics}
-    for m in BagReader(bag, progress=False).messages(set(topics)):
-        messages = out[m.channel.topic]
-        if not (m.channel.topic == '/clock' and messages and messages[-1] == m.data):
-            messages.append(m.data)
-    return out
 
 
 def lockstep_across_hosts(rig, tmp_path, duration_s, env_of, cut=False):
@@ -205,7 +195,7 @@ def test_a_cut_link_ramps_to_the_safe_load_counts_the_silence_and_the_controller
           f"link's return; longest silence {diagnostics['longest clamp_load silence [s]']} s, "
           f"{diagnostics['clamp_load stale']} stale commands rejected")
     # the controller is in charge again: the last second's contacts use its newest commands
-    stamp_of = {command.clamp_load: command.stamp_ns for _, command in run['sent']}
+    stamp_of = th.command_stamps(run['sent'])
     last = [c for c in received if c.stamp_ns > stamps[-1] - 1e9]
     lag_ms = [(c.stamp_ns - stamp_of[c.field('clamp_load')]) / 1e6 for c in last]
     assert 0 <= min(lag_ms) and max(lag_ms) <= 50, 'not the controller\'s commands'

@@ -146,13 +146,19 @@ def lateness_ms(received, start_ns=0, end_ns=math.inf):
                      if start_ns <= stamp < end_ns])
 
 
-def command_latency_ms(received, sent, end_ns=math.inf):
-    """Command stamp to receiving the clutch_contact that used it [ms], for contacts
-    received before end_ns; received: contacts(bag), sent: commands(bag). A contact names
-    its command by its clamp load (each command of the ramp has its own value)."""
+def command_stamps(sent):
+    """{clamp load [N]: stamp [ns] of the first command with it}; sent: commands(bag). A
+    contact names its command by its clamp load (each command of the ramp has its own)."""
     stamp_of = {}
     for _, command in sent:
         stamp_of.setdefault(command.clamp_load, command.stamp_ns)
+    return stamp_of
+
+
+def command_latency_ms(received, sent, end_ns=math.inf):
+    """Command stamp to receiving the clutch_contact that used it [ms], for contacts
+    received before end_ns; received: contacts(bag), sent: commands(bag)."""
+    stamp_of = command_stamps(sent)
     return np.array([(log_ns - stamp_of[c.field('clamp_load')]) / 1e6 for log_ns, c in received
                      if log_ns < end_ns and c.field('clamp_load') > 0
                      and c.field('clamp_load') in stamp_of])
@@ -161,7 +167,7 @@ def command_latency_ms(received, sent, end_ns=math.inf):
 def back_in_charge_s(received, sent, restored_ns, within_ms=5.0):
     """Seconds from restored_ns to the first period (stamp) that used a command stamped at
     most within_ms before it: the controller in charge again after an outage; None: never."""
-    stamp_of = {command.clamp_load: command.stamp_ns for _, command in sent}
+    stamp_of = command_stamps(sent)
     for _, c in received:
         stamp = stamp_of.get(c.field('clamp_load'))
         if (c.stamp_ns > restored_ns and stamp is not None

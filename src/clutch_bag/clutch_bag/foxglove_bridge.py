@@ -23,9 +23,8 @@ from collections import defaultdict
 
 import foxglove
 
-from clutch_bag import qos_ros, schemas
+from clutch_bag import qos_ros
 from clutch_bag.graph_topics import NewTopics, TopicFilter, own_topics_regex
-from clutch_bag.recorder import message_class
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
 
@@ -93,7 +92,7 @@ class FoxgloveBridge(SuiteNode):
                 message_backlog_size=p['message_backlog_size'])
         except Exception as error:     # the sdk raises its own types (address in use, bad host)
             raise StartupError(f"cannot serve on ws://{p['host']}:{p['port']}: {error}") from None
-        self.channels = {}           # channel id -> (topic, foxglove.Channel, type name, publishers)
+        self.channels = {}           # channel id -> (graph_topics.NewTopic, foxglove.Channel)
         self.forwarding = {}         # channel id -> ROS subscription while a client listens
         self.new_topics = NewTopics(self, self._ignore)
         self.create_housekeeping(p['discovery_period_s'], self.discover)
@@ -107,38 +106,32 @@ class FoxgloveBridge(SuiteNode):
 
     def discover(self):
         """A channel for every topic that appeared (advertised to connected clients)."""
-        for topic, type_name, publishers in self.new_topics.poll(self.filter):
-            try:
-                definition = schemas.full_definition(type_name)
-                message_class(type_name)
-            except (schemas.SchemaError, ImportError, AttributeError, ValueError) as error:
-                self.new_topics.ignore(topic, f'type {type_name} unavailable: {error}')
-                continue
+        for new in self.new_topics.poll(self.filter):
             channel = foxglove.Channel(
-                topic, message_encoding='cdr', context=self.foxglove_context,
-                schema=foxglove.Schema(name=type_name, encoding='ros2msg',
-                                       data=definition.encode()))
-            self.channels[channel.id()] = (topic, channel, type_name, publishers)
+                new.topic, message_encoding='cdr', context=self.foxglove_context,
+                schema=foxglove.Schema(name=new.type_name, encoding='ros2msg',
+                                       data=new.definition.encode()))
+            self.channels[channel.id()] = (new, channel)
 
     def follow_clients(self):
         """Subscribe to the ROS topics clients want, and drop those nobody wants any more."""
         wanted = self.client_subscriptions.wanted()
         for channel_id in [c for c in self.forwarding if c not in wanted]:
             self.destroy_subscription(self.forwarding.pop(channel_id))
-            self.get_logger().info(f'{self.channels[channel_id][0]}: no client; not forwarding')
+            self.get_logger().info(f'{self.channels[channel_id][0].topic}: no client; not forwarding')
         for channel_id, count in wanted.items():
             if channel_id in self.forwarding or channel_id not in self.channels:
                 continue
-            topic, channel, type_name, publishers = self.channels[channel_id]
+            new, channel = self.channels[channel_id]
 
             def forward(data, channel=channel):
                 channel.log(data, log_time=time.time_ns())
 
-            qos = qos_ros.subscription_profile([p.qos_profile for p in publishers],
+            qos = qos_ros.subscription_profile([p.qos_profile for p in new.publishers],
                                                self.queue_depth)
             self.forwarding[channel_id] = self.create_subscription(
-                message_class(type_name), topic, forward, qos, raw=True)
-            self.get_logger().info(f'{topic}: forwarding to {count} client(s)')
+                new.msg_type, new.topic, forward, qos, raw=True)
+            self.get_logger().info(f'{new.topic}: forwarding to {count} client(s)')
 
     def finish(self, reason):
         """Stop the server, waiting at most STOP_WAIT_S: the sdk's stop() waits for every

@@ -4,10 +4,14 @@ the ones that appeared since it last looked.
 A topic is taken when its full name fully matches ``include`` and ``exclude`` is not found
 in it; the default ``include`` is the node's own namespace and below plus the shared ROS
 topics (/diagnostics, /rosout, /parameter_events), or every topic in the root namespace.
-A topic is offered once, when it has exactly one type and at least one publisher (whose
-QoS the subscription must match).
+A topic is offered once, when it has exactly one type, at least one publisher (whose
+QoS the subscription must match), and its type's definition and Python class are installed.
 """
+import importlib
 import re
+from typing import NamedTuple
+
+from clutch_bag import schemas
 
 
 def compile_regex(pattern, name):
@@ -37,6 +41,20 @@ def own_topics_regex(namespace):
     return f'{re.escape(namespace)}/.*|/diagnostics|/rosout|/parameter_events'
 
 
+def message_class(type_name):
+    """The Python message class of ``pkg/msg/Type`` (raises ImportError/AttributeError)."""
+    package, _, type_short = type_name.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), type_short)
+
+
+class NewTopic(NamedTuple):
+    topic: str
+    type_name: str
+    msg_type: type            # the Python message class (for a raw subscription)
+    definition: str           # the full ros2msg schema text (clutch_bag.schemas)
+    publishers: list          # their endpoint info (QoS)
+
+
 class NewTopics:
     """The graph's topics a node has not taken yet. Cheap when nothing changed (it runs
     every discovery period in the process of a realtime suite): the topic list is compared
@@ -51,8 +69,8 @@ class NewTopics:
         self.topics_seen, self.waiting_for_publisher = frozenset(), False
 
     def poll(self, topic_filter):
-        """[(topic, type name, publishers' endpoint info)] that appeared and are accepted;
-        each topic is returned once (it counts as taken)."""
+        """[NewTopic] that appeared and are accepted; each topic is returned once (it counts
+        as taken), and a topic whose type is not installed is ignored (reported once)."""
         topics = self.node.get_topic_names_and_types()
         names = frozenset(topic for topic, _ in topics)
         if names == self.topics_seen and not self.waiting_for_publisher:
@@ -70,7 +88,13 @@ class NewTopics:
                 self.waiting_for_publisher = True   # its publisher's QoS decides ours
                 continue
             self.taken.add(topic)
-            found.append((topic, types[0], publishers))
+            try:
+                definition = schemas.full_definition(types[0])
+                msg_type = message_class(types[0])
+            except (schemas.SchemaError, ImportError, AttributeError, ValueError) as error:
+                self.ignore(topic, f'type {types[0]} unavailable: {error}')
+                continue
+            found.append(NewTopic(topic, types[0], msg_type, definition, publishers))
         return found
 
     def ignore(self, topic, reason):

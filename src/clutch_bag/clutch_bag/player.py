@@ -23,7 +23,7 @@ from rosgraph_msgs.msg import Clock
 
 from clutch_bag import qos_ros, qos_yaml
 from clutch_bag.bag_reader import BagError, BagReader
-from clutch_bag.recorder import message_class
+from clutch_bag.graph_topics import message_class
 from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError

@@ -20,7 +20,6 @@ recorder starved for a moment loses nothing that reached its process.
 
 Run: ``install/clutch_bag/lib/clutch_bag/recorder --ros-args -p output:=bags/run1``
 """
-import importlib
 import sys
 import time
 from datetime import datetime
@@ -63,12 +62,6 @@ def default_output(now=None):
     """``bags/rosbag2_YYYY_MM_DD-HH_MM_SS`` like ``ros2 bag record`` (relative to cwd)."""
     stamp = (now or datetime.now()).strftime('%Y_%m_%d-%H_%M_%S')
     return str(Path('bags') / f'rosbag2_{stamp}')
-
-
-def message_class(type_name):
-    """The Python message class of ``pkg/msg/Type`` (raises ImportError/AttributeError)."""
-    package, _, type_short = type_name.split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), type_short)
 
 
 class Recorder(SuiteNode):
@@ -133,16 +126,12 @@ class Recorder(SuiteNode):
 
     def discovery_timer_callback(self):
         """Subscribe to the topics that appeared (graph_topics.NewTopics)."""
-        for topic, type_name, publishers in self.new_topics.poll(self.filter):
-            self.subscribe(topic, type_name, publishers)
+        for new in self.new_topics.poll(self.filter):
+            self.subscribe(new)
 
-    def subscribe(self, topic, type_name, publishers):
-        try:
-            definition = schemas.full_definition(type_name)
-            msg_type = message_class(type_name)
-        except (schemas.SchemaError, ImportError, AttributeError, ValueError) as error:
-            self.new_topics.ignore(topic, f'type {type_name} unavailable: {error}')
-            return
+    def subscribe(self, new):
+        """Record a graph_topics.NewTopic from now on."""
+        topic, type_name, msg_type, definition, publishers = new
         type_hash = str(publishers[0].topic_type_hash) or schemas.installed_type_hash(type_name)
         offered = [qos_ros.qos_to_dict(p.qos_profile) for p in publishers]
         channel_id = self.writer.add_topic(
