@@ -201,7 +201,7 @@ class DynamicsNode(SuiteNode):
                              if name.strip()]
         realtime.apply(p['realtime_priority'], self.get_logger())
         self.get_logger().info('compiling the driveline kernel (numba; cached on disk after '
-                               'the first run, which can take 10 s or more) ...')
+                               'the first run, which can take a minute) ...')
         self.compile_kernel()
         self.add_on_set_parameters_callback(self.parameters_callback)
 

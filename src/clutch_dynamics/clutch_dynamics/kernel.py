@@ -65,6 +65,20 @@ def _copy(dst, src):
         dst[i] = src[i]
 
 
+# |x| from which tanh(x) rounds to +-1.0 exactly in double precision (tests)
+TANH_SATURATION = 19.1
+
+
+@njit(cache=True, _nrt=False, inline='always')
+def saturating_tanh(x):
+    """np.tanh(x), not evaluated where it rounds to +-1.0 exactly (the same numbers)."""
+    if x >= TANH_SATURATION:
+        return 1.0
+    if x <= -TANH_SATURATION:
+        return -1.0
+    return np.tanh(x)
+
+
 @njit(cache=True, _nrt=False, inline='always')
 def lining_mu(v, temperature, temps, speeds, mu):
     """mu [-] bilinear on the (temperature [degC], sliding speed [m/s]) grid, edge-held."""
@@ -158,7 +172,7 @@ def rhs(q, v, mode, clamp_load, temperature, model, a, out):
             mean_w += wheel_r[k] * v[wheel_idx[k]]
         mean_w /= nw
         speed = fp[F_WHEEL_RADIUS] * mean_w
-        force = (fp[F_ROLLING_FORCE] * np.tanh(speed / fp[F_STANDSTILL])
+        force = (fp[F_ROLLING_FORCE] * saturating_tanh(speed / fp[F_STANDSTILL])
                  + fp[F_DRAG_FACTOR] * speed * abs(speed) + fp[F_GRADE_FORCE])
         t_road = fp[F_WHEEL_RADIUS] * force
         # service brake: T_b / nw at each wheel against its rotation, regularised at
@@ -170,7 +184,7 @@ def rhs(q, v, mode, clamp_load, temperature, model, a, out):
             p_road += t_road / nw * wheel_r[k] * v[wheel_idx[k]]
             if t_brake != 0.0:
                 w_k = wheel_r[k] * v[wheel_idx[k]]
-                tb = t_brake * np.tanh(fp[F_WHEEL_RADIUS] * w_k / fp[F_BRAKE_STANDSTILL])
+                tb = t_brake * saturating_tanh(fp[F_WHEEL_RADIUS] * w_k / fp[F_BRAKE_STANDSTILL])
                 a[wheel_idx[k]] -= wheel_r[k] * tb
                 p_road += tb * w_k
     # clutch, Eq. 31
@@ -287,9 +301,13 @@ def _locate_event(kind, sign, f0, f1, q, v, w, dt, mode, clamp_load, temperature
     side = 0
     steps = 0
     for _ in range(EVENT_ITERATIONS):
-        tau = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-        if not (lo < tau < hi):
-            tau = 0.5 * (lo + hi)
+        # regula falsi; bisection when the secant leaves the bracket or is flat (a mode
+        # entered at zero slip has f_lo = 0, and a trial can land on f = 0 exactly)
+        tau = 0.5 * (lo + hi)
+        if f_hi != f_lo:
+            secant = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            if lo < secant < hi:
+                tau = secant
         rk_step(q, v, w, tau, mode, clamp_load, temperature, model, work, qt, vt, wt)
         steps += 1
         f = _event_margin(kind, sign, qt, vt, clamp_load, temperature, model, work)

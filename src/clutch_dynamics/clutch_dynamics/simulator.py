@@ -15,6 +15,7 @@ from . import kernel
 from .friction import FrictionMode, effective_radius, load_lining
 from .parameters import DEFAULT_TOPOLOGY, data_path, load_parameters
 from .topology import assemble, load_topology
+from .kernel_codegen import generated_integrator
 from .methods import tableau
 from .modes import proportional_shaft_damping
 
@@ -136,7 +137,7 @@ def initial_speeds(topology, engine_speed):
 class DrivelineSimulator:
     """Stick-slip driveline of a topology, advanced in time with held inputs."""
 
-    def __init__(self, topology, params, lining):
+    def __init__(self, topology, params, lining, generated_step=True):
         self.topology = topology
         self.params = params
         self.lining = lining
@@ -145,7 +146,11 @@ class DrivelineSimulator:
         n = len(self.names)
         self.step_s = params.step_s
         self.restart(0.0)
-        self._work = kernel.make_workspace(n, tableau(params.integration_method))
+        method = tableau(params.integration_method)
+        self._work = kernel.make_workspace(n, method)
+        # the integration loop compiled with the Runge-Kutta step generated for this
+        # topology and method, or the generic kernel: the same numbers to the last bit (tests)
+        self._integrator = generated_integrator(self.model, method) if generated_step else kernel
         self._buf = np.empty((4, n))
         self._wbuf = np.empty((2, 4))
         self._driving = self.names.index(topology.clutch_driving)
@@ -165,13 +170,14 @@ class DrivelineSimulator:
         self.lining_temperature = 20.0
 
     @classmethod
-    def from_config(cls, topology=None, parameters=None, lining='new', **overrides):
+    def from_config(cls, topology=None, parameters=None, lining='new', generated_step=True,
+                    **overrides):
         """Build from files: topology YAML (default: the paper's powertrain), parameter
         YAML (default: the paper's) with overrides by field name, lining 'new' / 'worn' /
-        CSV path."""
+        CSV path; generated_step=False uses the generic kernel.rk_step."""
         topo = load_topology(topology if topology is not None else data_path(DEFAULT_TOPOLOGY))
         params = load_parameters(parameters, **overrides)
-        return cls(topo, params, load_lining(lining))
+        return cls(topo, params, load_lining(lining), generated_step)
 
     @property
     def mode(self):
@@ -227,7 +233,7 @@ class DrivelineSimulator:
         self.set_driver_inputs(engine_torque_demand_Nm, brake_torque_Nm)
         self.clamp_load = float(clamp_load_N)
         self.lining_temperature = float(lining_temperature_C)
-        kernel.advance(self.q, self.v, self.w, self.state, self.t, float(t_end), self.step_s,
+        self._integrator.advance(self.q, self.v, self.w, self.state, self.t, float(t_end), self.step_s,
                        self.clamp_load, self.lining_temperature, self.model, self._work,
                        self._buf, self._wbuf)
         self.t = float(t_end)
@@ -252,7 +258,7 @@ class DrivelineSimulator:
             raise ValueError('run: times must increase, loads be finite and >= 0 N, '
                              'temperatures finite')
         records = np.empty((t_ends.size, kernel.record_width(len(self.names))))
-        kernel.run_periods(self.q, self.v, self.w, self.state, self.t, t_ends, self.step_s,
+        self._integrator.run_periods(self.q, self.v, self.w, self.state, self.t, t_ends, self.step_s,
                            loads, temps, self.model, self._work, self._buf, self._wbuf, records)
         self.t = float(t_ends[-1])
         self.clamp_load = float(loads[-1])
