@@ -81,7 +81,7 @@ def test_printed_damping_is_stiffness_proportional_except_c2(paper):
 def test_proportional_damping_option_gives_c_equal_beta_k():
     sim = DrivelineSimulator.from_config(damping_model='proportional', damping_ratio=0.03,
                                          damping_mode=1)
-    k, c = sim.model[4][:, 2], sim.model[4][:, 3]
+    k, c = sim.model.shaft_par[:, 2], sim.model.shaft_par[:, 3]
     beta = 2 * 0.03 / (2 * np.pi * 4.13)
     np.testing.assert_allclose(c / k, beta, rtol=2e-3)
 
@@ -167,7 +167,7 @@ def constant_mu_rig(tmp_path, mu=0.4):
 def test_two_inertia_rig_locks_at_the_closed_form_time(tmp_path):
     sim = constant_mu_rig(tmp_path)
     clamp, mu = 2000.0, 0.4
-    tf = sim.model[1][kernel.F_TORQUE_PER_MU_N] * mu * clamp
+    tf = sim.model.fp[kernel.F_TORQUE_PER_MU_N] * mu * clamp
     i1, i2 = 0.3, 0.045
     t_lock = 100.0 * i1 * i2 / ((i1 + i2) * tf)
     t = 0.0
@@ -200,7 +200,7 @@ def test_rig_unlocks_when_the_torque_exceeds_the_capacity_and_relocks(tmp_path):
         t = sim.advance(t + PERIOD, 2000.0, 20.0).t
     assert sim.mode == FrictionMode.LOCKED
     # an engine torque beyond the static capacity breaks the lock; a torque below it holds
-    cap = sim.model[1][kernel.F_TORQUE_PER_MU_N] * 0.4 * 2000.0
+    cap = sim.model.fp[kernel.F_TORQUE_PER_MU_N] * 0.4 * 2000.0
     sim.advance(t + PERIOD, 2000.0, 20.0, 0.9 * cap * (0.3 + 0.045) / 0.045)
     assert sim.mode == FrictionMode.LOCKED
     s = sim.advance(t + 2 * PERIOD, 2000.0, 20.0, 1.1 * cap * (0.3 + 0.045) / 0.045)
@@ -272,7 +272,7 @@ def test_linearised_slip_mode_is_unstable_for_the_new_lining_only():
         n = len(sim.names)
         sim.v[:] = 0.0
         sim.v[:3] = [80.0, 80.0, 40.0]      # slipping forward at 40 rad/s
-        sim.state[0] = kernel.SLIP_FWD
+        sim.state[0]['mode'] = kernel.SLIP_FWD
         a, out = np.empty(n), np.empty(kernel.N_OUT)
 
         def f(y):
@@ -343,7 +343,7 @@ def test_modes_command_prints_both_configurations(capsys):
 def test_the_papers_take_off_is_the_demanded_250_N_m_below_the_rated_speed():
     """The governor's maximum is below the take-off demand and the full-load curve is flat
     up to the rated speed, so the paper's take-off is computed exactly as without them."""
-    fp = DrivelineSimulator.from_config().model[1]
+    fp = DrivelineSimulator.from_config().model.fp
     for speed in np.linspace(0.0, fp[kernel.F_RATED_SPEED], 200):
         assert kernel.engine_mean_torque(speed, 250.0, fp) == 250.0
 

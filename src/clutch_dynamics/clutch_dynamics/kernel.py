@@ -30,8 +30,31 @@ but a slip that goes the other way before it ever grew (the torque to stay locke
 back under the capacity within the step) is a return through zero, located likewise: the
 friction torque never drives the slip it opposes.
 """
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
+
+#: One driveline as flat arrays (simulator.compile_model): ip (int) and fp (float) are
+#: indexed by I_* / F_*, mass [kg m^2] per coordinate, the shafts' coordinate pairs and
+#: (ratio a, ratio b, k [N m/rad], c [N m s/rad]), the road-load coordinates and ratios, the
+#: engine harmonics (amplitude [N m], phase [rad]), the lining table (temperatures [degC],
+#: sliding speeds [m/s], mu), and u, the driver inputs held over a period (U_*).
+Model = namedtuple('Model', 'ip fp mass shaft_idx shaft_par wheel_idx wheel_r harm temps '
+                            'speeds mu u')
+#: Scratch of rk_step and the event location: the tableau, stage derivatives of q, v and
+#: the energies, three n-vectors (stage q, stage v, accelerations) and rhs()'s outputs.
+Workspace = namedtuple('Workspace', 'a_tab b_tab kq ka kw vec out')
+#: The integrator's state besides (q, v, w): a one-element record array.
+STATE = np.dtype([('mode', np.int64), ('armed', np.int64), ('lock_events', np.int64),
+                  ('unlock_events', np.int64), ('rk_steps', np.int64)])
+
+
+def new_state():
+    """The state record of a clutch that is open, with every count at zero."""
+    state = np.zeros(1, dtype=STATE)
+    state[0]['mode'] = OPEN
+    return state
 
 OPEN, SLIP_FWD, LOCKED, SLIP_BWD = 0, 1, 2, 3
 
@@ -43,15 +66,15 @@ O_FRICTION_TORQUE, O_ENGINE_TORQUE, O_ROAD_TORQUE, O_MU = 0, 1, 2, 3
 O_P_ENGINE, O_P_DAMPING, O_P_FRICTION, O_P_ROAD = 4, 5, 6, 7
 N_OUT = 8
 
-# indices of the integer model array `ip` (model tuple element 0)
+# indices of the integer model array `ip`
 I_N, I_ENGINE, I_DRIVING, I_DRIVEN = 0, 1, 2, 3
-# indices of the float model array `fp` (model tuple element 1)
+# indices of the float model array `fp`
 F_TORQUE_PER_MU_N, F_SLIDING_RADIUS, F_FIRING, F_WHEEL_RADIUS = 0, 1, 2, 3
 F_ROLLING_FORCE, F_GRADE_FORCE, F_DRAG_FACTOR, F_STANDSTILL, F_ENGINE_RATIO = 4, 5, 6, 7, 8
 F_IDLE_SPEED, F_IDLE_GAIN, F_IDLE_MAX_TORQUE, F_MOTORING_TORQUE = 9, 10, 11, 12
 F_FULL_LOAD_TORQUE, F_RATED_SPEED, F_CUTOFF_SPEED, F_BRAKE_STANDSTILL = 13, 14, 15, 16
 N_FP = 17
-# indices of the driver inputs `u` (model tuple element 11), held over a period like the
+# indices of the driver inputs `u`, held over a period like the
 # clamp load: the engine torque demand [N m] and the service brake torque [N m]
 U_ENGINE_DEMAND, U_BRAKE_TORQUE = 0, 1
 N_U = 2
@@ -133,8 +156,7 @@ def engine_mean_torque(crank_speed, demand, fp):
 def rhs(q, v, mode, clamp_load, temperature, model, a, out):
     """Accelerations a [rad/s^2] of all coordinates in `mode`; torques and powers in out.
 
-    model = (ip, fp, mass, shaft_idx, shaft_par, wheel_idx, wheel_r, harm, temps, speeds, mu, u)
-    as built by simulator.compile_model().
+    model: a Model, as built by simulator.compile_model().
     """
     ip, fp, mass, shaft_idx, shaft_par, wheel_idx, wheel_r, harm, temps, speeds, mu, u = model
     n = ip[I_N]
@@ -228,7 +250,8 @@ def rk_step(q, v, w, h, mode, clamp_load, temperature, model, work, q_new, v_new
     8th-order Dormand-Prince stages. w holds the cumulative energies [J], integrated with
     the same stages (quadrature states), so the energy books carry the method's order.
     """
-    a_tab, b_tab, kq, ka, kw, vec, out = work
+    a_tab, b_tab, kq, ka, kw, vec, out = work.a_tab, work.b_tab, work.kq, work.ka, work.kw, \
+        work.vec, work.out
     n = q.size
     stages = b_tab.size
     qs, vs = vec[0], vec[1]
@@ -265,16 +288,16 @@ def rk_step(q, v, w, h, mode, clamp_load, temperature, model, work, q_new, v_new
 @njit(cache=True, _nrt=False)
 def locked_torque(q, v, clamp_load, temperature, model, work):
     """Torque [N m] the clutch must transmit to keep its halves locked at (q, v)."""
-    out = work[6]
-    rhs(q, v, LOCKED, clamp_load, temperature, model, work[5][2], out)
+    out = work.out
+    rhs(q, v, LOCKED, clamp_load, temperature, model, work.vec[2], out)
     return out[O_FRICTION_TORQUE]
 
 
 @njit(cache=True, _nrt=False)
 def static_capacity(clamp_load, temperature, model):
     """Largest torque the clutch holds without slipping [N m]: Z r_eff mu(0, T) F_n."""
-    fp, temps, speeds, mu = model[1], model[8], model[9], model[10]
-    return fp[F_TORQUE_PER_MU_N] * clamp_load * lining_mu(0.0, temperature, temps, speeds, mu)
+    return model.fp[F_TORQUE_PER_MU_N] * clamp_load * lining_mu(
+        0.0, temperature, model.temps, model.speeds, model.mu)
 
 
 @njit(cache=True, _nrt=False)
@@ -283,7 +306,7 @@ def _event_margin(kind, sign, q, v, clamp_load, temperature, model, work):
 
     kind 0 (slipping): sign * slip speed; kind 1 (locked): capacity - |locked torque|.
     """
-    ip = model[0]
+    ip = model.ip
     if kind == 0:
         return sign * (v[ip[I_DRIVING]] - v[ip[I_DRIVEN]])
     return (static_capacity(clamp_load, temperature, model)
@@ -342,7 +365,7 @@ def _mode_at_zero_slip(q, v, clamp_load, temperature, model, work):
 def _merge_halves(v, w, model):
     """Set both clutch halves to their momentum-weighted speed; the (round-off sized)
     kinetic energy this removes is booked as friction work, keeping the balance closed."""
-    ip, mass = model[0], model[2]
+    ip, mass = model.ip, model.mass
     i1 = ip[I_DRIVING]
     i2 = ip[I_DRIVEN]
     common = (mass[i1] * v[i1] + mass[i2] * v[i2]) / (mass[i1] + mass[i2])
@@ -356,59 +379,61 @@ def make_workspace(n, tableau):
     """Tableau and scratch arrays for rk_step and the event location (once per simulator)."""
     a_tab, b_tab = tableau
     stages = b_tab.size
-    return (np.ascontiguousarray(a_tab, dtype=float), np.ascontiguousarray(b_tab, dtype=float),
-            np.zeros((stages, n)), np.zeros((stages, n)), np.zeros((stages, 4)),
-            np.zeros((3, n)), np.zeros(N_OUT))
+    return Workspace(np.ascontiguousarray(a_tab, dtype=float),
+                     np.ascontiguousarray(b_tab, dtype=float), np.zeros((stages, n)),
+                     np.zeros((stages, n)), np.zeros((stages, 4)), np.zeros((3, n)),
+                     np.zeros(N_OUT))
 
 
 @njit(cache=True, _nrt=False)
 def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, buf, wbuf):
     """Integrate from t0 to t_end [s] with the inputs held; Runge-Kutta steps of at most h [s].
 
-    q, v, w are updated in place; state = [mode, armed, lock events, unlock events,
-    RK steps]. buf: shape (4, n) and wbuf: shape (2, 4) scratch for trial states.
+    q, v, w and the state record (STATE: mode, armed, lock and unlock events, Runge-Kutta
+    steps) are updated in place. buf: shape (4, n) and wbuf: shape (2, 4) scratch for trial states.
     """
-    ip = model[0]
+    st = state[0]
+    ip = model.ip
     i1 = ip[I_DRIVING]
     i2 = ip[I_DRIVEN]
     q1, v1, qt, vt = buf[0], buf[1], buf[2], buf[3]
     w1, wt = wbuf[0], wbuf[1]
     # mode changes forced by the (new) clamp load at the start of the interval
-    mode = state[0]
+    mode = st.mode
     if clamp_load <= 0.0:
         mode = OPEN
-        state[1] = 0
+        st.armed = 0
     elif mode == OPEN:
         slip = v[i1] - v[i2]
         if slip != 0.0:
             mode = SLIP_FWD if slip > 0.0 else SLIP_BWD
-            state[1] = 1
+            st.armed = 1
         else:
             mode = _mode_at_zero_slip(q, v, clamp_load, temperature, model, work)
-            state[1] = 0
+            st.armed = 0
     elif mode == LOCKED:
         if _event_margin(1, 1.0, q, v, clamp_load, temperature, model, work) <= 0.0:
             mode = SLIP_FWD if locked_torque(q, v, clamp_load, temperature, model, work) > 0.0 \
                 else SLIP_BWD
-            state[1] = 0
-            state[3] += 1
+            st.armed = 0
+            st.unlock_events += 1
 
     t = t0
     while t_end - t > 1e-12 * h:
         dt = min(h, t_end - t)
         rk_step(q, v, w, dt, mode, clamp_load, temperature, model, work, q1, v1, w1)
-        state[4] += 1
+        st.rk_steps += 1
         kind = -1
         sign = 1.0
         if mode == SLIP_FWD or mode == SLIP_BWD:
             sign = 1.0 if mode == SLIP_FWD else -1.0
             f0 = sign * (v[i1] - v[i2])
             if f0 > 0.0:
-                state[1] = 1
+                st.armed = 1
             f1 = sign * (v1[i1] - v1[i2])
-            if state[1] == 1 and f1 <= 0.0:
+            if st.armed == 1 and f1 <= 0.0:
                 kind = 0
-            elif state[1] == 0 and f1 < 0.0:
+            elif st.armed == 0 and f1 < 0.0:
                 # entered at zero slip (an unlock, a zero-slip start) and already the other
                 # way at the step's end: the torque to stay locked fell back under the
                 # capacity within the step, so the slip returned through zero and the
@@ -427,22 +452,22 @@ def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, 
             continue
         tau, used = _locate_event(kind, sign, f0, f1, q, v, w, dt, mode, clamp_load,
                                   temperature, model, work, qt, vt, wt)
-        state[4] += used
+        st.rk_steps += used
         _copy(q, qt)
         _copy(v, vt)
         _copy(w, wt)
         t += tau
-        state[1] = 0
+        st.armed = 0
         if kind == 0:
             _merge_halves(v, w, model)
             mode = _mode_at_zero_slip(q, v, clamp_load, temperature, model, work)
             if mode == LOCKED:
-                state[2] += 1
+                st.lock_events += 1
         else:
             mode = SLIP_FWD if locked_torque(q, v, clamp_load, temperature, model, work) > 0.0 \
                 else SLIP_BWD
-            state[3] += 1
-    state[0] = mode
+            st.unlock_events += 1
+    st.mode = mode
 
 
 # layout of one record row (record_row); per-coordinate blocks follow the scalars
@@ -460,11 +485,13 @@ def record_width(n):
 @njit(cache=True, _nrt=False)
 def record_row(t, q, v, w, state, clamp_load, temperature, model, work, row):
     """Write the observable state at time t into row (layout R_*; shape record_width(n))."""
-    ip, fp, mass, shaft_idx, shaft_par, wheel_idx, wheel_r = model[:7]
+    fp, mass, shaft_idx, shaft_par = model.fp, model.mass, model.shaft_idx, model.shaft_par
+    wheel_idx, wheel_r = model.wheel_idx, model.wheel_r
     n = q.size
-    out = work[6]
-    a = work[5][2]
-    rhs(q, v, state[0], clamp_load, temperature, model, a, out)
+    out = work.out
+    a = work.vec[2]
+    mode = state[0].mode
+    rhs(q, v, mode, clamp_load, temperature, model, a, out)
     kinetic = 0.0
     for i in range(n):
         kinetic += 0.5 * mass[i] * v[i] * v[i]
@@ -480,7 +507,7 @@ def record_row(t, q, v, w, state, clamp_load, temperature, model, work, row):
     for k in range(nw):
         speed += wheel_r[k] * v[wheel_idx[k]] / nw
     row[R_T] = t
-    row[R_MODE] = state[0]
+    row[R_MODE] = mode
     row[R_CLAMP] = clamp_load
     row[R_TEMPERATURE] = temperature
     row[R_ENGINE_TORQUE] = out[O_ENGINE_TORQUE]

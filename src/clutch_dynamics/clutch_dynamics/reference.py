@@ -23,11 +23,11 @@ class ReferenceSolver:
         self.method, self.rtol, self.atol = method, rtol, atol
         self.t = simulator.t
         self.y = np.concatenate([simulator.q, simulator.v, simulator.w])
-        self.mode = int(simulator.state[0])
+        self.mode = int(simulator.state[0]['mode'])
         self._work = kernel.make_workspace(self.n, tableau(simulator.params.integration_method))
         self._a = np.empty(self.n)
         self._out = np.empty(kernel.N_OUT)
-        ip = self.model[0]
+        ip = self.model.ip
         self._i1, self._i2 = ip[kernel.I_DRIVING], ip[kernel.I_DRIVEN]
         self.evaluations = 0
 
@@ -89,7 +89,7 @@ class ReferenceSolver:
                     need = self._locked_margin(self.y, clamp_load, temperature)[1]
                     self.mode = kernel.SLIP_FWD if need > 0 else kernel.SLIP_BWD
                 else:
-                    m1, m2 = self.model[2][i1], self.model[2][i2]
+                    m1, m2 = self.model.mass[i1], self.model.mass[i2]
                     common = (m1 * self.y[n + i1] + m2 * self.y[n + i2]) / (m1 + m2)
                     self.y[n + i1] = self.y[n + i2] = common
                     self.mode = self._mode_at_zero_slip(clamp_load, temperature)

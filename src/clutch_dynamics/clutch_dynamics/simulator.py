@@ -103,8 +103,9 @@ def compile_model(topology, params, lining):
     harm = np.column_stack([p.engine_harmonic_amplitudes_Nm,
                             p.engine_harmonic_phases_rad]).reshape(-1, 2).astype(float)
     inputs = np.array([p.engine_mean_torque_Nm, 0.0])     # kernel.U_*: the driver's, per period
-    model = (ip, fp, np.ascontiguousarray(np.diag(full.mass)), shaft_idx, shaft_par,
-             wheel_idx, wheel_r, harm, lining.temperatures, lining.speeds, lining.mu, inputs)
+    model = kernel.Model(ip, fp, np.ascontiguousarray(np.diag(full.mass)), shaft_idx, shaft_par,
+                         wheel_idx, wheel_r, harm, lining.temperatures, lining.speeds, lining.mu,
+                         inputs)
     return model, full
 
 
@@ -164,8 +165,7 @@ class DrivelineSimulator:
         self.q = np.zeros(n)
         self.v = initial_speeds(self.topology, self.params.initial_engine_speed_rad_s)
         self.w = np.zeros(4)
-        # [mode, armed, lock events, unlock events, Runge-Kutta steps]
-        self.state = np.array([int(FrictionMode.OPEN), 0, 0, 0, 0], dtype=np.int64)
+        self.state = kernel.new_state()      # mode, armed, lock/unlock events, RK steps
         self.clamp_load = 0.0
         self.lining_temperature = 20.0
 
@@ -181,19 +181,19 @@ class DrivelineSimulator:
 
     @property
     def mode(self):
-        return FrictionMode(int(self.state[0]))
+        return FrictionMode(int(self.state[0]['mode']))
 
     @property
     def lock_events(self):
-        return int(self.state[2])
+        return int(self.state[0]['lock_events'])
 
     @property
     def unlock_events(self):
-        return int(self.state[3])
+        return int(self.state[0]['unlock_events'])
 
     @property
     def rk_steps(self):
-        return int(self.state[4])
+        return int(self.state[0]['rk_steps'])
 
     def _check_inputs(self, t_end, clamp_load_N, lining_temperature_C):
         if not t_end >= self.t:
@@ -221,7 +221,7 @@ class DrivelineSimulator:
         if not (np.isfinite(demand) and np.isfinite(brake_torque_Nm) and brake_torque_Nm >= 0.0):
             raise ValueError(f'advance: the engine torque demand must be finite and the brake '
                              f'torque finite and >= 0 N m, got {demand} and {brake_torque_Nm}')
-        inputs = self.model[-1]
+        inputs = self.model.u
         inputs[kernel.U_ENGINE_DEMAND] = demand
         inputs[kernel.U_BRAKE_TORQUE] = min(float(brake_torque_Nm), self.params.max_brake_torque_Nm)
 
