@@ -11,6 +11,7 @@ import pytest
 from clutch_dynamics import kernel
 from clutch_dynamics.parameters import data_path
 from clutch_dynamics.simulator import DrivelineSimulator
+from clutch_dynamics.stability import StepStabilityWarning
 
 PERIOD_S = 1e-3
 
@@ -61,9 +62,12 @@ def test_engine_demand_and_brake_inputs_take_the_same_path():
 
 
 def test_event_location_bisects_a_flat_secant():
-    """dop853 past its stability limit (250 us) once stopped with ZeroDivisionError: a mode
+    """dop853 past its stability limit (250 us, which the simulator warns about) once
+    stopped with ZeroDivisionError: a mode
     entered at zero slip has f_lo = 0, a trial landed on f = 0 exactly, and the secant
     divided by f_hi - f_lo = 0. Forced here with sign 0 (every trial's margin is 0)."""
+    with pytest.warns(StepStabilityWarning, match=r'dop853 on this driveline, 0.00022 s'):
+        DrivelineSimulator.from_config(lining='new', step_s=2.5e-4)
     sim = DrivelineSimulator.from_config(lining='new', generated_step=False)
     n = len(sim.names)
     qt, vt, wt = np.empty(n), np.empty(n), np.empty(4)
@@ -121,3 +125,15 @@ def test_an_unwritable_cache_falls_back_to_the_generic_kernel(tmp_path, monkeypa
     with pytest.warns(UserWarning, match='generic kernel'):
         sim = DrivelineSimulator.from_config(lining='new')
     assert sim._integrator is kernel
+
+
+@pytest.mark.parametrize('method, stable_s, unstable_s', [('dop853', 2.1e-4, 2.3e-4),
+                                                          ('rk4', 9.4e-5, 9.8e-5)])
+def test_the_stability_limit_of_the_papers_driveline(method, stable_s, unstable_s):
+    """220 us for dop853 and 96 us for rk4 against the -2.9e4 1/s overdamped mode."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter('error', StepStabilityWarning)
+        DrivelineSimulator.from_config(integration_method=method, step_s=stable_s)
+    with pytest.warns(StepStabilityWarning, match='-2.9e\\+04 1/s'):
+        DrivelineSimulator.from_config(integration_method=method, step_s=unstable_s)

@@ -329,13 +329,14 @@ def test_realtime_lining_temperature_follows_clutch_temperatures_then_falls_back
 
 
 def test_divergence_stops_with_an_error_and_never_publishes_nan(processes, bench):
-    node = start_node(processes, 'step_s:=0.001', 'time_mode:=lockstep',   # RK4 unstable above 96 us
+    node = start_node(processes, 'step_s:=0.001', 'time_mode:=lockstep',   # dop853: 220 us
                       'thermal_coupling:=false')
     bench.connect(node, processes)
     for k in range(100):
         bench.publish_clamp_load(k * PERIOD_NS, 5000.0)
     assert bench.spin_until(lambda: node.poll() is not None, 20.0), processes.output(node)
     assert node.returncode == 1 and 'divergence' in processes.output(node)
+    assert 'beyond the stability limit of dop853' in processes.output(node)     # said at start
     assert 2 <= len(bench.contacts) < 100
     assert_finite(bench)
     assert bench.spin_until(lambda: any(s.level == DiagnosticStatus.ERROR for s in bench.diagnostics), 3.0)

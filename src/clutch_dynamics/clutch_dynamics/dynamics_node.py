@@ -27,6 +27,7 @@ repeated every CLOCK_REPEAT_S so that a restarted player picks the run up.
 import math
 import sys
 import time
+import warnings
 
 from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, DrivelineState
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -49,6 +50,7 @@ from clutch_dynamics.parameters import load_parameters
 from clutch_dynamics.period_protocol import (CouplingSettings, Divergence, LockstepCoupling,
                                              PeriodInputs, RealtimeCoupling, advance_period)
 from clutch_dynamics.simulator import DrivelineSimulator
+from clutch_dynamics.stability import StepStabilityWarning
 
 TIME_MODES = ('realtime', 'lockstep')
 CLOCK_REPEAT_S = 0.5        # lockstep: repeat /clock this often [s, wall] while clamp_load is missing
@@ -178,10 +180,14 @@ class DynamicsNode(SuiteNode):
             if p['step_s'] > self.period_ns / NS_PER_S:
                 raise ValueError(f"step_s = {p['step_s']} s is longer than the period "
                                  f'{self.period_ns / NS_PER_S} s')
-            self.simulator = DrivelineSimulator.from_config(
-                p['topology_file'] or None, p['parameters_file'] or None, p['lining'],
-                damping_model=p['damping_model'], integration_method=p['integration_method'],
-                **{name: p[name] for name in PHYSICS})
+            with warnings.catch_warnings(record=True) as said:
+                warnings.simplefilter('always', StepStabilityWarning)
+                self.simulator = DrivelineSimulator.from_config(
+                    p['topology_file'] or None, p['parameters_file'] or None, p['lining'],
+                    damping_model=p['damping_model'], integration_method=p['integration_method'],
+                    **{name: p[name] for name in PHYSICS})
+            for warning in said:
+                self.get_logger().warn(str(warning.message))
             self.guard = ClampLoadGuard(self.guard_settings(p))
             settings = CouplingSettings.from_seconds(
                 self.period_ns, p['thermal_coupling_period_s'],
@@ -275,8 +281,10 @@ class DynamicsNode(SuiteNode):
     def compile_kernel(self):
         """Run one period on a throwaway copy, the way compute() runs it, so that numba has
         compiled (or loaded from its cache) every function before timing starts."""
-        scratch = DrivelineSimulator(self.simulator.topology, self.simulator.params,
-                                     self.simulator.lining)
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore', StepStabilityWarning)     # said at start-up
+            scratch = DrivelineSimulator(self.simulator.topology, self.simulator.params,
+                                         self.simulator.lining)
         advance_period(scratch, PeriodInputs(0, self.period_ns, 1000.0, 20.0), scratch.record())
 
     # ---- inputs -------------------------------------------------------------------------

@@ -7,11 +7,12 @@
 fixed Runge-Kutta steps (methods.py) of `step_s` (the last one shortened to land on t_end) and stick-slip
 events located inside the step. The shape a ROS timer wants: t, state, advance().
 """
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernel
+from . import kernel, stability
 from .friction import FrictionMode, effective_radius, load_lining
 from .parameters import DEFAULT_TOPOLOGY, data_path, load_parameters
 from .topology import assemble, load_topology
@@ -148,6 +149,7 @@ class DrivelineSimulator:
         self.step_s = params.step_s
         self.restart(0.0)
         method = tableau(params.integration_method)
+        self._warn_if_unstable(method)
         self._work = kernel.make_workspace(n, method)
         # the integration loop compiled with the Runge-Kutta step generated for this
         # topology and method, or the generic kernel: the same numbers to the last bit (tests)
@@ -156,6 +158,16 @@ class DrivelineSimulator:
         self._wbuf = np.empty((2, 4))
         self._driving = self.names.index(topology.clutch_driving)
         self._driven = self.names.index(topology.clutch_driven)
+
+    def _warn_if_unstable(self, method):
+        lambdas = stability.eigenvalues(self.model, np.zeros(len(self.names)), self.v)
+        if not stability.is_stable(method, self.step_s, lambdas):
+            limit = stability.stable_step_limit(method, lambdas)
+            stiffest = min(lam.real for lam in lambdas)
+            warnings.warn(stability.StepStabilityWarning(
+                f'step_s = {self.step_s:g} s is beyond the stability limit of '
+                f'{self.params.integration_method} on this driveline, {limit:.3g} s (its '
+                f'stiffest mode decays at {stiffest:.3g} 1/s): expect divergence or nonsense'))
 
     def restart(self, t0_s):
         """Back to the initial state (Section 5: engine side at idle speed, the rest at rest,
