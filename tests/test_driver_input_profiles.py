@@ -6,7 +6,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from clutch_driver_input import limits
+from clutch_driver_input import validation
 from clutch_driver_input.pedal_curve import DEFAULT_PEDAL_CURVE, load_pedal_curve, shipped_pedal_curve
 from clutch_driver_input.profiles import ProfileError, find_profile, load_profile, shipped, shipped_names
 
@@ -191,10 +191,10 @@ def test_unknown_format_and_missing_file(tmp_path):
 
 def test_huge_file_is_rejected_at_the_size_limit(tmp_path):
     row = '0.5,100\n'
-    path = write(tmp_path, 'huge.csv', 'time [s],clamp_load [N]\n' + row * (limits.MAX_CSV_BYTES // len(row) + 1))
+    path = write(tmp_path, 'huge.csv', 'time [s],clamp_load [N]\n' + row * (validation.MAX_CSV_BYTES // len(row) + 1))
     with pytest.raises(ProfileError, match='size limit of 16777216 bytes') as error:
         load_profile(path)
-    assert error.value.line == path.read_bytes()[:limits.MAX_CSV_BYTES].count(b'\n') + 1
+    assert error.value.line == path.read_bytes()[:validation.MAX_CSV_BYTES].count(b'\n') + 1
 
 
 def test_sample_and_repeat_limits(tmp_path, monkeypatch):

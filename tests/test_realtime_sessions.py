@@ -5,7 +5,7 @@ Start orders (thermal first, recorder last, thermal late, player first): the hea
 friction work reaches the thermal books (or the thermal node books it late and says so on
 /diagnostics), time starts at the player's first command whoever came first, and the bag
 holds one clutch_temperatures per clutch_contact and one clamp_load per period. Sessions:
-the dynamics node alone with the clutch open for 120 s holds the engine at idle; the
+the dynamics node alone with the clutch open for 80 s holds the engine at idle; the
 consecutive-engagement profile (20 engagements, brake to rest, engine back to idle) stays
 physical and agrees with the offline simulation of the same profile.
 """
@@ -201,7 +201,7 @@ def test_a_thermal_node_started_during_the_run_books_the_earlier_work_and_says_s
 
 # ---------------------------------------------------------------- sessions of minutes
 
-OPEN_CLUTCH_S = 120.0
+OPEN_CLUTCH_S = 80.0          # as long as the consecutive-engagement session beside it
 CONSECUTIVE_PROFILE = 'gkinis2019_fig8_consecutive'
 
 

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from clutch_driver_input.checks import check_clamp_load, check_pedal_position, first_violation
-from clutch_driver_input.errors import ProfileError
-from clutch_driver_input.limits import MAX_CSV_BYTES, MAX_SAMPLES
 from clutch_driver_input.table import read_csv_table, read_text
+from clutch_driver_input.validation import (MAX_CSV_BYTES, MAX_SAMPLES, ProfileError,
+                                            check_clamp_load, check_pedal_position,
+                                            first_violation)
 
 PEDAL_CURVE_COLUMNS = (('pedal_position', '1'), ('clamp_load', 'N'))
 PEDAL_CURVE_DIR = Path(__file__).resolve().parent / 'data' / 'pedal_curves'

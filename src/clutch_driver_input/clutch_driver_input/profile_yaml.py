@@ -32,15 +32,14 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from clutch_driver_input.errors import ProfileError
 from clutch_driver_input.interpolation import INTERPOLATIONS
-from clutch_driver_input.limits import MAX_SAMPLES, MAX_YAML_BYTES
 from clutch_driver_input.pedal_curve import shipped_pedal_curve
 from clutch_driver_input.repeat import Repeat
 from clutch_driver_input.samples import (
     CLAMP_LOAD, DRIVER_CHANNELS, PEDAL_POSITION, PROFILE_COLUMN_SETS, Samples, check_samples,
     read_csv_samples)
 from clutch_driver_input.table import parse_header, parse_number, read_text
+from clutch_driver_input.validation import MAX_SAMPLES, MAX_YAML_BYTES, ProfileError
 
 TOP_KEYS = ('description', 'source', 'interpolation', 'samples_file', 'columns', 'samples',
             'pedal_curve', 'repeat')

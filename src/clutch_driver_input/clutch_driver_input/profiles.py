@@ -15,7 +15,7 @@ samples at one time) the later value. A pedal profile's clamp load is its pedal 
 mapped through the pedal curve; a clamp-load profile's pedal position is NaN (unknown).
 
 Every problem with a file is one ``ProfileError`` (file, line, problem); a Profile is only
-returned whole. Size limits are in ``limits``.
+returned whole. Size limits are in ``validation``.
 """
 import math
 from dataclasses import dataclass, field
@@ -24,7 +24,6 @@ from pathlib import Path
 import numpy as np
 
 from clutch_driver_input.bag_profile import is_bag, read_bag_samples
-from clutch_driver_input.errors import ProfileError
 from clutch_driver_input.interpolation import interpolate, interpolate_scalar
 from clutch_driver_input.pedal_curve import (
     DEFAULT_PEDAL_CURVE, PedalCurve, load_pedal_curve, shipped_pedal_curve)
@@ -32,6 +31,7 @@ from clutch_driver_input.profile_yaml import read_yaml_profile
 from clutch_driver_input.repeat import expand
 from clutch_driver_input.samples import (BRAKE_TORQUE, CLAMP_LOAD, ENGINE_TORQUE_DEMAND,
                                          PEDAL_POSITION, read_csv_samples)
+from clutch_driver_input.validation import ProfileError
 
 __all__ = ['Profile', 'ProfileError', 'load_profile', 'shipped', 'shipped_names', 'find_profile']
 

@@ -4,10 +4,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from clutch_driver_input.checks import (check_brake_torque, check_clamp_load,
-                                        check_pedal_position, check_times)
-from clutch_driver_input.limits import MAX_CSV_BYTES, MAX_SAMPLES
 from clutch_driver_input.table import read_csv_table, read_text
+from clutch_driver_input.validation import (MAX_CSV_BYTES, MAX_SAMPLES, check_brake_torque,
+                                            check_clamp_load, check_pedal_position, check_times)
 
 CLAMP_LOAD = 'clamp_load'           # signal commanded directly [N]
 PEDAL_POSITION = 'pedal_position'   # signal mapped through a pedal curve [1]

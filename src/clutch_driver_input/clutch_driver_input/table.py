@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from clutch_driver_input.errors import ProfileError
+from clutch_driver_input.validation import ProfileError
 
 _HEADER_CELL = re.compile(r'^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*$')
 

@@ -1,8 +1,36 @@
-"""Checks of sample columns shared by profiles and pedal curves; each failure names the line."""
+"""What a profile file may hold, and the one exception of the profile loader.
+
+Documented limits of profile files: a file beyond them is rejected, never half-read.
+
+1 MS at 1 kHz is 1000 s of input, far beyond a take-off; the limits exist so that a wrong
+file (a log, a binary) fails fast with a clear message instead of exhausting memory.
+
+The checks of sample columns are shared by profiles and pedal curves; each failure is a
+ProfileError naming the file and the line.
+"""
 import numpy as np
 
-from clutch_driver_input.errors import ProfileError
-from clutch_driver_input.limits import MAX_CLAMP_LOAD_N
+MAX_CSV_BYTES = 16 * 1024 * 1024        # CSV profile / pedal curve file size [byte]
+MAX_YAML_BYTES = 1024 * 1024            # YAML profile file size [byte] (PyYAML is slow; put long tables in CSV)
+MAX_SAMPLES = 1_000_000                 # samples of one profile, after expanding repeats
+MAX_REPEAT_COUNT = 10_000               # engagements in one repeated sequence
+MAX_CLAMP_LOAD_N = 1.0e6                # sanity bound on a clamp load [N] (a typo guard, not a clutch limit)
+
+
+class ProfileError(ValueError):
+    """A profile or pedal-curve file that cannot be played.
+
+    Attributes: ``path`` (the file as given), ``line`` (1-based line of the problem, or
+    None when the file could not be read at all) and ``problem`` (what is wrong, in words).
+    ``str(error)`` is ``"path:line: problem"``, the form compilers use, so editors jump to it.
+    """
+
+    def __init__(self, path, line, problem):
+        self.path = str(path)
+        self.line = line
+        self.problem = problem
+        where = self.path if line is None else f'{self.path}:{line}'
+        super().__init__(f'{where}: {problem}')
 
 
 def first_violation(bad):
