@@ -320,10 +320,10 @@ def test_a_starved_recorder_counts_every_message_that_never_reached_it(node, pro
     recorder = start_recorder(processes, bag, 'include_regex:=/clamp_load')
     publisher = node.create_publisher(ClampLoad, 'clamp_load', SUITE_QOS)
     wait_for(lambda: publisher.get_subscription_count() > 0, what='recorder on /clamp_load')
-    # the subscriber's side of a DDS match lags the publisher's (over a second on a busy
-    # machine, once in CI): what is sent before it is not the recorder's to count, so it is
-    # stopped 3 s into the stream, and the books start at the first message in the bag
-    published, stopped, resumed = 6500, 3000, 5500
+    # the subscriber's side of a DDS match lags the publisher's (2.3 and 3.0 s on a busy
+    # machine in CI): what is sent before it is not the recorder's to count, so it is
+    # stopped 6 s into the stream, and the books start at the first message in the bag
+    published, stopped, resumed = 9500, 6000, 8500
     start = time.monotonic()
     for k in range(published):
         if k == stopped:
