@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from clutch_bag import engagement
+from clutch_dynamics import engagement_metrics
 from clutch_bringup import coupled, coupled_metrics
 from clutch_bringup import scenario as scn
 from clutch_bringup.resimulate import write_bag
@@ -14,7 +15,7 @@ def test_metrics_of_a_run_equal_inspect_report_of_its_bag(tmp_path, lining, ther
     s = scn.load_scenario('engagement_new', lining=lining, duration_s=0.45, thermal_coupling=thermal_coupling)
     result = coupled.simulate(scn.clamp_loads(s), **scn.simulate_arguments(s))
     write_bag(tmp_path / 'bag', result, [])
-    from_bag = engagement.report(engagement.collect(tmp_path / 'bag', progress=False))
+    from_bag = engagement_metrics.report(engagement.collect(tmp_path / 'bag', progress=False))
     assert coupled_metrics.report(result) == from_bag
     assert from_bag['stick_slip_transitions'] == 1 and from_bag['judder_index_rad_s2'] > 0
     assert (from_bag['peak_disc_temperature_C'] is None) == (not thermal_coupling)

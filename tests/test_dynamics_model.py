@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from clutch_bag.engagement import judder_index, lockup_times, stick_slip_transitions
+from clutch_dynamics.engagement_metrics import judder_index, lockup_times, stick_slip_transitions
 from clutch_dynamics import kernel
 from clutch_dynamics.friction import FrictionMode, LiningError, csv_lining, load_lining
 from clutch_dynamics.modes import elastic_frequencies_hz, locked_modes, slipping_modes

@@ -51,7 +51,7 @@ def test_consecutive_engagements_heat_up_the_clutch_and_every_take_off_starts_fr
 def test_loss_of_clamp_load_gives_stick_slip_with_the_new_lining_only(profile):
     """The paper's cited judder cause (Section 1: hurried pedal release, loss of clamp
     load): the new lining locks, breaks loose and locks again; the worn one locks once."""
-    from clutch_bag.engagement import stick_slip_transitions
+    from clutch_dynamics.engagement_metrics import stick_slip_transitions
     from clutch_bringup.coupled import profile_loads, simulate
     from clutch_driver_input.profiles import load_profile, shipped
     loads = profile_loads(load_profile(shipped(profile)), 1000)

@@ -19,7 +19,8 @@ import pytest
 from clutch_msgs.msg import ClutchContact
 
 from clutch_bag.bag_reader import BagReader, MessageDecoder
-from clutch_bag.engagement import collect, report
+from clutch_bag.engagement import collect
+from clutch_dynamics.engagement_metrics import report
 from clutch_bringup import coupled, coupled_metrics
 from clutch_common.qos import SUITE_QOS
 from clutch_driver_input.profiles import find_profile, load_profile

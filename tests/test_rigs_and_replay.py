@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from clutch_bag.bag_reader import BagReader
-from clutch_bag.engagement import collect, report
+from clutch_bag.engagement import collect
+from clutch_dynamics.engagement_metrics import report
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes

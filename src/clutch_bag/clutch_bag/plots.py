@@ -12,7 +12,7 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
 
-from clutch_bag.engagement import lockup_times  # noqa: E402
+from clutch_dynamics.engagement_metrics import lockup_times  # noqa: E402
 
 
 def plot_disc(series_list, labels, path):

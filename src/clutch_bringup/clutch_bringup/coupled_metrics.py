@@ -1,15 +1,15 @@
 """Engagement metrics of an offline coupled run, with the log tools' own definitions.
 
-A CoupledResult is turned into the clutch_bag.engagement.Series that reading the bag of
-the same run gives (row k = the messages stamped t_k; time = the header stamp in seconds,
-sec + 1e-9 nanosec, as the bag reader computes it), and clutch_bag.engagement.report
+A CoupledResult is turned into the engagement_metrics.Series that reading the bag of the
+same run gives (row k = the messages stamped t_k; time = the header stamp in seconds,
+sec + 1e-9 nanosec, as the bag reader computes it), and engagement_metrics.report
 computes lock-up, stick-slip transitions, judder index, temperatures and the energy
 residual from it: the numbers of ``inspect report`` on that bag, exactly.
 """
 import numpy as np
 
-from clutch_bag import engagement
 from clutch_bringup.coupled import THERMAL_FIELDS
+from clutch_dynamics import engagement_metrics as engagement
 from clutch_dynamics import kernel
 
 NS_PER_S = 1_000_000_000

@@ -3,6 +3,7 @@ import json
 import sys
 
 from clutch_bag import cli_args, engagement
+from clutch_dynamics import engagement_metrics
 
 HELP = 'engagement report: lock-up, stick-slip, judder index, temperatures, energy'
 DESCRIPTION = f"""Engagement report of a clutch-hil bag (time = header stamps [s]).
@@ -10,8 +11,8 @@ DESCRIPTION = f"""Engagement report of a clutch-hil bag (time = header stamps [s
 lock-up time(s): stamps where ClutchContact.state becomes LOCKED from SLIPPING_*.
 stick_slip_transitions: state changes between LOCKED and SLIPPING_* (both directions).
 judder index [rad/s^2]: RMS of the clutch_disc angular acceleration band-passed to
-  {engagement.JUDDER_BAND_HZ[0]:g}-{engagement.JUDDER_BAND_HZ[1]:g} Hz (4th-order Butterworth, zero phase)
-  over the {engagement.JUDDER_WINDOW_S:g} s before the final lock-up (end of bag if never locked).
+  {engagement_metrics.JUDDER_BAND_HZ[0]:g}-{engagement_metrics.JUDDER_BAND_HZ[1]:g} Hz (4th-order Butterworth, zero phase)
+  over the {engagement_metrics.JUDDER_WINDOW_S:g} s before the final lock-up (end of bag if never locked).
 temperatures [degC]: peak and final bulk temperature of disc, flywheel, pressure plate.
 energy [J]: friction work (ClutchContact) vs heat generated = stored + convected +
   conducted out (ClutchTemperatures); residual = generated - the three.
@@ -27,7 +28,7 @@ def add_arguments(parser):
 
 def print_reports(bags, args):
     series = [engagement.collect(bag, progress=args.progress, namespace=args.namespace) for bag in bags]
-    reports = [engagement.report(s) for s in series]
+    reports = [engagement_metrics.report(s) for s in series]
     for bag, s in zip(bags, series):
         for note in s.skipped:
             print(f'warning: {bag}: {note}', file=sys.stderr)
@@ -35,7 +36,7 @@ def print_reports(bags, args):
         print(json.dumps(reports[0] if len(reports) == 1 else
                          {str(b): r for b, r in zip(bags, reports)}, indent=2))
     else:
-        print(engagement.format_reports(reports, [b.name for b in bags]))
+        print(engagement_metrics.format_reports(reports, [b.name for b in bags]))
     return series
 
 
