@@ -137,3 +137,17 @@ def test_the_stability_limit_of_the_papers_driveline(method, stable_s, unstable_
         DrivelineSimulator.from_config(integration_method=method, step_s=stable_s)
     with pytest.warns(StepStabilityWarning, match='-2.9e\\+04 1/s'):
         DrivelineSimulator.from_config(integration_method=method, step_s=unstable_s)
+
+
+def test_the_generated_module_is_renamed_when_the_kernel_changes(monkeypatch):
+    """numba keys its cache of the generated module on that file alone, while the compiled
+    loops inline kernel functions (rhs, record_row): a kernel.py edit must give a new file."""
+    import inspect as inspect_module
+    from clutch_dynamics import kernel_codegen
+    from clutch_dynamics.methods import tableau
+    model = DrivelineSimulator.from_config(generated_step=False).model
+    before = kernel_codegen.integrator_source(model, tableau('rk4'))
+    real = inspect_module.getsource
+    monkeypatch.setattr(kernel_codegen.inspect, 'getsource',
+                        lambda obj: real(obj) + ('# edited\n' if obj is kernel else ''))
+    assert kernel_codegen.integrator_source(model, tableau('rk4')) != before
