@@ -279,13 +279,11 @@ class DynamicsNode(SuiteNode):
         return SetParametersResult(successful=True)
 
     def compile_kernel(self):
-        """Run one period on a throwaway copy, the way compute() runs it, so that numba has
-        compiled (or loaded from its cache) every function before timing starts."""
-        with warnings.catch_warnings():
-            warnings.simplefilter('ignore', StepStabilityWarning)     # said at start-up
-            scratch = DrivelineSimulator(self.simulator.topology, self.simulator.params,
-                                         self.simulator.lining)
-        advance_period(scratch, PeriodInputs(0, self.period_ns, 1000.0, 20.0), scratch.record())
+        """Run one period the way compute() runs it and restart, so that numba has compiled
+        (or loaded from its cache) every function before timing starts."""
+        advance_period(self.simulator, PeriodInputs(0, self.period_ns, 1000.0, 20.0),
+                       self.simulator.record())
+        self.simulator.restart(0.0)
 
     # ---- inputs -------------------------------------------------------------------------
     def subscribe_clamp_load(self):

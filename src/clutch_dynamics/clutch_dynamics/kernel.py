@@ -250,8 +250,7 @@ def rk_step(q, v, w, h, mode, clamp_load, temperature, model, work, q_new, v_new
     8th-order Dormand-Prince stages. w holds the cumulative energies [J], integrated with
     the same stages (quadrature states), so the energy books carry the method's order.
     """
-    a_tab, b_tab, kq, ka, kw, vec, out = work.a_tab, work.b_tab, work.kq, work.ka, work.kw, \
-        work.vec, work.out
+    a_tab, b_tab, kq, ka, kw, vec, out = work
     n = q.size
     stages = b_tab.size
     qs, vs = vec[0], vec[1]
