@@ -7,7 +7,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from clutch_driver_input import validation
-from clutch_driver_input.pedal_curve import DEFAULT_PEDAL_CURVE, load_pedal_curve, shipped_pedal_curve
+from clutch_driver_input.pedal_curve import DEFAULT_PEDAL_CURVE, shipped_pedal_curve
+from clutch_driver_input.profile_reader import load_pedal_curve
 from clutch_driver_input.profiles import ProfileError, find_profile, load_profile, shipped, shipped_names
 
 SHIPPED = ['clamp_load_dip', 'gkinis2019_fig2', 'gkinis2019_fig8_consecutive', 'hurried_takeoff', 'slow_takeoff']
@@ -198,8 +199,8 @@ def test_huge_file_is_rejected_at_the_size_limit(tmp_path):
 
 
 def test_sample_and_repeat_limits(tmp_path, monkeypatch):
-    from clutch_driver_input import repeat, samples
-    monkeypatch.setattr(samples, 'MAX_SAMPLES', 3)
+    from clutch_driver_input import profile_reader, repeat
+    monkeypatch.setattr(profile_reader, 'MAX_SAMPLES', 3)
     with pytest.raises(ProfileError, match='more than 3 samples') as error:
         load_profile(write(tmp_path, 'a.csv', 'time [s],clamp_load [N]\n0,1\n1,1\n2,1\n3,1\n'))
     assert error.value.line == 5

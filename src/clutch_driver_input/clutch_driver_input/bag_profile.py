@@ -20,9 +20,8 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
 from clutch_common import cdr
-from clutch_driver_input.samples import (BRAKE_TORQUE, CLAMP_LOAD, ENGINE_TORQUE_DEMAND, Samples,
-                                         check_samples)
-from clutch_driver_input.validation import ProfileError
+from clutch_driver_input.validation import (BRAKE_TORQUE, CLAMP_LOAD, ENGINE_TORQUE_DEMAND,
+                                            ProfileError, Samples, check_samples)
 
 
 def is_bag(path):

@@ -4,17 +4,14 @@ A pedal curve is a CSV table ``pedal_position [1],clamp_load [N]``: pedal positi
 strictly increasing from 0 (released, full clamp load) to 1 (fully depressed, clutch
 open), clamp loads >= 0 and not increasing with pedal travel. Between rows the clamp load
 is interpolated linearly. Shipped curves live in ``clutch_driver_input/data/pedal_curves/``;
-each file's header says where its numbers come from.
+each file's header says where its numbers come from. The file is read and checked by
+``profile_reader.load_pedal_curve``.
 """
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from clutch_driver_input.table import read_csv_table, read_text
-from clutch_driver_input.validation import (MAX_CSV_BYTES, MAX_SAMPLES, ProfileError,
-                                            check_clamp_load, check_pedal_position,
-                                            first_violation)
 
 PEDAL_CURVE_COLUMNS = (('pedal_position', '1'), ('clamp_load', 'N'))
 PEDAL_CURVE_DIR = Path(__file__).resolve().parent / 'data' / 'pedal_curves'
@@ -41,22 +38,3 @@ def shipped_pedal_curve(name):
         names = sorted(p.stem for p in PEDAL_CURVE_DIR.glob('*.csv'))
         raise ValueError(f"no shipped pedal curve '{name}'; shipped: {', '.join(names)}")
     return path
-
-
-def load_pedal_curve(path):
-    """Read and check a pedal-curve CSV; ProfileError names file, line and problem."""
-    table = read_csv_table(path, read_text(path, MAX_CSV_BYTES), [PEDAL_CURVE_COLUMNS], MAX_SAMPLES)
-    pedal, load, lines = table.values['pedal_position'], table.values['clamp_load'], table.lines
-    check_pedal_position(path, pedal, lines)
-    check_clamp_load(path, load, lines)
-    if pedal.size < 2 or pedal[0] != 0.0 or pedal[-1] != 1.0:
-        raise ProfileError(path, lines[-1], 'a pedal curve must run from pedal position 0 to 1 '
-                           f'(found {pedal[0]:g} to {pedal[-1]:g})')
-    i = first_violation(np.diff(pedal) <= 0.0)
-    if i is not None:
-        raise ProfileError(path, lines[i + 1], 'pedal positions must strictly increase')
-    i = first_violation(np.diff(load) > 0.0)
-    if i is not None:
-        raise ProfileError(path, lines[i + 1], 'clamp load must not rise with pedal travel '
-                           '(depressing the pedal unloads the diaphragm spring)')
-    return PedalCurve(path=str(path), pedal_position=pedal, clamp_load_N=load)

@@ -4,7 +4,7 @@ A profile file is either
 - a recorded bag (bag_profile: the commands of a run, played again), or
 - a CSV table with a unit header, ``time [s],clamp_load [N]`` or
   ``time [s],pedal_position [1]`` (linear interpolation, default pedal curve), or
-- a YAML description (see ``profile_yaml``) with inline samples or a CSV beside it,
+- a YAML description (see ``profile_reader``) with inline samples or a CSV beside it,
   interpolation ``linear`` or ``previous``, a pedal curve, and an optional ``repeat`` of
   consecutive engagements (engage, hold, release, dwell; see ``repeat``).
 
@@ -25,13 +25,11 @@ import numpy as np
 
 from clutch_driver_input.bag_profile import is_bag, read_bag_samples
 from clutch_driver_input.interpolation import interpolate, interpolate_scalar
-from clutch_driver_input.pedal_curve import (
-    DEFAULT_PEDAL_CURVE, PedalCurve, load_pedal_curve, shipped_pedal_curve)
-from clutch_driver_input.profile_yaml import read_yaml_profile
+from clutch_driver_input.pedal_curve import DEFAULT_PEDAL_CURVE, PedalCurve, shipped_pedal_curve
+from clutch_driver_input.profile_reader import load_pedal_curve, read_csv_samples, read_yaml_profile
 from clutch_driver_input.repeat import expand
-from clutch_driver_input.samples import (BRAKE_TORQUE, CLAMP_LOAD, ENGINE_TORQUE_DEMAND,
-                                         PEDAL_POSITION, read_csv_samples)
-from clutch_driver_input.validation import ProfileError
+from clutch_driver_input.validation import (BRAKE_TORQUE, CLAMP_LOAD, ENGINE_TORQUE_DEMAND,
+                                            PEDAL_POSITION, ProfileError)
 
 __all__ = ['Profile', 'ProfileError', 'load_profile', 'shipped', 'shipped_names', 'find_profile']
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from clutch_driver_input.samples import OPEN_CLUTCH, Samples, check_samples
-from clutch_driver_input.validation import MAX_REPEAT_COUNT, MAX_SAMPLES, ProfileError
+from clutch_driver_input.validation import (MAX_REPEAT_COUNT, MAX_SAMPLES, OPEN_CLUTCH, ProfileError,
+                                            Samples, check_samples)
 
 
 @dataclass(frozen=True)

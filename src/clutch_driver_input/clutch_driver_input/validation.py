@@ -1,13 +1,15 @@
-"""What a profile file may hold, and the one exception of the profile loader.
+"""What a profile file may hold: its limits, its samples and their checks, and the one
+exception of the profile loader.
 
 Documented limits of profile files: a file beyond them is rejected, never half-read.
-
 1 MS at 1 kHz is 1000 s of input, far beyond a take-off; the limits exist so that a wrong
 file (a log, a binary) fails fast with a clear message instead of exhausting memory.
 
 The checks of sample columns are shared by profiles and pedal curves; each failure is a
 ProfileError naming the file and the line.
 """
+from dataclasses import dataclass, field
+
 import numpy as np
 
 MAX_CSV_BYTES = 16 * 1024 * 1024        # CSV profile / pedal curve file size [byte]
@@ -79,3 +81,41 @@ def check_brake_torque(path, brake_torque_Nm, lines):
     if i is not None:
         raise ProfileError(path, lines[i], f'negative brake torque {brake_torque_Nm[i]:g} N m; '
                            'a brake torque is >= 0 N m (0 = no braking)')
+
+
+# ---- the samples of a profile -------------------------------------------------------
+CLAMP_LOAD = 'clamp_load'           # signal commanded directly [N]
+PEDAL_POSITION = 'pedal_position'   # signal mapped through a pedal curve [1]
+PROFILE_COLUMN_SETS = ((('time', 's'), (CLAMP_LOAD, 'N')),
+                       (('time', 's'), (PEDAL_POSITION, '1')))
+OPEN_CLUTCH = {CLAMP_LOAD: 0.0, PEDAL_POSITION: 1.0}   # signal value of a released clutch
+#: optional columns beside the clutch signal: what the driver does with the engine and the
+#: brake (ClampLoad.engine_torque_demand / brake_torque); NaN in a channel = not commanded
+ENGINE_TORQUE_DEMAND = 'engine_torque_demand'   # [N m]
+BRAKE_TORQUE = 'brake_torque'                   # [N m], >= 0
+DRIVER_CHANNELS = ((ENGINE_TORQUE_DEMAND, 'N m'), (BRAKE_TORQUE, 'N m'))
+
+
+@dataclass(frozen=True)
+class Samples:
+    """``times_s``, ``values`` (unit of ``signal``), the driver ``channels`` ({name: values},
+    NaN = not commanded) and source ``lines``: ndarrays of shape (n,)."""
+
+    path: str
+    signal: str
+    times_s: np.ndarray
+    values: np.ndarray
+    lines: np.ndarray
+    channels: dict = field(default_factory=dict)
+
+
+def check_samples(samples):
+    """ProfileError at the first sample that breaks the rules of time or signal range."""
+    check_times(samples.path, samples.times_s, samples.lines)
+    if samples.signal == CLAMP_LOAD:
+        check_clamp_load(samples.path, samples.values, samples.lines)
+    else:
+        check_pedal_position(samples.path, samples.values, samples.lines)
+    if BRAKE_TORQUE in samples.channels:
+        check_brake_torque(samples.path, samples.channels[BRAKE_TORQUE], samples.lines)
+    return samples

@@ -1,5 +1,23 @@
-"""The YAML form of a profile: samples (inline, or a CSV file beside it) plus options.
+"""Reading a profile file into checked samples: CSV tables and the YAML form.
 
+The one reading path of a profile (``profiles.load_profile`` calls it): the file's text
+(size-limited, UTF-8) -> a CSV table with a unit header or a YAML description -> the
+``Samples`` checked by ``validation``. Every problem is a ProfileError naming file and line.
+
+CSV (the same format for profiles and pedal curves)::
+
+    # comment lines start with '#', blank lines are ignored
+    time [s],clamp_load [N]
+    0.0,400
+    0.5,10000
+
+Exactly one header line (the first line that is not a comment), then one row of
+comma-separated finite numbers per line. Column order is free; the header must name one
+of the column sets the caller accepts, each with its exact unit. A profile's header is
+``time [s],clamp_load [N]`` or ``time [s],pedal_position [1]``, optionally with the driver
+channels ``engine_torque_demand [N m]`` and ``brake_torque [N m]`` (NaN = not commanded).
+
+YAML: samples (inline, or a CSV file beside it) plus options::
 ::
 
     description: one engagement of Fig. 2, repeated as in Fig. 8   # optional, free text
@@ -26,6 +44,8 @@ Samples may carry the optional driver channels as columns too ('engine_torque_de
 
 Errors (unknown keys, wrong types, YAML syntax) are ProfileErrors naming the line.
 """
+import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,14 +53,165 @@ import numpy as np
 import yaml
 
 from clutch_driver_input.interpolation import INTERPOLATIONS
-from clutch_driver_input.pedal_curve import shipped_pedal_curve
+from clutch_driver_input.pedal_curve import PEDAL_CURVE_COLUMNS, PedalCurve, shipped_pedal_curve
 from clutch_driver_input.repeat import Repeat
-from clutch_driver_input.samples import (
-    CLAMP_LOAD, DRIVER_CHANNELS, PEDAL_POSITION, PROFILE_COLUMN_SETS, Samples, check_samples,
-    read_csv_samples)
-from clutch_driver_input.table import parse_header, parse_number, read_text
-from clutch_driver_input.validation import MAX_SAMPLES, MAX_YAML_BYTES, ProfileError
+from clutch_driver_input.validation import (
+    CLAMP_LOAD, DRIVER_CHANNELS, MAX_CSV_BYTES, MAX_SAMPLES, MAX_YAML_BYTES, PEDAL_POSITION,
+    PROFILE_COLUMN_SETS, ProfileError, Samples, check_clamp_load, check_pedal_position,
+    check_samples, first_violation)
 
+# ---- text and CSV tables ------------------------------------------------------------
+_HEADER_CELL = re.compile(r'^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*$')
+
+
+@dataclass(frozen=True)
+class Table:
+    """Columns of a CSV file: ``values[name]`` is an ndarray of shape (n,), ``lines`` the
+    1-based line number of each row (for error messages)."""
+
+    values: dict
+    lines: np.ndarray
+
+
+def read_text(path, max_bytes):
+    """The file's text, or ProfileError naming the line where it stops being readable."""
+    try:
+        with open(path, 'rb') as f:
+            data = f.read(max_bytes + 1)
+    except OSError as error:
+        raise ProfileError(path, None, f'cannot read the file: {error.strerror or error}') from None
+    if len(data) > max_bytes:
+        line = data.count(b'\n', 0, max_bytes) + 1
+        raise ProfileError(path, line, f'file exceeds the size limit of {max_bytes} bytes '
+                           f'for this format (clutch_driver_input.validation)')
+    try:
+        return data.decode('utf-8')
+    except UnicodeDecodeError as error:
+        line = data.count(b'\n', 0, error.start) + 1
+        raise ProfileError(path, line, f'not UTF-8 text (byte 0x{data[error.start]:02x}); '
+                           'is this a profile file?') from None
+
+
+def describe_columns(column_set):
+    return ','.join(f'{name} [{unit}]' for name, unit in column_set)
+
+
+def parse_header(path, line_number, line, column_sets, optional=()):
+    """The column names of a header that names one of column_sets, plus any of the optional
+    (name, unit) columns."""
+    expected = ' or '.join(f"'{describe_columns(s)}'" for s in column_sets)
+    if optional:
+        expected += f", optionally with {describe_columns(optional)}"
+    units = {name: unit for s in list(column_sets) + [optional] for name, unit in s}
+    names = []
+    for cell in line.split(','):
+        match = _HEADER_CELL.match(cell)
+        if match is None:
+            raise ProfileError(path, line_number, f"header cell '{cell.strip()}' is not "
+                               f"'name [unit]'; expected the header {expected}")
+        name, unit = match.group(1), match.group(2)
+        if name not in units:
+            raise ProfileError(path, line_number, f"unknown column '{name}'; expected the header {expected}")
+        if unit is None:
+            raise ProfileError(path, line_number, f"column '{name}' has no unit; "
+                               f"expected '{name} [{units[name]}]'")
+        if unit.strip() != units[name]:
+            raise ProfileError(path, line_number, f"column '{name}' in unknown unit [{unit}]; "
+                               f"expected '{name} [{units[name]}]'")
+        if name in names:
+            raise ProfileError(path, line_number, f"column '{name}' appears twice")
+        names.append(name)
+    given = set(names) - {name for name, _ in optional}
+    for column_set in column_sets:
+        if given == {name for name, _ in column_set}:
+            return names
+    raise ProfileError(path, line_number, f"header '{line.strip()}' has the wrong columns; "
+                       f"expected {expected}")
+
+
+def parse_number(path, line_number, text, what):
+    """A finite float from text, or ProfileError saying what the text was meant to be."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ProfileError(path, line_number, f"{what}: '{text.strip()[:40]}' is not a number") from None
+    if not math.isfinite(value):
+        raise ProfileError(path, line_number, f'{what} is {value}; values must be finite')
+    return value
+
+
+def read_csv_table(path, text, column_sets, max_rows, optional=()):
+    """Parse CSV text into a Table whose header is one of ``column_sets`` (plus any of the
+    ``optional`` (name, unit) columns).
+
+    column_sets : sequence of tuples of (name, unit), e.g.
+        ``[(('time', 's'), ('clamp_load', 'N')), (('time', 's'), ('pedal_position', '1'))]``.
+    Raises ProfileError (file, line, problem) on the first problem found.
+    """
+    names = None
+    rows = []
+    lines = []
+    for line_number, line in enumerate(text.splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped or stripped.startswith('#'):
+            continue
+        if names is None:
+            names = parse_header(path, line_number, line, column_sets, optional)
+            header = stripped
+            continue
+        cells = line.split(',')
+        if len(cells) != len(names):
+            raise ProfileError(path, line_number, f'expected {len(names)} values '
+                               f'({", ".join(names)}), found {len(cells)}')
+        if len(rows) >= max_rows:
+            raise ProfileError(path, line_number, f'more than {max_rows} samples (the limit '
+                               'of clutch_driver_input.validation.MAX_SAMPLES)')
+        rows.append([parse_number(path, line_number, cell, name) for cell, name in zip(cells, names)])
+        lines.append(line_number)
+    if names is None:
+        raise ProfileError(path, 1, 'empty file: no header line such as '
+                           f"'{describe_columns(column_sets[0])}'")
+    if not rows:
+        raise ProfileError(path, len(text.splitlines()) or 1, f"no samples after the header '{header}'")
+    array = np.array(rows, dtype=float).reshape(len(rows), len(names))
+    return Table(values={name: array[:, i].copy() for i, name in enumerate(names)},
+                 lines=np.array(lines, dtype=np.int64))
+
+
+# ---- CSV profiles ------------------------------------------------------------------
+def read_csv_samples(path):
+    """Samples of a CSV profile (header ``time [s],clamp_load [N]`` or ``time [s],pedal_position [1]``)."""
+    table = read_csv_table(path, read_text(path, MAX_CSV_BYTES), PROFILE_COLUMN_SETS, MAX_SAMPLES,
+                           optional=DRIVER_CHANNELS)
+    signal = CLAMP_LOAD if CLAMP_LOAD in table.values else PEDAL_POSITION
+    channels = {name: table.values[name] for name, _ in DRIVER_CHANNELS if name in table.values}
+    return check_samples(Samples(path=str(path), signal=signal, times_s=table.values['time'],
+                                 values=table.values[signal], lines=table.lines, channels=channels))
+
+
+
+
+# ---- pedal curves ------------------------------------------------------------------
+def load_pedal_curve(path):
+    """Read and check a pedal-curve CSV; ProfileError names file, line and problem."""
+    table = read_csv_table(path, read_text(path, MAX_CSV_BYTES), [PEDAL_CURVE_COLUMNS], MAX_SAMPLES)
+    pedal, load, lines = table.values['pedal_position'], table.values['clamp_load'], table.lines
+    check_pedal_position(path, pedal, lines)
+    check_clamp_load(path, load, lines)
+    if pedal.size < 2 or pedal[0] != 0.0 or pedal[-1] != 1.0:
+        raise ProfileError(path, lines[-1], 'a pedal curve must run from pedal position 0 to 1 '
+                           f'(found {pedal[0]:g} to {pedal[-1]:g})')
+    i = first_violation(np.diff(pedal) <= 0.0)
+    if i is not None:
+        raise ProfileError(path, lines[i + 1], 'pedal positions must strictly increase')
+    i = first_violation(np.diff(load) > 0.0)
+    if i is not None:
+        raise ProfileError(path, lines[i + 1], 'clamp load must not rise with pedal travel '
+                           '(depressing the pedal unloads the diaphragm spring)')
+    return PedalCurve(path=str(path), pedal_position=pedal, clamp_load_N=load)
+
+
+# ---- YAML profiles -----------------------------------------------------------------
 TOP_KEYS = ('description', 'source', 'interpolation', 'samples_file', 'columns', 'samples',
             'pedal_curve', 'repeat')
 REPEAT_KEYS = ('count', 'hold [s]', 'release [s]', 'dwell [s]', 'between')
