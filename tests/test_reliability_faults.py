@@ -104,6 +104,25 @@ def recover_bag(bag):
     return info.stdout
 
 
+def restart_report(observer, processes, nodes):
+    """What a failed restart looked like: who the graph shows on the coupling topics, both
+    nodes' latest diagnostics, and their output (a restarted node that hears nothing while
+    its endpoints are matched is a transport problem, not the node's)."""
+    graph = observer.node
+    lines = []
+    for topic in ('/clutch_contact', '/clutch_temperatures'):
+        pubs = [i.node_name for i in graph.get_publishers_info_by_topic(topic)]
+        subs = [i.node_name for i in graph.get_subscriptions_info_by_topic(topic)]
+        lines.append(f'{topic}: publishers {pubs}, subscribers {subs}')
+    for hardware_id in ('clutch_dynamics', 'clutch_thermal'):
+        status = observer.status.get(hardware_id)
+        lines.append(f'{hardware_id}: ' + (f'{status.message} {observer.values(hardware_id)}'
+                                           if status else 'no diagnostics'))
+    for name in ('dynamics', 'thermal'):
+        lines.append(f'--- {name} output:\n{processes.output(nodes[name])}')
+    return '\n'.join(lines)
+
+
 def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
     bag = tmp_path / 'lockstep'
     observer = SuiteObserver()
@@ -125,7 +144,7 @@ def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
         # thermal node restarted: the coupling is restored, nothing else restarted
         nodes['thermal'] = start_thermal(processes, 'lockstep')
         assert observer.spin_until(lambda: 'thermal coupling restored' in processes.output(nodes['dynamics']),
-                                   30.0), processes.output(nodes['dynamics'])
+                                   30.0), restart_report(observer, processes, nodes)
         assert observer.wait_contacts(200)
         assert observer.spin_until(lambda: lining_in_use(observer) != DEFAULT_LINING_C, 10.0)
         assert observer.spin_until(lambda: observer.values('clutch_dynamics')['temperature source']
@@ -204,7 +223,8 @@ def test_realtime_kill_9_of_each_node_in_turn(processes, tmp_path):
         # ... restarted: temperatures again, nothing else restarted
         nodes['thermal'] = start_thermal(processes, 'realtime')
         assert observer.spin_until(lambda: observer.values('clutch_dynamics')['temperature source']
-                                   .startswith('clutch_temperatures'), 30.0), processes.output(nodes['thermal'])
+                                   .startswith('clutch_temperatures'), 30.0), \
+            restart_report(observer, processes, nodes)
         assert observer.spin_until(lambda: lining_in_use(observer) != DEFAULT_LINING_C, 10.0)
 
         # profile player killed: silence ramp to the safe load, reported

@@ -17,7 +17,7 @@ import pytest
 from clutch_bringup import coupled, coupled_metrics, sweep_axes, sweep_point
 from clutch_bringup import scenario as scn
 from clutch_bringup.sweep import load_sweep
-from clutch_bringup.sweep_run import run_sweep
+from clutch_bringup.sweep_run import POINTS_PER_TASK, chunks, run_sweep
 from clutch_bringup.sweep_store import StoreError, SweepStore
 
 from conftest import executable
@@ -96,6 +96,14 @@ def bits_of_report(row, report, outputs):
     expected = {**{k: row[k] for k in ('point', 'lining_state', 'engagement_time_s', 'step_s')},
                 **{name: report[name] for name in outputs}, 'error': ''}
     return [{k: struct.pack('<d', v) if isinstance(v, float) else v for k, v in expected.items()}]
+
+
+@pytest.mark.parametrize('points, threads', [(1, 2), (7, 2), (16, 2), (81, 2), (81, 40)])
+def test_the_points_go_to_dask_in_order_a_few_per_task_and_every_thread_gets_work(points, threads):
+    groups = chunks(list(range(points)), threads)
+    assert [p for group in groups for p in group] == list(range(points))
+    assert max(len(group) for group in groups) <= POINTS_PER_TASK
+    assert len(groups) >= min(points, 2 * threads)
 
 
 def test_a_point_on_a_reused_simulator_equals_a_fresh_run():

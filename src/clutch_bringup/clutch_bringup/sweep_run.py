@@ -9,11 +9,14 @@ Where the points run:
   profiles and parameter files at the same paths);
 - ``serial=True``: one after the other in this process, no Dask (the reference the
   distributed rows are tested against, and for debugging).
-Every point is one independent task (sweep_point.run_point, pure=False). At most WINDOW
-tasks per worker thread are in flight, so a large sweep does not queue all its points on
-the scheduler at once. Only this process writes results (sweep_store), each row as soon as
-its task is done: a killed sweep loses no finished point. A task that the cluster itself
-fails (a worker killed, say) becomes the point's row with that error.
+Points are independent; a Dask task (pure=False) runs a few of them one after the other
+(at most POINTS_PER_TASK, fewer when a sweep has too few points to keep every worker busy),
+so the client's and the scheduler's cost per task, paid in this process on the cores the
+workers need, is spread over several points. At most WINDOW tasks per worker thread are in
+flight, so a large sweep does not queue all its points on the scheduler at once. Only this
+process writes results (sweep_store), each row as soon as its task is done: a killed sweep
+loses no point whose task had finished. A task that the cluster itself fails (a worker
+killed, say) becomes a row with that error for each of its points.
 """
 import itertools
 import logging
@@ -26,6 +29,9 @@ from clutch_bringup.sweep_point import PointTask, run_point
 
 #: tasks in flight per worker thread
 WINDOW = 4
+#: most points in one Dask task (a point of the paper engagement takes 60-100 ms here; the
+#: sweep process spends about 2-3 ms of CPU on each task)
+POINTS_PER_TASK = 4
 
 
 class ClusterError(RuntimeError):
@@ -64,6 +70,18 @@ def _failed_row(task, error):
             'error': f'{type(error).__name__}: {error}', 'wall_time_s': None}
 
 
+def run_points_task(point_tasks):
+    """The rows of a few points, run one after the other (one Dask task)."""
+    return [run_point(task) for task in point_tasks]
+
+
+def chunks(point_tasks, threads):
+    """point_tasks in groups of at most POINTS_PER_TASK, and at least two groups per thread
+    while there are points enough."""
+    size = max(1, min(POINTS_PER_TASK, len(point_tasks) // (2 * threads)))
+    return [point_tasks[i:i + size] for i in range(0, len(point_tasks), size)]
+
+
 def _run_on_dask(pending, deliver, scheduler, workers):
     from distributed import as_completed
     client, cluster = _client(scheduler, workers)
@@ -71,25 +89,26 @@ def _run_on_dask(pending, deliver, scheduler, workers):
         threads = sum(client.nthreads().values())
         if not threads:
             raise ClusterError(f'the Dask scheduler at {scheduler} has no workers')
-        pending = iter(pending)
+        pending = iter(chunks(pending, threads))
         by_key, running = {}, as_completed()
 
-        def submit(task):
-            future = client.submit(run_point, task, pure=False)
-            by_key[future.key] = task
+        def submit(chunk):
+            future = client.submit(run_points_task, chunk, pure=False)
+            by_key[future.key] = chunk
             running.add(future)
-        for task in itertools.islice(pending, WINDOW * threads):
-            submit(task)
+        for chunk in itertools.islice(pending, WINDOW * threads):
+            submit(chunk)
         for future in running:
-            task = by_key.pop(future.key)
+            chunk = by_key.pop(future.key)
             try:
-                row = future.result()
+                rows = future.result()
             except Exception as error:      # noqa: BLE001 -- run_point never raises: the cluster failed it
-                row = _failed_row(task, error)
-            deliver(row)
-            next_task = next(pending, None)
-            if next_task is not None:
-                submit(next_task)
+                rows = [_failed_row(task, error) for task in chunk]
+            for row in rows:
+                deliver(row)
+            next_chunk = next(pending, None)
+            if next_chunk is not None:
+                submit(next_chunk)
     finally:
         client.close()
         if cluster is not None:
