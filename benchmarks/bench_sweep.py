@@ -4,13 +4,14 @@ local Dask cluster of 1 and 2 workers, and the parallel efficiency from 1 to 2 w
 
 A point is the paper's engagement (engagement_new, 1.0 s simulated: the dynamics and the
 thermal network every 1 ms period, the lining temperature fed back every 10 ms) at one
-(engagement time, lining state) pair, run the way `sweep run` runs it: sweep_run.run_points
-into a results directory (a parquet part per point). The clusters are started and warmed up (every worker has run a point, so numba's
-cache is loaded) before the clock starts: the figures are the steady throughput, and the
-cluster start-up is printed apart, and so is what a point costs the sweep process (the
-client and, for a LocalCluster, the scheduler: CPU time per point) next to the time a
-point takes on its worker (the rows' wall_time_s): on two cores the sweep process and the
-two workers share them.
+(engagement time, lining state) pair, run the way `sweep run` runs it:
+sweep_run.run_points into a results directory (a parquet part per point). The clusters are
+started and warmed up (every worker has run a point, so numba's cache is loaded) before
+the clock starts: the figures are the steady throughput, and the cluster start-up is
+printed apart, and so is what a point costs the sweep process (the client and, for a
+LocalCluster, the scheduler: CPU time per point) next to the time a point takes on its
+worker (the rows' wall_time_s): on two cores the sweep process and the two workers share
+them.
 
     source scripts/env.sh && python benchmarks/bench_sweep.py [--points 80] [--repeat 3]
 """
