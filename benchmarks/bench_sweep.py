@@ -13,7 +13,7 @@ LocalCluster, the scheduler: CPU time per point) next to the time a point takes 
 worker (the rows' wall_time_s): on two cores the sweep process and the two workers share
 them.
 
-    source scripts/env.sh && python benchmarks/bench_sweep.py [--points 80] [--repeat 3]
+    source scripts/env.sh && python benchmarks/bench_sweep.py [--points 80] [--repeat 3] [--points-per-task 4]
 """
 import argparse
 import logging
@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from clutch_bringup import sweep_run
 from clutch_bringup.sweep import load_sweep
 from clutch_bringup.sweep_run import run_points
 from clutch_bringup.sweep_store import SweepStore, read_rows
@@ -79,7 +80,10 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--points', type=int, default=80, help='points per measurement (default 80)')
     parser.add_argument('--repeat', type=int, default=3, help='measurements of each (default 3)')
+    parser.add_argument('--points-per-task', type=int, default=sweep_run.POINTS_PER_TASK,
+                        help=f'most points in one Dask task (default {sweep_run.POINTS_PER_TASK}, as `sweep run`)')
     args = parser.parse_args()
+    sweep_run.POINTS_PER_TASK = args.points_per_task
     results = {'serial': [], 1: [], 2: []}
     with tempfile.TemporaryDirectory(prefix='bench_sweep-') as directory:
         timed_run(bench_sweep(directory, 8, 'warm-serial'), directory, serial=True)
@@ -101,7 +105,8 @@ def main():
     def span(values, fmt='{:.1f}'):
         return f'{fmt.format(min(values))}-{fmt.format(max(values))}'
     efficiency = [two / (2 * one) for one, two in zip(results[1], results[2])]
-    print(f'\n{args.points} points of the paper engagement (1.0 s simulated each), {args.repeat} runs:')
+    print(f'\n{args.points} points of the paper engagement (1.0 s simulated each), {args.repeat} runs, '
+          f'at most {args.points_per_task} points per Dask task:')
     print(f'  this process, no Dask : {span(results["serial"])} points/s')
     print(f'  local cluster, 1 worker : {span(results[1])} points/s')
     print(f'  local cluster, 2 workers: {span(results[2])} points/s')

@@ -1,6 +1,7 @@
 """Sweeps run: a real Dask scheduler and two workers give the serial rows to the last bit;
-a SIGKILLed sweep resumes without losing or redoing a finished point; reused models give
-the numbers of fresh ones; a failed point is a row with its error."""
+a SIGKILLed sweep resumes without losing or redoing a written row; a task the cluster fails
+costs only the point that failed it; reused models give the numbers of fresh ones; a failed
+point is a row with its error."""
 import os
 import signal
 import socket
@@ -17,6 +18,7 @@ import pytest
 from clutch_bringup import coupled, coupled_metrics, sweep_axes, sweep_point
 from clutch_bringup import scenario as scn
 from clutch_bringup.sweep import load_sweep
+from clutch_bringup import sweep_run
 from clutch_bringup.sweep_run import POINTS_PER_TASK, chunks, run_sweep
 from clutch_bringup.sweep_store import StoreError, SweepStore
 
@@ -106,6 +108,32 @@ def test_the_points_go_to_dask_in_order_a_few_per_task_and_every_thread_gets_wor
     assert len(groups) >= min(points, 2 * threads)
 
 
+def test_a_task_the_cluster_fails_costs_only_the_point_that_failed_it(monkeypatch):
+    """A task of several points that fails is run again one point per task: only the point
+    whose own task fails is a row with the error, every other point gets its row."""
+    import logging
+    from distributed import Client, LocalCluster
+
+    def run_point(task):
+        if task.index == 3:
+            raise RuntimeError('worker lost')       # what the cluster reports for a dead worker
+        return {'point': task.index, **task.values, 'y': 2.0 * task.index, 'error': '', 'wall_time_s': 0.0}
+
+    def in_process_cluster(scheduler, workers):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=False,
+                               dashboard_address=None, silence_logs=logging.CRITICAL)
+        return Client(cluster), cluster
+    monkeypatch.setattr(sweep_run, 'run_point', run_point)
+    monkeypatch.setattr(sweep_run, '_client', in_process_cluster)
+    rows = []
+    sweep_run._run_on_dask([sweep_point.PointTask(i, {'x': float(i)}, {}, None, ('y',)) for i in range(20)],
+                           rows.append, None, 2)
+    assert sorted(r['point'] for r in rows) == list(range(20))
+    assert [r['point'] for r in rows if r['error']] == [3]
+    assert rows[[r['point'] for r in rows].index(3)]['error'] == 'RuntimeError: worker lost'
+    assert all(r['y'] == 2.0 * r['point'] for r in rows if not r['error'])
+
+
 def test_a_point_on_a_reused_simulator_equals_a_fresh_run():
     base = scn.load_scenario('engagement_new', duration_s=0.3)
     config = sweep_axes.configure(base, {'lining_state': 0.7, 'engine_mean_torque_Nm': 280.0})
@@ -122,7 +150,7 @@ def run_command(*args):
     return [str(executable('clutch_bringup', 'sweep')), 'run', *map(str, args), '--no-progress', '--no-maps']
 
 
-def test_a_sigkilled_sweep_resumes_without_losing_or_redoing_a_finished_point(tmp_path):
+def test_a_sigkilled_sweep_resumes_without_losing_or_redoing_a_written_row(tmp_path):
     path = sweep_file(tmp_path, '''
         fixed: {duration_s: 0.6}
         axes:

@@ -14,9 +14,10 @@ Points are independent; a Dask task (pure=False) runs a few of them one after th
 so the client's and the scheduler's cost per task, paid in this process on the cores the
 workers need, is spread over several points. At most WINDOW tasks per worker thread are in
 flight, so a large sweep does not queue all its points on the scheduler at once. Only this
-process writes results (sweep_store), each row as soon as its task is done: a killed sweep
-loses no point whose task had finished. A task that the cluster itself fails (a worker
-killed, say) becomes a row with that error for each of its points.
+process writes results (sweep_store), the rows of a task as soon as it is done: a killed
+sweep loses no written row (the points of a task still running are run again on resume).
+When the cluster itself fails a task (a worker killed, say), its points are run again one
+task each, and only a point whose own task fails becomes a row with that error.
 """
 import itertools
 import logging
@@ -29,8 +30,8 @@ from clutch_bringup.sweep_point import PointTask, run_point
 
 #: tasks in flight per worker thread
 WINDOW = 4
-#: most points in one Dask task (a point of the paper engagement takes 60-100 ms here; the
-#: sweep process spends about 2-3 ms of CPU on each task)
+#: most points in one Dask task (a point of the paper engagement takes 70-100 ms on a worker
+#: here; the sweep process spends about 2-3 ms of CPU on an empty task)
 POINTS_PER_TASK = 4
 
 
@@ -58,7 +59,7 @@ def _client(scheduler, workers):
         except (OSError, TimeoutError) as error:
             raise ClusterError(f'cannot reach the Dask scheduler at {scheduler}: {error}') from None
     # its logs stay quiet (a worker's heartbeat racing the shutdown logs a traceback); a
-    # task the cluster fails is the point's row with the error
+    # task the cluster fails is handled by _run_on_dask
     cluster = LocalCluster(n_workers=workers or available_cores(), threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=logging.CRITICAL)
     return Client(cluster), cluster
@@ -103,7 +104,11 @@ def _run_on_dask(pending, deliver, scheduler, workers):
             try:
                 rows = future.result()
             except Exception as error:      # noqa: BLE001 -- run_point never raises: the cluster failed it
-                rows = [_failed_row(task, error) for task in chunk]
+                if len(chunk) > 1:          # which point failed it is not known: each on its own
+                    for task in chunk:
+                        submit([task])
+                    continue
+                rows = [_failed_row(chunk[0], error)]
             for row in rows:
                 deliver(row)
             next_chunk = next(pending, None)

@@ -1,4 +1,5 @@
-"""Reading a profile file into checked samples: CSV tables and the YAML form.
+"""Reading profile files into checked samples (CSV tables, the YAML form) and pedal-curve
+files into a PedalCurve.
 
 The one reading path of a profile (``profiles.load_profile`` calls it): the file's text
 (size-limited, UTF-8) -> a CSV table with a unit header or a YAML description -> the
@@ -18,7 +19,6 @@ of the column sets the caller accepts, each with its exact unit. A profile's hea
 channels ``engine_torque_demand [N m]`` and ``brake_torque [N m]`` (NaN = not commanded).
 
 YAML: samples (inline, or a CSV file beside it) plus options::
-::
 
     description: one engagement of Fig. 2, repeated as in Fig. 8   # optional, free text
     source: where the numbers come from                            # optional, free text
@@ -187,8 +187,6 @@ def read_csv_samples(path):
     channels = {name: table.values[name] for name, _ in DRIVER_CHANNELS if name in table.values}
     return check_samples(Samples(path=str(path), signal=signal, times_s=table.values['time'],
                                  values=table.values[signal], lines=table.lines, channels=channels))
-
-
 
 
 # ---- pedal curves ------------------------------------------------------------------
