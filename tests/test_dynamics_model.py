@@ -315,6 +315,26 @@ def test_batch_run_is_bit_identical_to_period_by_period_advance():
         np.testing.assert_array_equal(single.record(), records[k])
 
 
+def test_batch_run_with_driver_inputs_per_period_is_bit_identical_to_advance():
+    """Per-period engine demand (NaN: not commanded) and brake torque (above the maximum:
+    clamped), written into a given array, as advance() with them once per period."""
+    t_ends = np.arange(1, 401) * 1_000_000 / 1e9
+    loads = np.array([table_a1_clamp_load(k * PERIOD) for k in range(400)])
+    temps = np.full(400, 20.0)
+    demands = np.where(np.arange(400) % 50 < 20, np.nan, np.linspace(-40.0, 150.0, 400))
+    batch = DrivelineSimulator.from_config(lining='new')
+    brakes = np.where(np.arange(400) > 300, 2.0 * batch.params.max_brake_torque_Nm, 0.0)
+    out = np.empty((400, kernel.record_width(len(batch.names))))
+    assert batch.run(t_ends, loads, temps, demands, brakes, out=out) is out
+    single = DrivelineSimulator.from_config(lining='new')
+    for k in range(400):
+        single.advance(t_ends[k], loads[k], temps[k], None if np.isnan(demands[k]) else demands[k], brakes[k])
+        np.testing.assert_array_equal(single.record(), out[k])
+    np.testing.assert_array_equal(batch.model.u, single.model.u)
+    with pytest.raises(ValueError, match='brake'):
+        batch.run(t_ends + 1.0, loads, temps, demands, -brakes)
+
+
 @pytest.mark.parametrize('method, limit', [('rk4', -2.785), ('dop853', -6.39)])
 def test_real_stability_interval_of_the_methods(method, limit):
     """|R(z)| <= 1 on [limit, 0): the step bound h < limit / lambda of the overdamped mode."""

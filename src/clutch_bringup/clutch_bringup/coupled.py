@@ -4,7 +4,8 @@ Exactly the coupling and time semantics of `lockstep`, because it drives the sam
 protocol as the dynamics node (clutch_dynamics.period_protocol.LockstepCoupling: the
 clamp load held over the period, limited by the node's input guard, and the lining
 temperature held over each thermal coupling block); the thermal network answers every
-period like the thermal node does. The offline run, the re-simulation of a log, the
+period like the thermal node does. The periods of one coupling block of several periods
+advance in one compiled call (the same numbers as one call per period). The offline run, the re-simulation of a log, the
 lockstep-equivalence tests, the paper's thermal scenarios and the benchmarks call it.
 Row 0 of every result array is the initial state at t_0.
 """
@@ -17,7 +18,7 @@ from clutch_common.cdr import TEMPERATURE_FIELDS
 from clutch_dynamics import kernel
 from clutch_dynamics.input_guard import ClampLoadGuard, GuardSettings
 from clutch_dynamics.period_protocol import (CouplingSettings, LockstepCoupling,
-                                             advance_period)
+                                             advance_period, advance_periods)
 from clutch_dynamics.simulator import DrivelineSimulator
 from clutch_thermal.network import ThermalNetwork
 
@@ -127,19 +128,29 @@ def simulate(clamp_loads_N, *, engine_torque_demands_Nm=None, brake_torques_Nm=N
     coupling.start(0)
     i_fw, i_disc = sim.names.index(sim.topology.clutch_driving), sim.names.index(sim.topology.clutch_driven)
     omega = kernel.R_SCALARS + len(sim.names)
-    for k in range(periods):
-        demand = float(demands[k])
-        coupling.offer_clamp_load(int(stamps[k]), float(commanded[k]), '',
-                                  None if math.isnan(demand) else demand, float(brakes[k]))
-        inputs = coupling.next_period(0)
-        loads[k + 1] = inputs.clamp_load_N
-        row = dynamics[k + 1]
-        advance_period(sim, inputs, row)
+    k = 0
+    while k < periods:
+        # one thermal coupling block: its periods' inputs need no temperature but the one
+        # of its start, so the dynamics run them in one compiled call
+        block, first = [], k
+        while k < periods and (k == first or not coupling.at_block_start()):
+            demand = float(demands[k])
+            coupling.offer_clamp_load(int(stamps[k]), float(commanded[k]), '',
+                                      None if math.isnan(demand) else demand, float(brakes[k]))
+            block.append(coupling.next_period(0))
+            k += 1
+        rows = dynamics[first + 1:k + 1]
+        loads[first + 1:k + 1] = [inputs.clamp_load_N for inputs in block]
+        if len(block) == 1:         # a call per period costs less than a batch of one
+            advance_period(sim, block[0], rows[0])
+        else:
+            advance_periods(sim, block, rows)
         if net is not None:
-            th = net.advance(inputs.t_end_ns / 1e9, row[kernel.R_W_FRICTION], row[omega + i_fw],
-                             row[omega + i_disc])
-            thermal[k + 1] = thermal_row(th)
-            coupling.offer_temperature(inputs.t_end_ns, th.disc_temperature)
+            for inputs, row, out in zip(block, rows, thermal[first + 1:k + 1]):
+                th = net.advance(inputs.t_end_ns / 1e9, row[kernel.R_W_FRICTION], row[omega + i_fw],
+                                 row[omega + i_disc])
+                out[:] = thermal_row(th)
+                coupling.offer_temperature(inputs.t_end_ns, th.disc_temperature)
     return CoupledResult(stamps, dynamics, thermal, loads, sim, net, coupling_periods)
 
 

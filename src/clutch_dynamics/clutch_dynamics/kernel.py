@@ -533,13 +533,16 @@ def all_finite(row):
 
 
 @njit(cache=True, _nrt=False)
-def run_periods(q, v, w, state, t0, t_ends, h, clamp_loads, temperatures, model, work, buf,
-                wbuf, records):
-    """Advance period after period from t0 to each t_ends[k] [s] with clamp_loads[k] and
-    temperatures[k] held; records[k] = record_row at t_ends[k]. The same arithmetic as
+def run_periods(q, v, w, state, t0, t_ends, h, clamp_loads, temperatures, demands, brakes,
+                model, work, buf, wbuf, records):
+    """Advance period after period from t0 to each t_ends[k] [s] with clamp_loads[k],
+    temperatures[k] and the driver inputs demands[k], brakes[k] (into model.u) held;
+    records[k] = record_row at t_ends[k]. The same arithmetic as setting model.u and
     calling advance() and record_row() once per period."""
     t_start = t0
     for k in range(t_ends.size):
+        model.u[U_ENGINE_DEMAND] = demands[k]
+        model.u[U_BRAKE_TORQUE] = brakes[k]
         advance(q, v, w, state, t_start, t_ends[k], h, clamp_loads[k], temperatures[k], model,
                 work, buf, wbuf)
         record_row(t_ends[k], q, v, w, state, clamp_loads[k], temperatures[k], model, work,

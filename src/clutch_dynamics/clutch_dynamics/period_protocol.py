@@ -32,6 +32,8 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numpy as np
+
 from clutch_dynamics import kernel
 from clutch_dynamics.input_guard import NS_PER_S
 from clutch_dynamics.realtime_stats import PeriodTiming
@@ -96,9 +98,28 @@ def advance_period(simulator, inputs, row):
                              inputs.lining_temperature_C, row, inputs.engine_torque_demand_Nm,
                              inputs.brake_torque_Nm)
     if not kernel.all_finite(row):
-        raise Divergence(f'the model state became non-finite in the period ending at '
-                         f'{inputs.t_end_ns / NS_PER_S!r} s (clamp load {inputs.clamp_load_N!r} N, '
-                         f'step_s {simulator.step_s!r} s)')
+        raise _divergence(simulator, inputs)
+
+
+def advance_periods(simulator, periods, rows):
+    """advance_period for consecutive periods (a list of PeriodInputs) in one compiled call,
+    with the same numbers: rows[i] (a C-contiguous slice of record rows) gets the state at
+    the end of periods[i]. Raises Divergence naming the first period whose state is not
+    finite (the simulator is then at the end of the last period)."""
+    simulator.run([p.t_end_ns / NS_PER_S for p in periods], [p.clamp_load_N for p in periods],
+                  [p.lining_temperature_C for p in periods],
+                  [math.nan if p.engine_torque_demand_Nm is None else p.engine_torque_demand_Nm
+                   for p in periods],
+                  [p.brake_torque_Nm for p in periods], out=rows)
+    finite = np.isfinite(rows).all(axis=1)
+    if not finite.all():
+        raise _divergence(simulator, periods[int(np.argmin(finite))])
+
+
+def _divergence(simulator, inputs):
+    return Divergence(f'the model state became non-finite in the period ending at '
+                      f'{inputs.t_end_ns / NS_PER_S!r} s (clamp load {inputs.clamp_load_N!r} N, '
+                      f'step_s {simulator.step_s!r} s)')
 
 
 class _Coupling:

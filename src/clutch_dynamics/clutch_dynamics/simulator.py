@@ -252,26 +252,49 @@ class DrivelineSimulator:
         kernel.record_row(self.t, self.q, self.v, self.w, self.state, self.clamp_load,
                           self.lining_temperature, self.model, self._work, row)
 
-    def run(self, t_ends, clamp_loads_N, lining_temperatures_C):
+    def run(self, t_ends, clamp_loads_N, lining_temperatures_C, engine_torque_demands_Nm=None,
+            brake_torques_Nm=None, out=None):
         """Advance period after period (one compiled call): to t_ends[k] [s] with
-        clamp_loads_N[k] [N] and lining_temperatures_C[k] [degC] held. Returns the record
-        array, shape (len(t_ends), kernel.record_width(n)), row k the state at t_ends[k]
-        (read it with sample_from_record). Same numbers as advance() once per period."""
+        clamp_loads_N[k] [N], lining_temperatures_C[k] [degC] and the driver inputs held:
+        engine_torque_demands_Nm[k] [N m] (NaN: not commanded, engine_mean_torque_Nm) and
+        brake_torques_Nm[k] [N m, >= 0, above max_brake_torque_Nm clamped]; None: the driver
+        inputs held now, in every period. Returns the record array (``out`` when given),
+        shape (len(t_ends), kernel.record_width(n)), row k the state at t_ends[k] (read it
+        with sample_from_record). Same numbers as set_driver_inputs() and advance() once per
+        period."""
         t_ends = np.ascontiguousarray(t_ends, dtype=float)
         loads = np.ascontiguousarray(clamp_loads_N, dtype=float)
         temps = np.ascontiguousarray(lining_temperatures_C, dtype=float)
-        if not (t_ends.shape == loads.shape == temps.shape and t_ends.ndim == 1):
-            raise ValueError('run: t_ends, clamp loads and temperatures must be 1-D of equal length')
+        u = self.model.u
+        demands = (np.full(t_ends.shape, u[kernel.U_ENGINE_DEMAND]) if engine_torque_demands_Nm is None
+                   else np.asarray(engine_torque_demands_Nm, dtype=float))
+        demands = np.ascontiguousarray(np.where(np.isnan(demands), self.params.engine_mean_torque_Nm, demands))
+        brakes = (np.full(t_ends.shape, u[kernel.U_BRAKE_TORQUE]) if brake_torques_Nm is None
+                  else np.asarray(brake_torques_Nm, dtype=float))
+        if not (t_ends.shape == loads.shape == temps.shape == demands.shape == brakes.shape
+                and t_ends.ndim == 1):
+            raise ValueError('run: t_ends, clamp loads, temperatures and driver inputs must be 1-D '
+                             'of equal length')
+        width = kernel.record_width(len(self.names))
+        if out is not None and not (out.shape == (t_ends.size, width) and out.dtype == np.float64
+                                    and out.flags.c_contiguous):
+            raise ValueError(f'run: out must be a C-contiguous float64 array of shape '
+                             f'({t_ends.size}, {width})')
         if t_ends.size == 0:
-            return np.empty((0, kernel.record_width(len(self.names))))
+            return np.empty((0, width)) if out is None else out
         self._check_inputs(t_ends[0], 0.0, 0.0)
         if np.any(np.diff(t_ends) < 0) or not np.all(np.isfinite(loads) & (loads >= 0)) \
                 or not np.all(np.isfinite(temps)):
             raise ValueError('run: times must increase, loads be finite and >= 0 N, '
                              'temperatures finite')
-        records = np.empty((t_ends.size, kernel.record_width(len(self.names))))
+        if not (np.all(np.isfinite(demands)) and np.all(np.isfinite(brakes) & (brakes >= 0.0))):
+            raise ValueError('run: the engine torque demands must be finite or NaN and the brake '
+                             'torques finite and >= 0 N m')
+        brakes = np.ascontiguousarray(np.minimum(brakes, self.params.max_brake_torque_Nm))
+        records = np.empty((t_ends.size, width)) if out is None else out
         self._integrator.run_periods(self.q, self.v, self.w, self.state, self.t, t_ends, self.step_s,
-                           loads, temps, self.model, self._work, self._buf, self._wbuf, records)
+                                     loads, temps, demands, brakes, self.model, self._work, self._buf,
+                                     self._wbuf, records)
         self.t = float(t_ends[-1])
         self.clamp_load = float(loads[-1])
         self.lining_temperature = float(temps[-1])
