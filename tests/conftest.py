@@ -122,13 +122,24 @@ class ProcessGroup:
     @staticmethod
     def interrupt(proc, timeout=10.0):
         """Ctrl-C the process group and wait; return the exit code (None if it hung: then
-        its Python stacks are dumped into its output by SIGABRT, for the report)."""
+        its and its children's Python stacks are dumped into their outputs by SIGABRT, for
+        the report)."""
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGINT)
         try:
             return proc.wait(timeout)
         except subprocess.TimeoutExpired:
-            proc.send_signal(signal.SIGABRT)
+            # its children first (a launcher's nodes run in sessions of their own)
+            import psutil
+            try:
+                children = psutil.Process(proc.pid).children(recursive=True)
+            except psutil.Error:
+                children = []
+            for child in children + [proc]:
+                try:
+                    child.send_signal(signal.SIGABRT)
+                except (psutil.Error, ProcessLookupError):
+                    pass
             try:
                 proc.wait(5.0)
             except subprocess.TimeoutExpired:

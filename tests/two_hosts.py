@@ -6,7 +6,9 @@ Host A runs the clamp-load source (the profile player) and a recorder of its own
 thermal and recorder). Discovery is set from the environment only, as on a rig.
 """
 import math
+import re
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -85,12 +87,18 @@ def wait_for_log(path, text, proc, timeout_s=60.0):
 
 
 def wait_exit(processes, proc, timeout_s=120.0):
-    """The exit code; a process still running after timeout_s is stopped and reported."""
+    """The exit code; a process still running after timeout_s is stopped and reported, with
+    the logs of the suite's own processes (run_suite names their directory)."""
     try:
         return proc.wait(timeout_s)
     except Exception:
         processes.interrupt(proc)
-        raise AssertionError(f'did not end within {timeout_s} s:\n{processes.output(proc)}')
+        time.sleep(1.0)                 # the children's stack dumps reach their logs
+        output = processes.output(proc)
+        logs = re.search(r'logs in (\S+)', output)
+        for log in sorted(Path(logs.group(1)).glob('*.log')) if logs else []:
+            output += f'\n--- {log.name} (last 6000 characters):\n{log.read_text(errors="replace")[-6000:]}'
+        raise AssertionError(f'did not end within {timeout_s} s:\n{output}')
 
 
 def stop(processes, *procs):
