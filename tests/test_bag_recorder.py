@@ -308,6 +308,30 @@ def test_second_ctrl_c_while_closing_still_finalizes_the_bag(processes, tmp_path
     assert recorded_topics(bag)['/impatient'] == 300, output      # finalized: metadata.yaml
 
 
+def test_a_flood_of_lost_samples_does_not_freeze_the_recorder(processes, tmp_path):
+    """Best-effort floods that the middleware partly drops (its sample-lost path runs all
+    the time): each recording ends on Ctrl-C. With rmw_fastrtps 8.4.3 and the MESSAGE_LOST
+    event armed, the second of these froze the recorder in EventHandler.take_data (a
+    lock-order inversion with the receive thread), Ctrl-C and all."""
+    flood = String(data='x' * 2000)
+    for run in range(3):
+        recorder = start_recorder(processes, tmp_path / f'bag{run}')
+        bench = TestNode(f'flooder{run}')
+        try:
+            publisher = bench.node.create_publisher(
+                String, 'flood', QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+            wait_for(lambda: publisher.get_subscription_count() > 0, what='recorder on flood')
+            start = time.monotonic()
+            while time.monotonic() - start < 4.0:
+                publisher.publish(flood)
+            code = processes.interrupt(recorder)
+        finally:
+            bench.close()
+        output = processes.output(recorder)
+        assert code == 0, output
+        assert re.search(r'written [1-9]', output), output
+
+
 def test_a_starved_recorder_counts_every_message_that_never_reached_it(node, processes, tmp_path):
     """The recorder's process stopped (SIGSTOP) for 2.5 s under a 1 kHz grid-stamped topic
     whose publisher keeps 1000 samples: what the publisher dropped meanwhile never reaches
@@ -341,5 +365,7 @@ def test_a_starved_recorder_counts_every_message_that_never_reached_it(node, pro
     missing = int(re.search(r'missing from the period grid (\d+)', output).group(1))
     assert missing > 0 and written + missing == published - first_k, output
     assert f'/clamp_load {missing}' in output
-    # the middleware saw the same drop (a reliable writer's GAP); counted once in the total
-    assert f'middleware {missing})' in output and f'lost {missing} ' in output
+    # the middleware saw the same drop (a reliable writer's GAP); counted once in the total;
+    # rmw_fastrtps's count is not taken (its MESSAGE_LOST event can deadlock: recorder)
+    middleware = 'n/a' if rclpy.get_rmw_implementation_identifier().startswith('rmw_fastrtps') else missing
+    assert f'middleware {middleware})' in output and f'lost {missing} ' in output

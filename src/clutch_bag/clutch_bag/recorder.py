@@ -14,7 +14,11 @@ delivered to the callbacks, ``written`` messages in the bag, ``write_failed`` = 
 (clutch_bag.stamp_gaps: the suite's periodic topics, named at exit), and ``dds_lost``
 samples the middleware reported as lost (message_lost event: a reliable writer that
 dropped samples before they were acknowledged; often the same samples as ``missing``,
-so the total lost counts the larger of the two). Subscriptions keep every
+so the total lost counts the larger of the two). Not with rmw_fastrtps: its MESSAGE_LOST
+event deadlocks the take of the event against the receive thread that reports a loss (a
+lock-order inversion in rmw_fastrtps 8.4.3, fixed upstream by ros2/rmw_fastrtps#890; a
+flood of lost samples froze the recorder within seconds, tested), so there the event is
+not armed and ``dds_lost`` reads ``n/a``; ``missing`` still counts the periodic topics. Subscriptions keep every
 sample the middleware delivers (history keep-all unless queue_depth is set), so a
 recorder starved for a moment loses nothing that reached its process.
 
@@ -27,6 +31,7 @@ from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
+import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
 
 from clutch_bag import qos_ros, qos_yaml, schemas
@@ -38,6 +43,8 @@ from clutch_common.parameters import Parameter, ParameterTable, StartupError
 from clutch_common.qos import DIAGNOSTICS_QOS
 
 WRITE_PERIOD_S = 0.005      # received messages are written this often [s] (housekeeping)
+#: middlewares whose MESSAGE_LOST event can deadlock the process (module doc)
+MESSAGE_LOST_DEADLOCKS = ('rmw_fastrtps_cpp', 'rmw_fastrtps_dynamic_cpp')
 PARAMETERS = ParameterTable(
     Parameter('output', '', 'bag directory to create (must not exist); empty = '
               'bags/rosbag2_<timestamp> relative to the working directory'),
@@ -88,6 +95,7 @@ class Recorder(SuiteNode):
         self.closed = False
         self.received = {}          # topic -> messages delivered to the callback
         self.dds_lost = {}          # topic -> samples the middleware reported lost
+        self.counts_dds_lost = rclpy.get_rmw_implementation_identifier() not in MESSAGE_LOST_DEADLOCKS
         self.grids = {}             # channel id -> (topic, StampGrid) of header-stamped topics
         self.subscriptions_by_topic = {}
         self.pending = []           # (channel id, CDR bytes, log time [ns]) not written yet
@@ -150,9 +158,10 @@ class Recorder(SuiteNode):
 
         qos = qos_ros.subscription_profile([p.qos_profile for p in publishers],
                                            self.queue_depth)
+        events = (SubscriptionEventCallbacks(message_lost=message_lost_callback)
+                  if self.counts_dds_lost else None)
         self.subscriptions_by_topic[topic] = self.create_subscription(
-            msg_type, topic, topic_callback, qos, raw=True,
-            event_callbacks=SubscriptionEventCallbacks(message_lost=message_lost_callback))
+            msg_type, topic, topic_callback, qos, raw=True, event_callbacks=events)
         self.get_logger().info(f'recording {topic} [{type_name}]')
 
     def write_pending(self):
@@ -177,7 +186,7 @@ class Recorder(SuiteNode):
         return {'received': received, 'written': written,
                 'write_failed': received - written - len(self.pending),
                 'missing': sum(grid.missing for _, grid in self.grids.values()),
-                'dds_lost': sum(self.dds_lost.values())}
+                'dds_lost': sum(self.dds_lost.values()) if self.counts_dds_lost else 'n/a'}
 
     def missing_by_topic(self):
         return {topic: grid.missing for topic, grid in self.grids.values() if grid.missing}
@@ -186,7 +195,8 @@ class Recorder(SuiteNode):
     def lost(counts):
         """Messages lost in all: the grid count and the middleware's count see the same
         samples where both see them (a reliable writer's GAP), so the larger one counts."""
-        return counts['write_failed'] + max(counts['missing'], counts['dds_lost'])
+        dds_lost = counts['dds_lost'] if isinstance(counts['dds_lost'], int) else 0
+        return counts['write_failed'] + max(counts['missing'], dds_lost)
 
     def diagnostics_timer_callback(self):
         counts = self.accounting()

@@ -13,7 +13,8 @@ The middleware's own message-lost event does not cover everything: with rmw_fast
 it is raised for samples a reliable writer dropped before they were acknowledged (the
 reader is told by a GAP), not for samples a keep-last reader history overwrote before
 they were taken (measured), and the EventsExecutor offers the callbacks no message info
-(publication sequence numbers). The stamps count both, for the topics on a grid.
+(publication sequence numbers). The stamps count both, for the topics on a grid; with
+rmw_fastrtps the recorder does not arm that event at all (it can deadlock, see recorder).
 No rclpy here.
 """
 import struct
