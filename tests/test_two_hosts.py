@@ -179,8 +179,14 @@ def test_a_cut_link_ramps_to_the_safe_load_counts_the_silence_and_the_controller
     stamps = np.array([c.stamp_ns for c in received])
     assert all(math.isfinite(v) for c in received for v in c.values), 'a NaN or inf published'
     # the silence: after input_timeout_s (0.1 s) the load ramps (20 kN/s, never a step) to 0 N
-    during = (stamps > cut + 0.5e9) & (stamps < restored)
-    assert during.any() and (loads[during] == 0.0).all(), 'not at the safe clamp load'
+    # (up to the last 0.1 s before the link's return: a period stamped just before it may be
+    # computed a few ms late, after it, with a command the link then delivered)
+    during = (stamps > cut + 0.5e9) & (stamps < restored - 0.1e9)
+    loaded = stamps[during][loads[during] != 0.0]
+    assert during.any() and not loaded.size, (
+        f'not at the safe clamp load: {loaded.size} contacts loaded, from '
+        f'{(loaded[0] - cut) / 1e9 if loaded.size else 0:.3f} s after the cut '
+        f'(restored {(restored - cut) / 1e9:.3f} s after it)')
     ramp = (stamps > cut) & (stamps < cut + 0.5e9)
     assert np.diff(loads[ramp]).min() >= -20.0 - 1e-6, 'the load stepped down'
     diagnostics = run['diagnostics']

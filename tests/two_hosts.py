@@ -112,12 +112,15 @@ def stop(processes, *procs):
 
 
 def cut_link(host, seconds):
-    """host's cable pulled for `seconds`; returns (cut, restored) [ns, system clock]."""
+    """host's cable pulled for `seconds`; returns (cut, restored) [ns, system clock]: the
+    moment the cut had been made, and the moment the re-plugging began (the link can carry
+    messages a few ms before `ip` returns, and a suite answers within them)."""
     host.cut()
     cut = time.time_ns()
     time.sleep(seconds)
+    restored = time.time_ns()
     host.restore()
-    return cut, time.time_ns()
+    return cut, restored
 
 
 def contacts(bag):
