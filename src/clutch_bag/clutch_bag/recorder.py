@@ -9,18 +9,19 @@ Ctrl-C / SIGTERM finalizes the bag (further Ctrl-C / SIGTERM are ignored while i
 after ``kill -9`` run ``inspect recover BAG``.
 
 Accounting (on /diagnostics at 1 Hz and at exit, never silent): ``received`` messages
-delivered to the callbacks, ``written`` messages in the bag, ``write_failed`` = received
-− written, ``missing`` messages that never arrived on topics stamped on a period grid
+delivered to the callbacks, ``written`` messages in the bag, ``write_failed`` = received −
+written, ``missing`` messages that never arrived on topics stamped on a period grid
 (clutch_bag.stamp_gaps: the suite's periodic topics, named at exit), and ``dds_lost``
 samples the middleware reported as lost (message_lost event: a reliable writer that
-dropped samples before they were acknowledged; often the same samples as ``missing``,
-so the total lost counts the larger of the two). Not with rmw_fastrtps: its MESSAGE_LOST
+dropped samples before they were acknowledged; often the same samples as ``missing``, so
+the total lost counts the larger of the two). Not with rmw_fastrtps: its MESSAGE_LOST
 event deadlocks the take of the event against the receive thread that reports a loss (a
 lock-order inversion in rmw_fastrtps 8.4.3, fixed upstream by ros2/rmw_fastrtps#890; a
 flood of lost samples froze the recorder within seconds, tested), so there the event is
-not armed and ``dds_lost`` reads ``n/a``; ``missing`` still counts the periodic topics. Subscriptions keep every
-sample the middleware delivers (history keep-all unless queue_depth is set), so a
-recorder starved for a moment loses nothing that reached its process.
+not armed and ``dds_lost`` reads ``n/a``; ``missing`` still counts the periodic topics.
+Subscriptions keep every sample the middleware delivers (history keep-all unless
+queue_depth is set), so a recorder starved for a moment loses nothing that reached its
+process.
 
 Run: ``install/clutch_bag/lib/clutch_bag/recorder --ros-args -p output:=bags/run1``
 """

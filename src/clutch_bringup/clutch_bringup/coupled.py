@@ -1,13 +1,13 @@
 """The offline coupled simulation: clamp-load input -> dynamics <-> thermal, no ROS.
 
 Exactly the coupling and time semantics of `lockstep`, because it drives the same period
-protocol as the dynamics node (clutch_dynamics.period_protocol.LockstepCoupling: the
-clamp load held over the period, limited by the node's input guard, and the lining
-temperature held over each thermal coupling block); the thermal network answers every
-period like the thermal node does. The periods of one coupling block of several periods
-advance in one compiled call (the same numbers as one call per period). The offline run, the re-simulation of a log, the
-lockstep-equivalence tests, the paper's thermal scenarios and the benchmarks call it.
-Row 0 of every result array is the initial state at t_0.
+protocol as the dynamics node (clutch_dynamics.period_protocol.LockstepCoupling: the clamp
+load held over the period, limited by the node's input guard, and the lining temperature
+held over each thermal coupling block); the thermal network answers every period like the
+thermal node does. The periods of one coupling block of several periods advance in one
+compiled call (the same numbers as one call per period). The offline run, the
+re-simulation of a log, the lockstep-equivalence tests, the paper's thermal scenarios and
+the benchmarks call it. Row 0 of every result array is the initial state at t_0.
 """
 import math
 from dataclasses import dataclass
