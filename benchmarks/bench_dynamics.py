@@ -27,8 +27,8 @@ LOADS = np.interp(np.arange(PERIODS) * PERIOD_NS / 1e9, np.linspace(0, 0.5, 7),
 TEMPS = np.full(PERIODS, 20.0)
 
 
-def reference_disc_speed(rtol):
-    sim = DrivelineSimulator.from_config(lining='new')
+def reference_disc_speed(rtol, topology=None):
+    sim = DrivelineSimulator.from_config(topology, lining='new')
     ref = ReferenceSolver(sim, rtol=rtol, atol=rtol)
     disc = 2 * len(sim.names) // 2 + sim.names.index('clutch_disc')
     out = np.empty(PERIODS)
@@ -38,11 +38,11 @@ def reference_disc_speed(rtol):
     return out, time.perf_counter() - start
 
 
-def fixed_step(method, step, generated=True, repeats=5):
+def fixed_step(method, step, generated=True, repeats=5, topology=None):
     best, records, steps = np.inf, None, 0
     for _ in range(repeats):
-        sim = DrivelineSimulator.from_config(lining='new', integration_method=method, step_s=step,
-                                             generated_step=generated)
+        sim = DrivelineSimulator.from_config(topology, lining='new', integration_method=method,
+                                             step_s=step, generated_step=generated)
         start = time.perf_counter()
         records = sim.run(T_ENDS, LOADS, TEMPS)
         best = min(best, time.perf_counter() - start)
