@@ -8,24 +8,31 @@ collocation takes A exactly, so the two overdamped modes that bound dop853 to 22
 Gauss nodes c_j of each step of length h:
     Y(tau) = e^(tau h A) y0 + h sum_j W_j(tau) N_j,  W_j(tau) = int_0^tau e^((tau-r) h A) l_j(r) dr
 (l_j the Lagrange basis on the nodes; the W_j from phi-functions, by scipy's expm of an
-augmented matrix), with N_j = N(Y(c_j)) found by fixed-point sweeps starting from N(y0).
+augmented matrix). The N_j = N(Y(c_j)) are found by fixed-point sweeps that start from the
+previous step's polynomial extrapolated to the new nodes (the friction part scaled by the
+new clamp load); only the six state components N reads (crank angle; engine, flywheel,
+disc and wheel speeds) are formed during the sweeps.
 
-A numpy prototype: it measures accuracy and N evaluations per ms, not speed, and it
-locates no lock-up (the kernel would, on the collocation polynomial). It runs two stretches
-of bench_dynamics' scenario, each in one clutch mode, against the solve_ivp reference
-(rtol = atol = 1e-13): the slip phase from the start (0-0.1 s) and locked drive from the
-reference's state at 0.7 s (0.7-1.2 s).
+A prototype, compiled with numba but not generated for the topology: no lock-up is
+located (the kernel would, on the collocation polynomial), no energies are booked and the
+clutch is never OPEN. It runs two stretches of bench_dynamics' scenario, each in one clutch
+mode, against the solve_ivp reference (rtol = atol = 1e-13): the slip phase from the start
+(0-0.1 s) and locked drive from the reference's state at 0.7 s (0.7-1.2 s); then it times
+the slip phase against the kernel's dop853 at 1/6 ms, pair by pair.
 
-What it shows (2026-12-17): one step per 1 ms input period, 6 nodes, 6 sweeps: max disc-speed
-error 3.8e-10 rad/s slipping, 2.1e-10 locked (4 sweeps suffice there), with 37 and 25
-evaluations of N per ms, against dop853's 72 full right-hand sides per ms at 1/6 ms.
+What it shows (2026-12-17): one step per 1 ms input period, 6 nodes, 3 sweeps: max
+disc-speed error 3.9e-10 rad/s slipping and 2.4e-10 locked (2 sweeps suffice there; 6 are
+needed slipping without the predictor), 1.9-2.4x (median 2.05x) faster than the generated
+dop853 step at 1/6 ms over the slip phase, 10 pairs.
 
     source scripts/env.sh && python benchmarks/study_exponential_collocation.py
 """
 import argparse
+import time
 from math import factorial
 
 import numpy as np
+from numba import njit
 from numpy.polynomial import legendre
 from scipy.linalg import expm
 
@@ -37,32 +44,64 @@ from clutch_dynamics.simulator import DrivelineSimulator
 TEMPERATURE_C = 20.0
 #: (name, clutch mode, first period, periods): stretches of the scenario in one mode each
 STRETCHES = (('slipping', kernel.SLIP_FWD, 0, 100), ('locked', kernel.LOCKED, 700, 500))
+#: N's outputs: accelerations of the engine, the clutch halves and the two wheels
+N_OUT = 5
 
 
-def linear_part(sim, mode):
-    """A (2n x 2n) of the springs and dampers; LOCKED: the clutch halves share their
-    acceleration (kernel.rhs's `common`)."""
-    n = len(sim.names)
-    mass, stiffness, damping = sim.matrices.mass, sim.matrices.stiffness, sim.matrices.damping
-    inverse = np.diag(1.0 / np.diag(mass))
+def components(model):
+    """Indices into y = (q, v) of N's inputs (crank angle, then the N_OUT speeds) and outputs."""
+    n = model.mass.size
+    if model.wheel_idx.size != 2:
+        raise SystemExit('the study is written for two road-load wheels')
+    speeds = [model.ip[kernel.I_ENGINE], model.ip[kernel.I_DRIVING], model.ip[kernel.I_DRIVEN],
+              *model.wheel_idx]
+    return np.array([model.ip[kernel.I_ENGINE]] + [n + i for i in speeds]), np.array([n + i for i in speeds])
+
+
+def linear_part(model, mode):
+    """A (2n x 2n) of the springs and dampers as the kernel has them (model.shaft_*);
+    LOCKED: the clutch halves share their acceleration (kernel.rhs's `common`)."""
+    n = model.mass.size
+    stiffness, damping = np.zeros((n, n)), np.zeros((n, n))
+    for (ia, ib), (ra, rb, k, c) in zip(model.shaft_idx, model.shaft_par):
+        g = np.zeros(n)
+        g[ia] += ra
+        g[ib] -= rb
+        stiffness += k * np.outer(g, g)
+        damping += c * np.outer(g, g)
+    inverse = np.diag(1.0 / model.mass)
     if mode == kernel.LOCKED:
-        i1, i2 = sim.names.index(sim.topology.clutch_driving), sim.names.index(sim.topology.clutch_driven)
+        i1, i2 = model.ip[kernel.I_DRIVING], model.ip[kernel.I_DRIVEN]
         row = np.zeros(n)
-        row[[i1, i2]] = 1.0 / (mass[i1, i1] + mass[i2, i2])
+        row[[i1, i2]] = 1.0 / (model.mass[i1] + model.mass[i2])
         inverse[i1] = inverse[i2] = row
     return np.block([[np.zeros((n, n)), np.eye(n)], [-inverse @ stiffness, -inverse @ damping]])
 
 
-def nonlinear_part(sim, a_matrix, mode):
-    """N(y, clamp load) = f(y) - A y, f being kernel.rhs in `mode`."""
-    n = len(sim.names)
-    acceleration, out = np.empty(n), np.empty(kernel.N_OUT)
-
-    def evaluate(y, clamp_load):
-        kernel.rhs(np.ascontiguousarray(y[:n]), np.ascontiguousarray(y[n:]), mode, clamp_load,
-                   TEMPERATURE_C, sim.model, acceleration, out)
-        return np.concatenate([y[n:], acceleration]) - a_matrix @ y
-    return evaluate
+@njit(cache=True, _nrt=False)
+def nonlinear_torques(x, locked, clamp_load, model, res):
+    """N's N_OUT accelerations [rad/s^2] from its inputs x (crank angle, then the speeds of
+    the engine, the clutch halves and the wheels): kernel.rhs's engine, friction and road terms."""
+    fp, mass, ip, wheel_r = model.fp, model.mass, model.ip, model.wheel_r
+    re = fp[kernel.F_ENGINE_RATIO]
+    te = kernel.engine_mean_torque(re * x[1], model.u[kernel.U_ENGINE_DEMAND], fp)
+    for k in range(model.harm.shape[0]):
+        te += model.harm[k, 0] * np.sin((k + 1) * fp[kernel.F_FIRING] * re * x[0] + model.harm[k, 1])
+    tf = 0.0
+    if not locked:
+        tf = fp[kernel.F_TORQUE_PER_MU_N] * clamp_load * kernel.lining_mu(
+            abs(x[2] - x[3]) * fp[kernel.F_SLIDING_RADIUS], TEMPERATURE_C, model.temps,
+            model.speeds, model.mu)
+    speed = fp[kernel.F_WHEEL_RADIUS] * 0.5 * (wheel_r[0] * x[4] + wheel_r[1] * x[5])
+    force = (fp[kernel.F_ROLLING_FORCE] * kernel.saturating_tanh(speed / fp[kernel.F_STANDSTILL])
+             + fp[kernel.F_DRAG_FACTOR] * speed * abs(speed) + fp[kernel.F_GRADE_FORCE])
+    t_road = fp[kernel.F_WHEEL_RADIUS] * force
+    i1, i2 = ip[kernel.I_DRIVING], ip[kernel.I_DRIVEN]
+    res[0] = re * te / mass[ip[kernel.I_ENGINE]]
+    res[1] = -tf / mass[i1]
+    res[2] = tf / mass[i2]
+    for k in range(2):
+        res[3 + k] = -wheel_r[k] * t_road / 2 / mass[model.wheel_idx[k]]
 
 
 def phi_functions(z, count):
@@ -76,75 +115,174 @@ def phi_functions(z, count):
     return [top[:, d * k:d * (k + 1)] for k in range(count + 1)]
 
 
-def collocation_weights(a_matrix, h, nodes):
-    """For tau in (c_1 .. c_s, 1): (e^(tau h A), [W_j(tau)]); int_0^tau e^((tau-r)hA) r^k dr
-    = tau^(k+1) k! phi_(k+1)(tau h A)."""
-    s = nodes.size
-    lagrange = np.linalg.inv(np.vander(nodes, s, increasing=True)).T     # l_j(r) = sum_k L[j,k] r^k
-    weights = []
-    for tau in (*nodes, 1.0):
-        phis = phi_functions(tau * h * a_matrix, s)
-        monomials = [tau ** (k + 1) * factorial(k) * phis[k + 1] for k in range(s)]
-        weights.append((phis[0], [sum(lagrange[j, k] * monomials[k] for k in range(s))
-                                  for j in range(s)]))
-    return weights
+class Collocation:
+    """The method's matrices for one clutch mode, step h [s] and s nodes, restricted to the
+    rows and columns the sweeps use; h is folded into the W's."""
+
+    def __init__(self, model, mode, h, s):
+        a_matrix = linear_part(model, mode)
+        inputs, outputs = components(model)
+        nodes = (legendre.leggauss(s)[0] + 1.0) / 2.0
+        lagrange = np.linalg.inv(np.vander(nodes, s, increasing=True)).T     # l_j(r) = sum_k L[j,k] r^k
+        e_stage, w_stage = [], []
+        for tau in (*nodes, 1.0):
+            phis = phi_functions(tau * h * a_matrix, s)
+            # int_0^tau e^((tau-r)hA) r^k dr = tau^(k+1) k! phi_(k+1)(tau h A)
+            monomials = [tau ** (k + 1) * factorial(k) * phis[k + 1] for k in range(s)]
+            w = [h * sum(lagrange[j, k] * monomials[k] for k in range(s))[:, outputs] for j in range(s)]
+            e_stage.append(phis[0])
+            w_stage.append(w)
+        self.e_nodes = np.array([e[inputs] for e in e_stage[:s]])            # (s, 6, 2n)
+        self.w_nodes = np.array([[w[inputs] for w in ws] for ws in w_stage[:s]])  # (s, s, 6, N_OUT)
+        self.e_end, self.w_end = e_stage[s], np.array(w_stage[s])           # (2n, 2n), (s, 2n, N_OUT)
+        # the polynomial through the nodes at the next step's nodes, 1 + c_i
+        self.extrapolate = np.array([[sum(lagrange[j, k] * (1.0 + c) ** k for k in range(s))
+                                      for j in range(s)] for c in nodes])
+        self.locked = mode == kernel.LOCKED
 
 
-def integrate(y0, loads, nonlinear, weights, h, sweeps):
-    """Disc speeds at each period's end and the N evaluations used; steps of h [s]."""
-    *stages, (e_end, w_end) = weights
-    y, evaluations = y0.copy(), 0
-    steps_per_period = round(1e-3 / h)
-    ends = []
-    for load in loads:
-        for _ in range(steps_per_period):
-            n_stages = [nonlinear(y, load)] * len(stages)
-            evaluations += 1
-            for _ in range(sweeps):
-                n_stages = [nonlinear(e_i @ y + h * sum(w @ nj for w, nj in zip(w_i, n_stages)), load)
-                            for e_i, w_i in stages]
-                evaluations += len(stages)
-            y = e_end @ y + h * sum(w @ nj for w, nj in zip(w_end, n_stages))
-        ends.append(y)
-    return np.array(ends), evaluations
+@njit(cache=True, _nrt=False)
+def _copy_rows(dst, src):
+    for i in range(src.shape[0]):
+        for c in range(src.shape[1]):
+            dst[i, c] = src[i, c]
+
+
+@njit(cache=True, _nrt=False)
+def run_steps(y, loads, e_nodes, w_nodes, e_end, w_end, extrapolate, locked, sweeps, model,
+              disc, ends, n_now, n_new, base, x, y_next):
+    """One step per entry of loads [N] from y (updated in place); ends[k] = y[disc] after
+    step k. Scratch: n_now, n_new (s, N_OUT), base (s, 6), x (6), y_next (2n)."""
+    s, d = e_nodes.shape[0], y.size
+    for p in range(loads.size):
+        for i in range(s):                      # e^(c_i h A) y0, the sweeps' fixed part
+            for r in range(6):
+                acc = 0.0
+                for c in range(d):
+                    acc += e_nodes[i, r, c] * y[c]
+                base[i, r] = acc
+        if p == 0:                              # first step: N(y0) at every node
+            for r in range(6):
+                x[r] = base[0, r]
+            for i in range(s):
+                nonlinear_torques(x, locked, loads[p], model, n_now[i])
+        else:                                   # predictor: last step's polynomial
+            scale = loads[p] / loads[p - 1]
+            for i in range(s):
+                for c in range(N_OUT):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += extrapolate[i, j] * n_now[j, c]
+                    n_new[i, c] = acc * scale if c == 1 or c == 2 else acc
+            _copy_rows(n_now, n_new)
+        for _ in range(sweeps):
+            for i in range(s):
+                for r in range(6):
+                    acc = base[i, r]
+                    for j in range(s):
+                        for c in range(N_OUT):
+                            acc += w_nodes[i, j, r, c] * n_now[j, c]
+                    x[r] = acc
+                nonlinear_torques(x, locked, loads[p], model, n_new[i])
+            _copy_rows(n_now, n_new)
+        for r in range(d):
+            acc = 0.0
+            for c in range(d):
+                acc += e_end[r, c] * y[c]
+            for j in range(s):
+                for c in range(N_OUT):
+                    acc += w_end[j, r, c] * n_now[j, c]
+            y_next[r] = acc
+        for r in range(d):
+            y[r] = y_next[r]
+        ends[p] = y[disc]
+
+
+def integrate(method, model, y0, loads, sweeps, disc):
+    """Disc speeds [rad/s] after each step (one per load) from y0."""
+    s = method.e_nodes.shape[0]
+    ends = np.empty(loads.size)
+    run_steps(y0.copy(), np.ascontiguousarray(loads), method.e_nodes, method.w_nodes, method.e_end,
+              method.w_end, method.extrapolate, method.locked, sweeps, model, disc, ends,
+              np.zeros((s, N_OUT)), np.zeros((s, N_OUT)), np.zeros((s, 6)), np.zeros(6),
+              np.zeros(y0.size))
+    return ends
+
+
+def check_torques(sim, mode, y, clamp_load):
+    """nonlinear_torques equals kernel.rhs minus the linear part, and N is zero elsewhere."""
+    model, n = sim.model, len(sim.names)
+    inputs, outputs = components(model)
+    acceleration, out, res = np.empty(n), np.empty(kernel.N_OUT), np.empty(N_OUT)
+    kernel.rhs(y[:n].copy(), y[n:].copy(), mode, clamp_load, TEMPERATURE_C, model, acceleration, out)
+    full = np.concatenate([y[n:], acceleration]) - linear_part(model, mode) @ y
+    nonlinear_torques(y[inputs], mode == kernel.LOCKED, clamp_load, model, res)
+    rest = np.delete(full, outputs)
+    scale = np.max(np.abs(np.concatenate([y[n:], acceleration])))
+    if not (np.allclose(full[outputs], res, rtol=1e-9, atol=1e-9 * scale)
+            and np.max(np.abs(rest)) <= 1e-9 * scale):
+        raise SystemExit(f'nonlinear_torques does not match kernel.rhs: {full[outputs]} vs {res}')
+
+
+def stretch(sim, mode, first, periods):
+    """(the reference's state at the stretch's start, the loads, its disc speeds after each period)."""
+    n = len(sim.names)
+    disc = n + sim.names.index(sim.topology.clutch_driven)
+    reference = ReferenceSolver(sim, rtol=1e-13, atol=1e-13)
+    state = np.concatenate([sim.q, sim.v])
+    for k in range(first):
+        state = reference.advance(T_ENDS[k], LOADS[k], TEMPERATURE_C)[:2 * n]
+    loads = LOADS[first:first + periods]
+    truth = np.array([reference.advance(T_ENDS[first + k], loads[k], TEMPERATURE_C)[disc]
+                      for k in range(periods)])
+    if reference.mode != mode:
+        raise SystemExit(f'the reference is in mode {reference.mode}, not {mode}: the scenario changed')
+    return state, loads, truth
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--step-ms', type=float, default=1.0, help='step [ms]; 1 ms / step whole')
-    parser.add_argument('--nodes', type=int, default=6, help='Gauss nodes per step (default 6)')
-    parser.add_argument('--sweeps', type=int, nargs='+', default=[4, 6],
-                        help='fixed-point sweeps per step (default 4 6)')
+    parser.add_argument('--nodes', type=int, default=6, help='Gauss nodes per 1 ms step (default 6)')
+    parser.add_argument('--sweeps', type=int, nargs='+', default=[2, 3, 4],
+                        help='fixed-point sweeps per step (default 2 3 4)')
+    parser.add_argument('--pairs', type=int, default=10, help='timed pairs (default 10)')
     options = parser.parse_args()
-    h = options.step_ms * 1e-3
-    nodes = (legendre.leggauss(options.nodes)[0] + 1.0) / 2.0
+    h = 1e-3
     sim = DrivelineSimulator.from_config(lining='new')
-    n = len(sim.names)
-    disc = n + sim.names.index(sim.topology.clutch_driven)
-    print(f'exponential Gauss collocation, {options.nodes} nodes, step {options.step_ms:g} ms; '
+    disc = len(sim.names) + sim.names.index(sim.topology.clutch_driven)
+    print(f'exponential Gauss collocation, {options.nodes} nodes, one step per 1 ms period; '
           f'reference solve_ivp DOP853 rtol = atol = 1e-13')
     print(f'{"stretch":>9} {"sweeps":>6} {"max |d omega_disc| [rad/s]":>27} {"N evaluations / ms":>19}')
+    slip = None
     for name, mode, first, periods in STRETCHES:
-        reference = ReferenceSolver(sim, rtol=1e-13, atol=1e-13)
-        state = np.concatenate([sim.q, sim.v])
-        for k in range(first):
-            state = reference.advance(T_ENDS[k], LOADS[k], TEMPERATURE_C)[:2 * n]
-        if first and reference.mode != mode:
-            raise SystemExit(f'the reference is in mode {reference.mode} at {T_ENDS[first - 1]} s, '
-                             f'not {mode}: the scenario changed')
-        loads = LOADS[first:first + periods]
-        truth = np.array([reference.advance(T_ENDS[first + k], loads[k], TEMPERATURE_C)[disc]
-                          for k in range(periods)])
-        if reference.mode != mode:
-            raise SystemExit(f'the reference left mode {mode} in the {name} stretch')
-        a_matrix = linear_part(sim, mode)
-        weights = collocation_weights(a_matrix, h, nodes)
+        y0, loads, truth = stretch(sim, mode, first, periods)
+        check_torques(sim, mode, y0 + 0.01, float(loads[0]))
+        method = Collocation(sim.model, mode, h, options.nodes)
         for sweeps in options.sweeps:
-            ends, evaluations = integrate(state, loads, nonlinear_part(sim, a_matrix, mode),
-                                          weights, h, sweeps)
-            error = np.max(np.abs(ends[:, disc] - truth))
-            print(f'{name:>9} {sweeps:>6} {error:>27.2e} {evaluations / periods:>19.0f}', flush=True)
+            error = np.max(np.abs(integrate(method, sim.model, y0, loads, sweeps, disc) - truth))
+            print(f'{name:>9} {sweeps:>6} {error:>27.2e} {options.nodes * sweeps:>19}', flush=True)
+        slip = slip or (method, y0, loads)
+    method, y0, loads = slip
+    sweeps = 3
+    dop853 = DrivelineSimulator.from_config(lining='new', integration_method='dop853', step_s=1e-3 / 6)
+    dop853.run(T_ENDS[:1], LOADS[:1], np.full(1, TEMPERATURE_C))           # compiled, loaded
+    ratios = []
+    for _ in range(options.pairs):
+        kernel_run = DrivelineSimulator.from_config(lining='new', integration_method='dop853',
+                                                    step_s=1e-3 / 6)
+        start = time.perf_counter()
+        kernel_run.run(T_ENDS[:loads.size], loads, np.full(loads.size, TEMPERATURE_C))
+        t_dop853 = time.perf_counter() - start
+        start = time.perf_counter()
+        integrate(method, sim.model, y0, loads, sweeps, disc)
+        t_collocation = time.perf_counter() - start
+        ratios.append(t_dop853 / t_collocation)
+    simulated = loads.size * h
+    print(f'slip phase, {options.pairs} pairs: collocation ({sweeps} sweeps) is '
+          f'{np.min(ratios):.2f}-{np.max(ratios):.2f}x (median {np.median(ratios):.2f}x) as fast '
+          f'as the kernel\'s dop853 at 1/6 ms; last pair {simulated / t_collocation:.0f}x and '
+          f'{simulated / t_dop853:.0f}x real time')
 
 
 if __name__ == '__main__':
