@@ -22,12 +22,16 @@ the slip phase against the kernel's dop853 at 1/6 ms, pair by pair.
 
 What it shows (2026-12-17): one step per 1 ms input period, 6 nodes, 3 sweeps: max
 disc-speed error 3.9e-10 rad/s slipping and 2.4e-10 locked (2 sweeps suffice there; 6 are
-needed slipping without the predictor), 1.9-2.4x (median 2.05x) faster than the generated
-dop853 step at 1/6 ms over the slip phase, 10 pairs.
+needed slipping without the predictor). Over the slip phase, 10 pairs each, the loop form
+ran 1.3-2.4x as fast as the generated dop853 step at 1/6 ms, and with --generated the
+straight-line form (the same numbers to the bit) 3.3-3.8x (median 3.7x): 356x and 385x real
+time in the last pairs of two runs, against dop853's 96x and 103x.
 
-    source scripts/env.sh && python benchmarks/study_exponential_collocation.py
+    source scripts/env.sh && python benchmarks/study_exponential_collocation.py [--generated]
 """
 import argparse
+import importlib.util
+import tempfile
 import time
 from math import factorial
 
@@ -209,6 +213,58 @@ def integrate(method, model, y0, loads, sweeps, disc):
     return ends
 
 
+def generated_steps(method, sweeps, disc, directory):
+    """run_steps for one parameter set as straight-line code, the matrices' entries as
+    literals (one compile per parameter set: the fastest form, not the kernel's, which
+    generates per topology); returns f(y, loads, model, ends, n_now, x)."""
+    s, d = method.e_nodes.shape[0], method.e_end.shape[0]
+    lines = ['from numba import njit', 'from study_exponential_collocation import nonlinear_torques', '',
+             '@njit(_nrt=False)', 'def run(y, loads, model, ends, n_now, x):',
+             '    for p in range(loads.size):']
+    out = lines.append
+
+    def combination(pairs):
+        return ' + '.join(f'{float(a)!r} * {b}' for a, b in pairs if a != 0.0) or '0.0'
+    for c in range(d):
+        out(f'        y{c} = y[{c}]')
+    for i in range(s):
+        for r in range(6):
+            out(f'        b{i}_{r} = ' + combination((method.e_nodes[i, r, c], f'y{c}') for c in range(d)))
+    out('        if p == 0:')
+    out('            ' + '; '.join(f'x[{r}] = b0_{r}' for r in range(6)))
+    out(f'            nonlinear_torques(x, {method.locked}, loads[p], model, n_now[0])')
+    for i in range(s):
+        out('            ' + '; '.join(f'm{i}_{c} = n_now[0, {c}]' for c in range(N_OUT)))
+    out('        else:')
+    out('            scale = loads[p] / loads[p - 1]')
+    for i in range(s):
+        for c in range(N_OUT):
+            value = combination((method.extrapolate[i, j], f'm{j}_{c}') for j in range(s))
+            out(f'            t{i}_{c} = ({value})' + (' * scale' if c in (1, 2) else ''))
+    for i in range(s):
+        out('            ' + '; '.join(f'm{i}_{c} = t{i}_{c}' for c in range(N_OUT)))
+    out(f'        for _ in range({sweeps}):')
+    for i in range(s):
+        for r in range(6):
+            out(f'            x[{r}] = b{i}_{r} + ' + combination(
+                (method.w_nodes[i, j, r, c], f'm{j}_{c}') for j in range(s) for c in range(N_OUT)))
+        out(f'            nonlinear_torques(x, {method.locked}, loads[p], model, n_now[{i}])')
+    for i in range(s):                  # all nodes from the last sweep's values (run_steps)
+        out('            ' + '; '.join(f'm{i}_{c} = n_now[{i}, {c}]' for c in range(N_OUT)))
+    for r in range(d):
+        out(f'        y[{r}] = ' + combination(
+            [(method.e_end[r, c], f'y{c}') for c in range(d)]
+            + [(method.w_end[j, r, c], f'm{j}_{c}') for j in range(s) for c in range(N_OUT)]))
+    out(f'        ends[p] = y[{disc}]')
+    path = f'{directory}/generated_collocation.py'
+    with open(path, 'w') as f:
+        f.write('\n'.join(lines) + '\n')
+    spec = importlib.util.spec_from_file_location('generated_collocation', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.run
+
+
 def check_torques(sim, mode, y, clamp_load):
     """nonlinear_torques equals kernel.rhs minus the linear part, and N is zero elsewhere."""
     model, n = sim.model, len(sim.names)
@@ -247,6 +303,9 @@ def main():
     parser.add_argument('--sweeps', type=int, nargs='+', default=[2, 3, 4],
                         help='fixed-point sweeps per step (default 2 3 4)')
     parser.add_argument('--pairs', type=int, default=10, help='timed pairs (default 10)')
+    parser.add_argument('--generated', action='store_true',
+                        help='also time the sweeps as straight-line code with the matrices as '
+                             'literals (about 20 s to compile)')
     options = parser.parse_args()
     h = 1e-3
     sim = DrivelineSimulator.from_config(lining='new')
@@ -265,25 +324,45 @@ def main():
         slip = slip or (method, y0, loads)
     method, y0, loads = slip
     sweeps = 3
-    dop853 = DrivelineSimulator.from_config(lining='new', integration_method='dop853', step_s=1e-3 / 6)
-    dop853.run(T_ENDS[:1], LOADS[:1], np.full(1, TEMPERATURE_C))           # compiled, loaded
-    ratios = []
-    for _ in range(options.pairs):
-        kernel_run = DrivelineSimulator.from_config(lining='new', integration_method='dop853',
-                                                    step_s=1e-3 / 6)
-        start = time.perf_counter()
-        kernel_run.run(T_ENDS[:loads.size], loads, np.full(loads.size, TEMPERATURE_C))
-        t_dop853 = time.perf_counter() - start
-        start = time.perf_counter()
-        integrate(method, sim.model, y0, loads, sweeps, disc)
-        t_collocation = time.perf_counter() - start
-        ratios.append(t_dop853 / t_collocation)
-    simulated = loads.size * h
-    print(f'slip phase, {options.pairs} pairs: collocation ({sweeps} sweeps) is '
-          f'{np.min(ratios):.2f}-{np.max(ratios):.2f}x (median {np.median(ratios):.2f}x) as fast '
-          f'as the kernel\'s dop853 at 1/6 ms; last pair {simulated / t_collocation:.0f}x and '
-          f'{simulated / t_dop853:.0f}x real time')
+    contenders = {'collocation': lambda: integrate(method, sim.model, y0, loads, sweeps, disc)}
+    with tempfile.TemporaryDirectory() as directory:
+        if options.generated:
+            run = generated_steps(method, sweeps, disc, directory)
+            ends = np.empty(loads.size)
 
+            def straight_line():
+                run(y0.copy(), loads, sim.model, ends, np.zeros((options.nodes, N_OUT)), np.zeros(6))
+                return ends
+            start = time.perf_counter()
+            same = np.max(np.abs(straight_line() - contenders['collocation']()))
+            print(f'straight-line form compiled in {time.perf_counter() - start:.0f} s; '
+                  f'max difference from the loop form {same:.1e} rad/s')
+            contenders['straight-line'] = straight_line
+        time_pairs(contenders, loads, options.pairs, sweeps)
+
+
+def time_pairs(contenders, loads, pairs, sweeps):
+    """Each contender against the kernel's dop853 at 1/6 ms on the same loads, pair by pair."""
+    DrivelineSimulator.from_config(lining='new', integration_method='dop853', step_s=1e-3 / 6).run(
+        T_ENDS[:1], LOADS[:1], np.full(1, TEMPERATURE_C))                   # compiled, loaded
+    ratios = {name: [] for name in contenders}
+    simulated = loads.size * 1e-3
+    for _ in range(pairs):
+        for name, contender in contenders.items():
+            kernel_run = DrivelineSimulator.from_config(lining='new', integration_method='dop853',
+                                                        step_s=1e-3 / 6)
+            start = time.perf_counter()
+            kernel_run.run(T_ENDS[:loads.size], loads, np.full(loads.size, TEMPERATURE_C))
+            t_dop853 = time.perf_counter() - start
+            start = time.perf_counter()
+            contender()
+            t_contender = time.perf_counter() - start
+            ratios[name].append(t_dop853 / t_contender)
+    for name, values in ratios.items():
+        print(f'slip phase, {pairs} pairs: {name} ({sweeps} sweeps) is {np.min(values):.2f}-'
+              f'{np.max(values):.2f}x (median {np.median(values):.2f}x) as fast as the kernel\'s '
+              f'dop853 at 1/6 ms')
+    print(f'last pair: {simulated / t_contender:.0f}x and {simulated / t_dop853:.0f}x real time')
 
 if __name__ == '__main__':
     main()
