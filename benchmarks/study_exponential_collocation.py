@@ -362,7 +362,8 @@ def time_pairs(contenders, loads, pairs, sweeps):
         print(f'slip phase, {pairs} pairs: {name} ({sweeps} sweeps) is {np.min(values):.2f}-'
               f'{np.max(values):.2f}x (median {np.median(values):.2f}x) as fast as the kernel\'s '
               f'dop853 at 1/6 ms')
-    print(f'last pair: {simulated / t_contender:.0f}x and {simulated / t_dop853:.0f}x real time')
+    print(f'last pair: {list(contenders)[-1]} {simulated / t_contender:.0f}x, dop853 '
+          f'{simulated / t_dop853:.0f}x real time')
 
 if __name__ == '__main__':
     main()
