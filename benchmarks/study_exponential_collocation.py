@@ -44,6 +44,7 @@ from bench_dynamics import LOADS, T_ENDS
 from clutch_dynamics import kernel
 from clutch_dynamics.reference import ReferenceSolver
 from clutch_dynamics.simulator import DrivelineSimulator
+from clutch_dynamics.topology import assemble
 
 TEMPERATURE_C = 20.0
 #: (name, clutch mode, first period, periods): stretches of the scenario in one mode each
@@ -62,24 +63,19 @@ def components(model):
     return np.array([model.ip[kernel.I_ENGINE]] + [n + i for i in speeds]), np.array([n + i for i in speeds])
 
 
-def linear_part(model, mode):
-    """A (2n x 2n) of the springs and dampers as the kernel has them (model.shaft_*);
-    LOCKED: the clutch halves share their acceleration (kernel.rhs's `common`)."""
-    n = model.mass.size
-    stiffness, damping = np.zeros((n, n)), np.zeros((n, n))
-    for (ia, ib), (ra, rb, k, c) in zip(model.shaft_idx, model.shaft_par):
-        g = np.zeros(n)
-        g[ia] += ra
-        g[ib] -= rb
-        stiffness += k * np.outer(g, g)
-        damping += c * np.outer(g, g)
+def linear_part(sim, mode):
+    """A (2n x 2n) of the springs and dampers (topology.assemble, with the damping the
+    kernel uses); LOCKED: the clutch halves share their acceleration (kernel.rhs's `common`)."""
+    model, n = sim.model, len(sim.names)
+    matrices = assemble(sim.topology, shaft_damping=model.shaft_par[:, 3])
     inverse = np.diag(1.0 / model.mass)
     if mode == kernel.LOCKED:
         i1, i2 = model.ip[kernel.I_DRIVING], model.ip[kernel.I_DRIVEN]
         row = np.zeros(n)
         row[[i1, i2]] = 1.0 / (model.mass[i1] + model.mass[i2])
         inverse[i1] = inverse[i2] = row
-    return np.block([[np.zeros((n, n)), np.eye(n)], [-inverse @ stiffness, -inverse @ damping]])
+    return np.block([[np.zeros((n, n)), np.eye(n)],
+                     [-inverse @ matrices.stiffness, -inverse @ matrices.damping]])
 
 
 @njit(cache=True, _nrt=False)
@@ -123,8 +119,9 @@ class Collocation:
     """The method's matrices for one clutch mode, step h [s] and s nodes, restricted to the
     rows and columns the sweeps use; h is folded into the W's."""
 
-    def __init__(self, model, mode, h, s):
-        a_matrix = linear_part(model, mode)
+    def __init__(self, sim, mode, h, s):
+        model = sim.model
+        a_matrix = linear_part(sim, mode)
         inputs, outputs = components(model)
         nodes = (legendre.leggauss(s)[0] + 1.0) / 2.0
         lagrange = np.linalg.inv(np.vander(nodes, s, increasing=True)).T     # l_j(r) = sum_k L[j,k] r^k
@@ -271,7 +268,7 @@ def check_torques(sim, mode, y, clamp_load):
     inputs, outputs = components(model)
     acceleration, out, res = np.empty(n), np.empty(kernel.N_OUT), np.empty(N_OUT)
     kernel.rhs(y[:n].copy(), y[n:].copy(), mode, clamp_load, TEMPERATURE_C, model, acceleration, out)
-    full = np.concatenate([y[n:], acceleration]) - linear_part(model, mode) @ y
+    full = np.concatenate([y[n:], acceleration]) - linear_part(sim, mode) @ y
     nonlinear_torques(y[inputs], mode == kernel.LOCKED, clamp_load, model, res)
     rest = np.delete(full, outputs)
     scale = np.max(np.abs(np.concatenate([y[n:], acceleration])))
@@ -317,7 +314,7 @@ def main():
     for name, mode, first, periods in STRETCHES:
         y0, loads, truth = stretch(sim, mode, first, periods)
         check_torques(sim, mode, y0 + 0.01, float(loads[0]))
-        method = Collocation(sim.model, mode, h, options.nodes)
+        method = Collocation(sim, mode, h, options.nodes)
         for sweeps in options.sweeps:
             error = np.max(np.abs(integrate(method, sim.model, y0, loads, sweeps, disc) - truth))
             print(f'{name:>9} {sweeps:>6} {error:>27.2e} {options.nodes * sweeps:>19}', flush=True)
