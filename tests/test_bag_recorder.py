@@ -15,6 +15,7 @@ from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, Drivel
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
+from clutch_bag.recorder import MESSAGE_LOST_DEADLOCKS
 from conftest import executable
 from ros_bench import TestNode
 
@@ -367,5 +368,5 @@ def test_a_starved_recorder_counts_every_message_that_never_reached_it(node, pro
     assert f'/clamp_load {missing}' in output
     # the middleware saw the same drop (a reliable writer's GAP); counted once in the total;
     # rmw_fastrtps's count is not taken (its MESSAGE_LOST event can deadlock: recorder)
-    middleware = 'n/a' if rclpy.get_rmw_implementation_identifier().startswith('rmw_fastrtps') else missing
+    middleware = 'n/a' if rclpy.get_rmw_implementation_identifier() in MESSAGE_LOST_DEADLOCKS else missing
     assert f'middleware {middleware})' in output and f'lost {missing} ' in output
