@@ -102,7 +102,9 @@ class ProcessGroup:
 
     def spawn(self, name, argv, env=None):
         """Start any command (logged as name) in a process group of its own."""
-        log = open(self.log_dir / f'{name}-{len(self.procs)}.log', 'w+')
+        # append mode: the child shares this file's offset, and output() seeks to 0 to read;
+        # without O_APPEND the child's next line would overwrite the log's beginning
+        log = open(self.log_dir / f'{name}-{len(self.procs)}.log', 'a+')
         proc = subprocess.Popen(
             [str(a) for a in argv],
             stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
