@@ -16,6 +16,7 @@ from ros_bench import TestNode, set_stamp
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 PERIOD_NS = 1_000_000
+MATCH_SETTLE_S = 1.0
 FIELDS = ('disc_temperature', 'flywheel_temperature', 'pressure_plate_temperature', 'heat_generated',
           'heat_stored', 'heat_convected', 'heat_conducted_out')
 
@@ -38,6 +39,9 @@ class ContactBench(TestNode):
         assert self.spin_until(lambda: self.publisher.get_subscription_count() >= 1
                                and self.subscription.get_publisher_count() >= 1, 20.0), \
             'thermal_node did not come up'
+        # our side of each match is seen; the node's side lags it, and a contact it hears, or an
+        # answer it sends, before its side has matched is lost (a CI run lost answers this way)
+        self.spin_for(MATCH_SETTLE_S)
 
     def publish(self, stamp_ns, work_J, power_W, flywheel=100.0, disc=40.0, lining='new'):
         msg = ClutchContact()
@@ -76,7 +80,8 @@ def test_every_contact_is_answered_with_the_pure_model_numbers(processes, bench)
         bench.publish(t0_ns + k * PERIOD_NS, work, take_off(k), flywheel, disc, lining='worn')
         # the node's time starts at its first contact
         expected.append(network.advance(k * PERIOD_NS / 1e9, work, flywheel, disc))
-    assert bench.spin_until(lambda: len(bench.temperatures) >= 301, 20.0), processes.output(node)
+    assert bench.spin_until(lambda: len(bench.temperatures) >= 301, 20.0), \
+        f'{len(bench.temperatures)} of 301 answered\n' + processes.output(node)
     assert [stamp_ns(m) for m in bench.temperatures] == [t0_ns + k * PERIOD_NS for k in range(301)]
     for got, want in zip(bench.temperatures, expected):
         assert [getattr(got, f) for f in FIELDS] == [getattr(want, f) for f in FIELDS]
