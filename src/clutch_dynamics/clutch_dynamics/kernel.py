@@ -385,19 +385,14 @@ def make_workspace(n, tableau):
 
 
 @njit(cache=True, _nrt=False)
-def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, buf, wbuf):
-    """Integrate from t0 to t_end [s] with the inputs held; Runge-Kutta steps of at most h [s].
-
-    q, v, w and the state record (STATE: mode, armed, lock and unlock events, Runge-Kutta
-    steps) are updated in place. buf: shape (4, n) and wbuf: shape (2, 4) scratch for trial states.
-    """
+def enter_interval(q, v, state, clamp_load, temperature, model, work):
+    """The mode at the start of an interval with a (new) clamp load held: OPEN at zero
+    load, out of OPEN by the slip (or the static capacity at zero slip), and an unlock when
+    the locked torque exceeds the capacity; updates armed and the unlock count, returns it."""
     st = state[0]
     ip = model.ip
     i1 = ip[I_DRIVING]
     i2 = ip[I_DRIVEN]
-    q1, v1, qt, vt = buf[0], buf[1], buf[2], buf[3]
-    w1, wt = wbuf[0], wbuf[1]
-    # mode changes forced by the (new) clamp load at the start of the interval
     mode = st.mode
     if clamp_load <= 0.0:
         mode = OPEN
@@ -416,7 +411,23 @@ def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, 
                 else SLIP_BWD
             st.armed = 0
             st.unlock_events += 1
+    return mode
 
+
+@njit(cache=True, _nrt=False)
+def advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, buf, wbuf):
+    """Integrate from t0 to t_end [s] with the inputs held; Runge-Kutta steps of at most h [s].
+
+    q, v, w and the state record (STATE: mode, armed, lock and unlock events, Runge-Kutta
+    steps) are updated in place. buf: shape (4, n) and wbuf: shape (2, 4) scratch for trial states.
+    """
+    st = state[0]
+    ip = model.ip
+    i1 = ip[I_DRIVING]
+    i2 = ip[I_DRIVEN]
+    q1, v1, qt, vt = buf[0], buf[1], buf[2], buf[3]
+    w1, wt = wbuf[0], wbuf[1]
+    mode = enter_interval(q, v, state, clamp_load, temperature, model, work)
     t = t0
     while t_end - t > 1e-12 * h:
         dt = min(h, t_end - t)
