@@ -3,6 +3,7 @@ a bag written by rosbags itself, and broken inputs (clear error, no traceback, n
 import csv
 import math
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -106,6 +107,17 @@ def report_of(capsys, bag):
     assert code == 0
     return json.loads(out)
 
+
+
+def test_inspect_info_loads_no_plotting_or_signal_library():
+    """`inspect info` (and the parser of every verb) starts without matplotlib and
+    scipy.signal, which took 1.4 s of its 1.8 s start: they load when a verb draws or filters."""
+    probe = ('import sys; from clutch_bag.inspect_cli import build_parser; build_parser(); '
+             "print(sorted(m for m in sys.modules if m.startswith(('matplotlib', 'scipy.signal'))))")
+    result = subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == '[]', result.stdout
 
 def test_parser_verbs_and_error_paths(tmp_path, capsys):
     parser = build_parser()

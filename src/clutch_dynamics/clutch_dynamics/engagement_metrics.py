@@ -26,7 +26,6 @@ from array import array
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 from .friction import FrictionMode
 
@@ -100,6 +99,9 @@ def judder_index(t, acceleration, t_end, window_s=JUDDER_WINDOW_S, band_hz=JUDDE
     dt = float(np.median(np.diff(t)))
     if not dt > 0 or band_hz[1] >= 0.8 * 0.5 / dt:
         return None
+    # scipy.signal is imported here, not with the module: it takes about 1 s, which every
+    # `inspect` call (and the thermal or sweep code that needs no judder index) would pay
+    from scipy.signal import butter, sosfiltfilt
     sos = butter(4, band_hz, btype='bandpass', fs=1.0 / dt, output='sos')
     if len(t) <= 3 * 2 * len(sos) + 1:
         return None

@@ -1,7 +1,7 @@
 """inspect compare A B: two bags side by side in the report and on one set of plots."""
 from pathlib import Path
 
-from clutch_bag import cli_args, plots
+from clutch_bag import cli_args
 from clutch_bag.verb.report import print_reports
 
 HELP = 'two bags side by side: report columns and overlaid plots'
@@ -21,6 +21,7 @@ def main(*, args):
     bags = [args.bag_a, args.bag_b]
     series = print_reports(bags, args)
     if args.output_dir is not None:
+        from clutch_bag import plots    # matplotlib: imported by the verbs that draw
         stem = f'{args.bag_a.name}_vs_{args.bag_b.name}'
         for path in plots.plot_all(series, [b.name for b in bags], args.output_dir, stem):
             print(path)

@@ -1,7 +1,7 @@
 """inspect plot BAG: PNG figures like the paper's Figs. 5-8 (disc motion, temperatures)."""
 from pathlib import Path
 
-from clutch_bag import cli_args, engagement, plots
+from clutch_bag import cli_args, engagement
 
 HELP = 'PNG figures: disc displacement, velocity, acceleration; temperatures'
 
@@ -15,6 +15,7 @@ def add_arguments(parser):
 
 
 def main(*, args):
+    from clutch_bag import plots        # matplotlib: imported by the verbs that draw
     series = engagement.collect(args.bag, progress=args.progress, namespace=args.namespace)
     for path in plots.plot_all([series], [args.bag.name], args.output_dir, args.bag.name):
         print(path)
