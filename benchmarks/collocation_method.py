@@ -44,6 +44,7 @@ from numpy.polynomial import legendre
 from scipy.linalg import expm
 
 from clutch_dynamics import kernel
+from clutch_dynamics.topology import assemble
 from clutch_dynamics.kernel import (F_BRAKE_STANDSTILL, F_DRAG_FACTOR, F_ENGINE_RATIO, F_FIRING,
                                     F_GRADE_FORCE, F_ROLLING_FORCE, F_SLIDING_RADIUS,
                                     F_STANDSTILL, F_TORQUE_PER_MU_N, F_WHEEL_RADIUS, I_DRIVEN,
@@ -71,17 +72,13 @@ Method = namedtuple('Method', 'h sweeps weights extrapolate inputs forced out_en
                               'out_driven out_wheels free locked')
 
 
-def linear_part(model, locked):
-    """A (2n x 2n): the shafts' springs and dampers as kernel.rhs applies them; locked: the
-    clutch halves share their acceleration (the sum of their forces over their inertias)."""
-    n = model.mass.size
-    force = np.zeros((n, 2 * n))          # generalised force on each coordinate from y
-    for (ia, ib), (ra, rb, k, c) in zip(model.shaft_idx, model.shaft_par):
-        torque = np.zeros(2 * n)          # k (ra qa - rb qb) + c (ra va - rb vb)
-        torque[[ia, n + ia]] += ra * k, ra * c
-        torque[[ib, n + ib]] -= rb * k, rb * c
-        force[ia] -= ra * torque
-        force[ib] += rb * torque
+def linear_part(sim, locked):
+    """A (2n x 2n) of a DrivelineSimulator: the shafts' springs and dampers (topology.assemble,
+    with the damping the kernel uses); locked: the clutch halves share their acceleration
+    (the sum of their forces over their inertias)."""
+    model, n = sim.model, len(sim.names)
+    matrices = assemble(sim.topology, shaft_damping=model.shaft_par[:, 3])
+    force = -np.hstack([matrices.stiffness, matrices.damping])   # generalised forces from y
     acceleration = force / model.mass[:, None]
     if locked:
         i1, i2 = model.ip[kernel.I_DRIVING], model.ip[kernel.I_DRIVEN]
@@ -89,12 +86,12 @@ def linear_part(model, locked):
     return np.vstack([np.hstack([np.zeros((n, n)), np.eye(n)]), acceleration])
 
 
-def check_rows(model):
+def check_rows(sim):
     """(n_check, 2n): the linear part of the torque that keeps the halves locked,
     (m2 F1 - m1 F2) / (m1 + m2) with F the shafts' forces on them, then each shaft's
     relative speed ra va - rb vb (its damping power is c times its square)."""
-    n = model.mass.size
-    a_free = linear_part(model, locked=False)
+    model, n = sim.model, len(sim.names)
+    a_free = linear_part(sim, locked=False)
     i1, i2 = model.ip[kernel.I_DRIVING], model.ip[kernel.I_DRIVEN]
     m1, m2 = model.mass[i1], model.mass[i2]
     locked = (m2 * m1 * a_free[n + i1] - m1 * m2 * a_free[n + i2]) / (m1 + m2)
@@ -122,11 +119,11 @@ def gauss_nodes(s):
     return (nodes + 1.0) / 2.0, weights / 2.0
 
 
-def mode_matrices(a_matrix, h, s, inputs, outputs, checks):
-    """ModeMatrices of y' = a_matrix y + N for steps of h [s] on s Gauss nodes; outputs:
-    the components of y that N writes (the forced coordinates' accelerations)."""
-    nodes, _ = gauss_nodes(s)
-    lagrange = np.linalg.inv(np.vander(nodes, s, increasing=True)).T    # l_j(r) = sum_k L[j, k] r^k
+def mode_matrices(a_matrix, h, nodes, lagrange, inputs, outputs, checks):
+    """ModeMatrices of y' = a_matrix y + N for steps of h [s] on the Gauss nodes, whose
+    Lagrange basis is l_j(r) = sum_k lagrange[j, k] r^k; outputs: the components of y that N
+    writes (the forced coordinates' accelerations)."""
+    s = nodes.size
     exponentials, weights = [], []
     for c in (*nodes, 1.0):
         phis = phi_functions(c * h * a_matrix, s)
@@ -144,10 +141,10 @@ def mode_matrices(a_matrix, h, s, inputs, outputs, checks):
         e_end=np.ascontiguousarray(exponentials[s]), w_end=np.ascontiguousarray(weights[s]))
 
 
-def build(model, h, s, sweeps):
+def build(sim, h, s, sweeps):
     """The Method for steps of h [s] on s Gauss nodes with `sweeps` fixed-point sweeps from
-    the predictor, on this model (kernel.Model)."""
-    n = model.mass.size
+    the predictor, on a DrivelineSimulator's model."""
+    model, n = sim.model, len(sim.names)
     ie, i1, i2 = (int(model.ip[i]) for i in (kernel.I_ENGINE, kernel.I_DRIVING, kernel.I_DRIVEN))
     wheels = [int(i) for i in model.wheel_idx]
     forced = sorted({ie, i1, i2, *wheels})
@@ -159,8 +156,9 @@ def build(model, h, s, sweeps):
     # the polynomial through a step's nodes, evaluated at the next step's nodes 1 + c_i
     extrapolate = np.array([[sum(lagrange[j, k] * (1.0 + c) ** k for k in range(s))
                              for j in range(s)] for c in nodes])
-    checks = check_rows(model)
-    matrices = {locked: mode_matrices(linear_part(model, locked), h, s, inputs, outputs, checks)
+    checks = check_rows(sim)
+    matrices = {locked: mode_matrices(linear_part(sim, locked), h, nodes, lagrange, inputs,
+                                      outputs, checks)
                 for locked in (False, True)}
     return Method(float(h), int(sweeps), weights, extrapolate, inputs, np.array(forced, dtype=np.int64),
                   position[ie], position[i1], position[i2],
@@ -384,17 +382,15 @@ def advance(q, v, w, state, t0, t_end, clamp_load, temperature, model, work, buf
     fallback_h = h / FALLBACK_SUBSTEPS
     steps = int(round((t_end - t0) / h))
     info = sc.info
-    if steps < 1 or abs(t0 + steps * h - t_end) > 1e-9 * h:
-        kernel.advance(q, v, w, state, t0, t_end, fallback_h, clamp_load, temperature, model,
-                       work, buf, wbuf)
-        info[H_VALID] = 0.0
-        return
     st = state[0]
-    mode = kernel.enter_interval(q, v, state, clamp_load, temperature, model, work)
-    if mode != st.mode:
-        # the clutch just closed, opened or unlocked: the step's input jump sets the
-        # overdamped modes ringing through N, which its polynomial cannot follow
+    collocate = steps >= 1 and abs(t0 + steps * h - t_end) <= 1e-9 * h
+    if collocate:
+        mode = kernel.enter_interval(q, v, state, clamp_load, temperature, model, work)
+        # a mode just entered (the clutch closed, opened or unlocked): the step's input jump
+        # sets the overdamped modes ringing through N, which its polynomial cannot follow
+        collocate = mode == st.mode
         st.mode = mode
+    if not collocate:
         kernel.advance(q, v, w, state, t0, t_end, fallback_h, clamp_load, temperature, model,
                        work, buf, wbuf)
         info[H_VALID] = 0.0
@@ -405,12 +401,10 @@ def advance(q, v, w, state, t0, t_end, clamp_load, temperature, model, work, buf
     for k in range(steps):
         t = t0 + k * h
         mode = st.mode
-        if mode == SLIP_FWD or mode == SLIP_BWD:
-            sign = 1.0 if mode == SLIP_FWD else -1.0
-            if sign * (v[i1] - v[i2]) > 0.0:
-                st.armed = 1
-        warm = info[H_VALID] == 1.0 and info[H_MODE] == mode
         slipping = mode == SLIP_FWD or mode == SLIP_BWD
+        if slipping and (1.0 if mode == SLIP_FWD else -1.0) * (v[i1] - v[i2]) > 0.0:
+            st.armed = 1
+        warm = info[H_VALID] == 1.0 and info[H_MODE] == mode
         scale = clamp_load / info[H_LOAD] if warm and slipping else 1.0
         for i in range(n):
             y[i] = q[i]

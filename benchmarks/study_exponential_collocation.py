@@ -55,7 +55,7 @@ def collocation_run(nodes, sweeps):
     """(wall time [s], records, simulator) of the scenario by collocation steps of 1 ms."""
     sim = simulator()
     n = len(sim.names)
-    method = collocation_method.build(sim.model, PERIOD_S, nodes, sweeps)
+    method = collocation_method.build(sim, PERIOD_S, nodes, sweeps)
     scratch = collocation_method.make_scratch(method, n)
     records = np.empty((T_ENDS.size, kernel.record_width(n)))
     demands = np.full(T_ENDS.size, sim.model.u[kernel.U_ENGINE_DEMAND])
@@ -104,7 +104,7 @@ def check_split(sim, method, clamp_load=3000.0, temperature=20.0):
         q, v = state[:n].copy(), state[n:].copy()
         acceleration, out = np.empty(n), np.empty(kernel.N_OUT)
         kernel.rhs(q, v, mode, clamp_load, temperature, model, acceleration, out)
-        split = collocation_method.linear_part(model, mode == kernel.LOCKED) @ state
+        split = collocation_method.linear_part(sim, mode == kernel.LOCKED) @ state
         torques, extra = np.empty(method.forced.size), np.empty(collocation_method.N_EXTRA)
         collocation_method.nonlinear(state[method.inputs], mode, clamp_load, temperature, model,
                                      method, torques, extra)
@@ -113,7 +113,7 @@ def check_split(sim, method, clamp_load=3000.0, temperature=20.0):
         if not np.allclose(split, full, rtol=1e-12, atol=1e-9 * np.max(np.abs(full))):
             raise SystemExit(f'A y + N(y) differs from kernel.rhs in mode {mode}')
         if mode == kernel.LOCKED:
-            locked = collocation_method.check_rows(model)[0] @ state + extra[collocation_method.E_LOCKED]
+            locked = collocation_method.check_rows(sim)[0] @ state + extra[collocation_method.E_LOCKED]
             need = kernel.locked_torque(q, v, clamp_load, temperature, model, sim._work)
             if not np.isclose(locked, need, rtol=1e-12, atol=1e-9):
                 raise SystemExit(f'locked torque {locked} N m, the kernel says {need} N m')
@@ -129,7 +129,7 @@ def main():
     parser.add_argument('--pairs', type=int, default=8, help='timed pairs per setting (default 8)')
     options = parser.parse_args()
     _, _, sim = collocation_run(options.nodes[0], options.sweeps[0])   # compiled, loaded
-    check_split(sim, collocation_method.build(sim.model, PERIOD_S, options.nodes[0], 1))
+    check_split(sim, collocation_method.build(sim, PERIOD_S, options.nodes[0], 1))
     dop853_run()
     print(f'scenario: {DURATION_S} s, the Fig. 2 engagement then 10 kN held, new lining; '
           'reference solve_ivp DOP853 rtol = atol = 1e-13 ...', flush=True)
