@@ -6,6 +6,12 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
 
+#: how long [s] to spin once our side of a DDS match is seen: the other process's side lags
+#: it, and what is sent to or by it before its side has matched is lost (a CI run lost
+#: thermal_node answers this way)
+MATCH_SETTLE_S = 1.0
+
+
 def set_stamp(stamp, ns):
     """Fill a builtin_interfaces/Time from integer nanoseconds."""
     stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
@@ -39,6 +45,10 @@ class TestNode:
         deadline = time.monotonic() + seconds
         while time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=period_s)
+
+    def settle_matches(self):
+        """Spin MATCH_SETTLE_S once this node sees its matches, for the peer's side of them."""
+        self.spin_for(MATCH_SETTLE_S)
 
     def close(self):
         self.executor.shutdown()

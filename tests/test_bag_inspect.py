@@ -108,7 +108,6 @@ def report_of(capsys, bag):
     return json.loads(out)
 
 
-
 def test_inspect_info_loads_no_plotting_or_signal_library():
     """`inspect info` (and the parser of every verb) starts without matplotlib and
     scipy.signal, which took 1.4 s of its 1.8 s start: they load when a verb draws or filters."""
@@ -118,6 +117,7 @@ def test_inspect_info_loads_no_plotting_or_signal_library():
                             timeout=60)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == '[]', result.stdout
+
 
 def test_parser_verbs_and_error_paths(tmp_path, capsys):
     parser = build_parser()

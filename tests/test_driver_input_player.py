@@ -37,7 +37,7 @@ class Observer(TestNode):
     def wait_for_player(self, lockstep=False):
         self.wait(lambda: self.clamp_load.get_publisher_count() > 0
                         and (not lockstep or self.clock.get_subscription_count() > 0))
-        self.spin_for(0.3)    # let the player's side of the match settle too
+        self.settle_matches()
 
     def publish_clock(self, clock_ns):
         message = self._clock_type()

@@ -16,7 +16,6 @@ from ros_bench import TestNode, set_stamp
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 PERIOD_NS = 1_000_000
-MATCH_SETTLE_S = 1.0
 FIELDS = ('disc_temperature', 'flywheel_temperature', 'pressure_plate_temperature', 'heat_generated',
           'heat_stored', 'heat_convected', 'heat_conducted_out')
 
@@ -39,9 +38,7 @@ class ContactBench(TestNode):
         assert self.spin_until(lambda: self.publisher.get_subscription_count() >= 1
                                and self.subscription.get_publisher_count() >= 1, 20.0), \
             'thermal_node did not come up'
-        # our side of each match is seen; the node's side lags it, and a contact it hears, or an
-        # answer it sends, before its side has matched is lost (a CI run lost answers this way)
-        self.spin_for(MATCH_SETTLE_S)
+        self.settle_matches()
 
     def publish(self, stamp_ns, work_J, power_W, flywheel=100.0, disc=40.0, lining='new'):
         msg = ClutchContact()

@@ -100,7 +100,7 @@ def judder_index(t, acceleration, t_end, window_s=JUDDER_WINDOW_S, band_hz=JUDDE
     if not dt > 0 or band_hz[1] >= 0.8 * 0.5 / dt:
         return None
     # scipy.signal is imported here, not with the module: it takes about 1 s, which every
-    # `inspect` call (and the thermal or sweep code that needs no judder index) would pay
+    # `inspect` verb that computes no judder index (info, csv, recover) would pay
     from scipy.signal import butter, sosfiltfilt
     sos = butter(4, band_hz, btype='bandpass', fs=1.0 / dt, output='sos')
     if len(t) <= 3 * 2 * len(sos) + 1:
