@@ -1,4 +1,6 @@
 """Physics of the driveline model: matrices, modes, friction, stick-slip, energy, accuracy."""
+import math
+
 import numpy as np
 import pytest
 
@@ -339,12 +341,33 @@ def test_batch_run_with_driver_inputs_per_period_is_bit_identical_to_advance():
 def test_real_stability_interval_of_the_methods(method, limit):
     """|R(z)| <= 1 on [limit, 0): the step bound h < limit / lambda of the overdamped mode."""
     from clutch_dynamics.methods import tableau
-    a, b = tableau(method)
+    from clutch_dynamics.stability import amplification
+    tab = tableau(method)
+    assert all(amplification(tab, z) <= 1 + 1e-12 for z in np.linspace(limit, -1e-3, 2000))
+    assert amplification(tab, limit - 0.01) > 1
 
-    def amplification(z):
-        return abs(1 + z * b @ np.linalg.solve(np.eye(b.size) - z * a, np.ones(b.size)))
-    assert all(amplification(z) <= 1 + 1e-12 for z in np.linspace(limit, -1e-3, 2000))
-    assert amplification(limit - 0.01) > 1
+
+@pytest.mark.parametrize('method', ['rk4', 'dop853'])
+def test_the_stability_polynomial_is_the_resolvent_form_and_bounds_the_region(method):
+    """R(z) as a polynomial equals 1 + z b^T (I - z a)^-1 1 (a solve, at moderate z only),
+    RK4's is the 4th-order Taylor polynomial of exp, and |R| > 1 beyond region_radius in
+    every direction, so the bisection never needs a z outside it."""
+    from clutch_dynamics.methods import tableau
+    from clutch_dynamics.stability import amplification, region_radius, stability_polynomial
+    a, b = tab = tableau(method)
+    for z in (-0.5, -2.7 + 1.0j, -6.0 + 0.3j, 0.4 + 2.0j, -1.0 - 3.0j):
+        resolvent = abs(1 + z * b @ np.linalg.solve(np.eye(b.size) - z * a, np.ones(b.size)))
+        assert amplification(tab, z) == pytest.approx(resolvent, rel=1e-12)
+    coefficients = stability_polynomial(tab)
+    assert len(coefficients) == b.size + 1
+    if method == 'rk4':
+        assert coefficients == [1.0, 1.0, 0.5, 1 / 6, 1 / 24]
+    radius = region_radius(coefficients)
+    assert math.isfinite(radius)
+    for angle in np.linspace(0.0, 2.0 * np.pi, 361):
+        assert amplification(tab, radius * 1.0001 * np.exp(1j * angle)) > 1.0
+    with pytest.raises(ValueError, match='strictly lower triangular'):
+        stability_polynomial((np.eye(2), np.ones(2) / 2))
 
 
 def test_modes_command_prints_both_configurations(capsys):
