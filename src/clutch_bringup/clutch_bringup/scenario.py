@@ -9,6 +9,8 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
                                    # state:0.3; Table 1 and A2 interpolated) | a CSV table
       profile: gkinis2019_fig2     # shipped profile name, a .csv/.yaml path, or a recorded
                                    # bag (its clamp_load commands replayed)
+      profile_source_id: ''        # a bag profile: the clamp_load source replayed ('' = the
+                                   # one the recorded dynamics node accepted)
       time_mode: lockstep          # lockstep (deterministic) | realtime (wall clock, HIL)
       duration_s: 1.0              # simulated time [s]
       publish_rate_hz: 1000.0      # periods per second [Hz] (the period grid of every node)
@@ -67,7 +69,7 @@ THERMAL_DEFAULTS = {'ambient_temperature_C': 20.0, 'engine_compartment_temperatu
 THERMAL_KEYS = tuple(THERMAL_DEFAULTS) + ('parameters_file',)
 RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_regex',
                  'discovery_period_s', 'queue_depth', 'flush_period_s')
-TOP_KEYS = ('description', 'lining', 'profile', 'time_mode', 'duration_s', 'publish_rate_hz',
+TOP_KEYS = ('description', 'lining', 'profile', 'profile_source_id', 'time_mode', 'duration_s', 'publish_rate_hz',
             'lookahead_periods', 'output_dir', 'controller', 'controller_source_id',
             'thermal_coupling', 'thermal_coupling_period_s', 'lining_temperature_C',
             'peer_timeout_s', 'composed', 'foxglove', 'namespace', 'dynamics', 'thermal',
@@ -96,6 +98,7 @@ class Scenario:
     description: str = ''
     lining: str = 'new'
     profile: str = 'gkinis2019_fig2'
+    profile_source_id: str = ''       # a bag profile: the source replayed ('' = as recorded)
     time_mode: str = 'lockstep'
     duration_s: float = 1.0
     publish_rate_hz: float = 1000.0
@@ -280,8 +283,9 @@ def validate(s):
             raise ScenarioError(p, key, f'must be true or false, got {getattr(s, key)!r}')
     if not isinstance(s.thermal_coupling, bool):
         raise ScenarioError(p, 'thermal_coupling', f'must be true or false, got {s.thermal_coupling!r}')
-    if not isinstance(s.controller_source_id, str):
-        raise ScenarioError(p, 'controller_source_id', f'must be a string, got {s.controller_source_id!r}')
+    for key in ('controller_source_id', 'profile_source_id'):
+        if not isinstance(getattr(s, key), str):
+            raise ScenarioError(p, key, f'must be a string, got {getattr(s, key)!r}')
     if not isinstance(s.profile, str) or not s.profile:
         raise ScenarioError(p, 'profile', f'must be a shipped profile name or a file path, got {s.profile!r}')
     if Path(s.profile).suffix.lower() in ('.csv', '.yaml', '.yml', '.mcap') or '/' in s.profile:
@@ -359,7 +363,8 @@ def thermal_overrides(s):
 
 def profile_player_parameters(s):
     """ROS parameters of profile_player."""
-    return {'profile': s.profile, 'time_mode': s.time_mode, 'period_s': s.period_s,
+    return {'profile': s.profile, 'profile_source_id': s.profile_source_id,
+            'time_mode': s.time_mode, 'period_s': s.period_s,
             'lookahead_periods': int(s.lookahead_periods),
             'source_id': s.controller_source_id or 'profile_player',
             # the recorder too: a command sent before its subscription matched is lost to
@@ -403,7 +408,7 @@ def simulate_arguments(s):
 def _profile(s):
     from clutch_driver_input.profiles import ProfileError, load_profile
     try:
-        return load_profile(profile_path(s))
+        return load_profile(profile_path(s), s.profile_source_id)
     except (ProfileError, OSError) as error:
         raise ScenarioError(s.path, 'profile', str(error)) from None
 

@@ -1,25 +1,18 @@
 """A recorded bag as a profile: the clamp_load commands of a run played again (HIL-style
 replay of a log into the live suite, or into the offline simulation).
 
-The profile is the zero-order hold of the commands the dynamics node took (what it used
-for each period): the commands of the bag's one command source (the most frequent
-source_id of its clamp_load topic), with a finite clamp load >= 0 and finite driver
-inputs, in stamp order, each newer than the one before (an older stamp would have been
-rejected as stale; at one stamp the later command replaces the earlier, as in the guard).
-Profile time 0 is the recorded run's t = 0: the stamp of its first driveline_state (the
-initial state), or of its first command without one; commands stamped before it make the
-value at 0. Played with 'previous' interpolation on the same period grid, a lockstep
-replay therefore gives the dynamics node the very inputs of the recorded run.
+The profile is the zero-order hold of the commands the recorded dynamics node took: which
+ones is the one replay rule of clutch_bag.recorded_commands (the node's own input guard over
+the recorded commands of the source it accepted), with their engine torque demand (NaN: not
+commanded) and brake torque. Profile time 0 is the recorded run's t = 0; commands stamped
+before it make the value at 0. Played with 'previous' interpolation on the same period grid,
+a lockstep replay therefore gives the dynamics node the very inputs of the recorded run.
 """
 import math
-from collections import Counter
 from pathlib import Path
 
 import numpy as np
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
 
-from clutch_common import cdr
 from clutch_driver_input.validation import (BRAKE_TORQUE, CLAMP_LOAD, ENGINE_TORQUE_DEMAND,
                                             ProfileError, Samples, check_samples)
 
@@ -32,74 +25,33 @@ def is_bag(path):
     return path.suffix == '.mcap'
 
 
-def mcap_files(path):
-    path = Path(path)
-    return sorted(path.glob('*.mcap')) if path.is_dir() else [path]
+def read_bag_samples(path, source_id=''):
+    """Samples of a bag's taken commands of source_id ('' = the source the recorded dynamics
+    node accepted; module doc)."""
+    # clutch_bag (the bag reader, rosbags) is loaded only for a bag profile
+    from clutch_bag.recorded_commands import ReplayError, read_recorded_commands
+    try:
+        recorded = read_recorded_commands(path, source_id)
+    except ReplayError as error:
+        raise ProfileError(path, None, f'{error}; if the bag was not finalized, recover it '
+                           'first: inspect recover BAG') from None
+    return recorded_samples(path, recorded)
 
 
-def read_messages(path):
-    """[(topic, CDR bytes)] of the bag's clamp_load and driveline_state topics, in log order."""
-    messages = []
-    for file in mcap_files(path):
-        try:
-            with open(file, 'rb') as stream:
-                for _, channel, message in make_reader(stream).iter_messages():
-                    if channel.topic.endswith(('/clamp_load', '/driveline_state')):
-                        messages.append((channel.topic, message.data))
-        except (McapError, OSError, ValueError, EOFError, KeyError) as error:
-            raise ProfileError(path, None, f'cannot read the bag ({type(error).__name__}: {error}); '
-                               'if it was not finalized, recover it first: inspect recover BAG') from None
-    return messages
-
-
-def held_commands(path, messages):
-    """(origin [ns], [(stamp [ns], load [N], demand [N m] or NaN, brake [N m])]) the dynamics
-    node took, in stamp order (module doc)."""
-    topics = sorted({topic for topic, _ in messages if topic.endswith('/clamp_load')})
-    if len(topics) != 1:
-        raise ProfileError(path, None, 'the bag must hold one clamp_load topic to replay, found '
-                           f'{topics or "none"}')
-    commands, origin = [], None
-    for topic, data in messages:
-        try:
-            if topic.endswith('/driveline_state'):
-                if origin is None and topic.rsplit('/', 1)[0] == topics[0].rsplit('/', 1)[0]:
-                    origin = cdr.CdrReader(data).header_stamp_ns()
-            else:
-                commands.append(cdr.read_clamp_load(data))
-        except cdr.CdrError:
-            continue
-    if not commands:
-        raise ProfileError(path, None, f'no readable message on {topics[0]}')
-    source = Counter(c.source_id for c in commands).most_common(1)[0][0]
-    taken = []
-    for c in commands:
-        demand = math.nan if c.engine_torque_demand is None else c.engine_torque_demand
-        values = (c.clamp_load, c.brake_torque, 0.0 if math.isnan(demand) else demand)
-        if c.source_id != source or not all(map(math.isfinite, values)) or c.clamp_load < 0 \
-                or c.brake_torque < 0:
-            continue
-        if taken and c.stamp_ns < taken[-1][0]:
-            continue                                     # stale: older than the last taken
-        if taken and c.stamp_ns == taken[-1][0]:
-            taken.pop()                                  # the later one replaces it
-        taken.append((c.stamp_ns, c.clamp_load, demand, c.brake_torque))
-    return (origin if origin is not None else taken[0][0]), taken
-
-
-def read_bag_samples(path):
-    """Samples of a bag's commands (module doc): clamp load, engine torque demand (NaN where
-    not commanded) and brake torque, times from the recorded run's t = 0."""
-    origin, taken = held_commands(path, read_messages(path))
-    before = [c for c in taken if c[0] <= origin]
-    after = [c for c in taken if c[0] > origin]
-    rows = ([(0.0,) + before[-1][1:]] if before else []) + [((c[0] - origin) / 1e9,) + c[1:]
-                                                             for c in after]
+def recorded_samples(path, recorded):
+    """Samples of clutch_bag.recorded_commands.RecordedCommands: clamp load, engine torque
+    demand (NaN where not commanded) and brake torque, times from the recorded run's t = 0."""
+    taken = recorded.relative()
+    before = [c for c in taken if c.stamp_ns <= 0]
+    rows = [(0.0, *before[-1][1:])] if before else []
+    rows += [(c.stamp_ns / 1e9, *c[1:]) for c in taken if c.stamp_ns > 0]
     if not rows:
         raise ProfileError(path, None, 'the bag has no command at or after its t = 0')
-    array = np.array(rows, dtype=float)
+    times = np.array([row[0] for row in rows])
+    loads = np.array([row[1] for row in rows])
+    demands = np.array([math.nan if row[2] is None else row[2] for row in rows])
+    brakes = np.array([row[3] for row in rows])
     lines = np.zeros(len(rows), dtype=np.int64)          # a bag has no lines: 0
-    return check_samples(Samples(path=str(path), signal=CLAMP_LOAD, times_s=array[:, 0],
-                                 values=array[:, 1], lines=lines,
-                                 channels={ENGINE_TORQUE_DEMAND: array[:, 2],
-                                           BRAKE_TORQUE: array[:, 3]}))
+    return check_samples(Samples(path=str(path), signal=CLAMP_LOAD, times_s=times, values=loads,
+                                 lines=lines, channels={ENGINE_TORQUE_DEMAND: demands,
+                                                        BRAKE_TORQUE: brakes}))

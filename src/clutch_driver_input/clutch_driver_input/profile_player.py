@@ -54,6 +54,9 @@ PARAMETERS = ParameterTable(
     Parameter('profile', 'gkinis2019_fig2', 'profile to play: a shipped profile name, a '
               '.csv/.yaml path, or a recorded bag (its clamp_load); setting it at run time loads '
               'and plays the new profile from its t = 0', read_only=False),
+    Parameter('profile_source_id', '', 'a bag profile: the clamp_load source_id replayed; '
+              "'' = the one the recorded dynamics node accepted (its /diagnostics; else the bag's "
+              'most frequent); at run time it applies to the next profile set', read_only=False),
     Parameter('time_mode', 'realtime', "'realtime' (system-clock stamps, steady-clock deadlines) "
               "or 'lockstep' (publish ahead of /clock)", choices=TIME_MODES),
     Parameter('period_s', 0.001, "publish period and grid spacing [s] (0.001 = 1 kHz), equal to "
@@ -88,7 +91,7 @@ class ProfilePlayer(SuiteNode):
         self._wait_for = [name.strip() for name in p['wait_for_subscriber'].split(',') if name.strip()]
         try:
             self._profile_name = p['profile']
-            self._profile = load_profile(find_profile(self._profile_name))
+            self._profile = load_profile(find_profile(self._profile_name), p['profile_source_id'])
         except ProfileError as error:
             raise StartupError(str(error)) from None
         self._validated_profiles = {}
@@ -294,10 +297,13 @@ class ProfilePlayer(SuiteNode):
 
     # --- parameters ---------------------------------------------------------------------
     def validate_parameters_callback(self, parameters):
+        changed = {parameter.name: parameter.value for parameter in parameters}
+        source_id = changed.get('profile_source_id', self.get_parameter('profile_source_id').value)
         for parameter in parameters:
             if parameter.name == 'profile':
                 try:
-                    self._validated_profiles[parameter.value] = load_profile(find_profile(parameter.value))
+                    self._validated_profiles[parameter.value] = load_profile(
+                        find_profile(parameter.value), source_id)
                 except ProfileError as error:
                     return SetParametersResult(successful=False, reason=str(error))
             elif parameter.name == 'source_id' and not str(parameter.value).strip():

@@ -120,13 +120,13 @@ class Profile:
         return math.nan
 
 
-def load_profile(path):
-    """Read a profile file (.csv, .yaml, .yml); ProfileError names file, line and problem."""
+def load_profile(path, bag_source_id=''):
+    """Read a profile file (.csv, .yaml, .yml) or a bag (its commands of bag_source_id, '' =
+    the source the recorded dynamics node accepted); ProfileError names file, line and problem."""
     suffix = Path(path).suffix.lower()
     if is_bag(path):
-        samples, interpolation, curve_path = read_bag_samples(path), 'previous', None
-        description = f'the clamp_load commands recorded in {path}'
-    elif suffix == '.csv':
+        return recorded_profile(path, read_bag_samples(path, bag_source_id))
+    if suffix == '.csv':
         samples, interpolation, curve_path, description = read_csv_samples(path), 'linear', None, ''
     elif suffix in ('.yaml', '.yml'):
         spec = read_yaml_profile(path)
@@ -138,6 +138,15 @@ def load_profile(path):
     curve = None
     if samples.signal == PEDAL_POSITION:
         curve = load_pedal_curve(curve_path or shipped_pedal_curve(DEFAULT_PEDAL_CURVE))
+    return _profile(path, samples, interpolation, curve, description)
+
+
+def recorded_profile(path, samples):
+    """The Profile of a bag's taken commands (bag_profile samples): their zero-order hold."""
+    return _profile(path, samples, 'previous', None, f'the clamp_load commands recorded in {path}')
+
+
+def _profile(path, samples, interpolation, curve, description):
     return Profile(path=str(path), signal=samples.signal, times_s=samples.times_s, values=samples.values,
                    interpolation=interpolation, pedal_curve=curve, description=description,
                    channels=dict(samples.channels))

@@ -204,6 +204,11 @@ class ClampLoadGuard:
                                       f'max_brake_torque_Nm = {self.settings.max_brake_torque_Nm!r} N m')
         return None, ''
 
+    def pending_commands(self):
+        """The accepted commands not yet in force, in stamp order: (stamp [ns], clamp load
+        [N], (engine torque demand [N m] or None, brake torque [N m]))."""
+        return list(self._pending)
+
     def holds_input_for(self, t_ns):
         """True when an accepted command stamped >= t_ns exists (lockstep may advance)."""
         return self.newest_stamp_ns is not None and self.newest_stamp_ns >= t_ns
