@@ -11,7 +11,9 @@
   the kernel should the benchmark itself be killed (prctl PDEATHSIG);
 - `executable`: an installed executable (install/<pkg>/lib/<pkg>/<name>), like ros2 run;
 - `/proc` figures: `cpu_seconds`, `rss_kib`, `processes_naming` (the processes whose
-  command line holds a string, e.g. a run's params file);
+  command line holds a string, e.g. a run's params file), `CpuSampler` (their CPU over a run);
+- `PlatformFloor`: the machine's own floor for 1 ms deadlines (platform_jitter.c, C,
+  SCHED_FIFO), to run beside a realtime figure in the same hour;
 - the dynamics node's realtime figures from its /diagnostics (`dynamics_values`,
   `NodeTiming`) and lateness percentiles of received samples (`lateness_figures`).
 
@@ -246,6 +248,82 @@ def processes_naming(text):
         program = next((arg for arg in argv if 'python' not in Path(arg).name), argv[0])
         found[int(entry.name)] = Path(program).name
     return found
+
+
+class CpuSampler:
+    """Samples the CPU time [s] of the processes whose command line holds a text, every
+    period_s in a thread, while the with-block runs: `samples` [(wall [s, time.time], {pid:
+    CPU [s]})]; `rate(start, end)` the CPU seconds per wall second spent in [start, end] by
+    the processes alive then (each process's last sample minus its first in the window)."""
+
+    def __init__(self, text, period_s=0.2):
+        self.text, self.period_s = text, period_s
+        self.samples = []
+        self._stop = None
+
+    def __enter__(self):
+        import threading
+        self._stop = threading.Event()
+
+        def sample():
+            while not self._stop.wait(self.period_s):
+                pids = processes_naming(self.text)
+                cpu = {pid: cpu_seconds(pid) for pid in pids}
+                self.samples.append((time.time(), {pid: c for pid, c in cpu.items() if c is not None},
+                                     pids))
+        self._thread = threading.Thread(target=sample, name='cpu sampler', daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+        return False
+
+    def rate(self, start, end, names=None):
+        """CPU [s] per wall second in [start, end] of the processes (of these program
+        names, if given) sampled in that window; None without two samples in it."""
+        window = [(t, cpu, pids) for t, cpu, pids in self.samples if start <= t <= end]
+        if len(window) < 2:
+            return None
+        spent = 0.0
+        for pid in window[-1][1]:
+            if names is not None and window[-1][2].get(pid) not in names:
+                continue
+            values = [cpu[pid] for _, cpu, _ in window if pid in cpu]
+            spent += values[-1] - values[0]
+        return spent / (window[-1][0] - window[0][0])
+
+
+# ---- the platform's own floor ----------------------------------------------------------------
+PLATFORM_JITTER_SOURCE = Path(__file__).with_name('platform_jitter.c')
+
+
+class PlatformFloor:
+    """The C loop of platform_jitter.c (SCHED_FIFO 30, locked memory, absolute 1 ms deadlines),
+    built once with gcc into a temporary directory: `run(seconds)` -> (on time (<= 1 ms late),
+    on time (<= 0.5 ms), worst lateness [ms])."""
+
+    def __init__(self):
+        self._dir = tempfile.mkdtemp(prefix='platform-jitter-')
+        self.binary = Path(self._dir) / 'platform_jitter'
+        built = subprocess.run(['gcc', '-O2', '-o', str(self.binary), str(PLATFORM_JITTER_SOURCE)],
+                               capture_output=True, text=True)
+        if built.returncode != 0:
+            raise BenchError(f'cannot build {PLATFORM_JITTER_SOURCE.name}: {built.stderr.strip()}')
+
+    def run(self, seconds):
+        import re
+        periods = int(seconds * 1000)
+        done = subprocess.run([str(self.binary), str(periods)], capture_output=True, text=True)
+        found = re.search(r'later than 1 ms: (\d+), than 0.5 ms: (\d+), max ([0-9.]+) ms', done.stdout)
+        if done.returncode != 0 or not found:
+            raise BenchError(f'the platform loop failed: {done.stdout.strip()} {done.stderr.strip()}')
+        return (1 - int(found.group(1)) / periods, 1 - int(found.group(2)) / periods,
+                float(found.group(3)))
+
+    def close(self):
+        shutil.rmtree(self._dir, ignore_errors=True)
 
 
 # ---- the dynamics node's figures ----------------------------------------------------------

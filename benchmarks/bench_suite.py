@@ -4,10 +4,13 @@ composed in one process or as separate processes.
   lockstep: the paper's engagement (engagement_new): real-time factor = simulated time /
     wall time from the dynamics node's "peers matched" to its "duration reached" log lines,
     and the bag compared with the offline coupled simulation (byte for byte).
-  realtime: engagement_realtime at 1 kHz with the recorder: lateness of each period's
+  realtime: engagement_realtime at 1 kHz with the recorder: the CPU per period of the
+    suite's processes (/proc, over the run's steady part), lateness of each period's
     driveline_state as the recorder received it (its receive time minus the sample's stamp,
     both on the system clock), share of periods on time (within one period), p50/p99/max,
-    periods recorded of periods run, and the dynamics node's own counters.
+    periods recorded of periods run, and in the same run the machine's own floor (the C loop
+    of platform_jitter.c under SCHED_FIFO) before and after the suite, with the ratio of
+    the late shares.
 
 Run:  source scripts/env.sh
       python benchmarks/bench_suite.py lockstep [--separate] [--coupling-period-s 0.01] [--repeat 3]
@@ -26,14 +29,19 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from bench_common import CpuSampler, PlatformFloor
 from clutch_bag.bag_reader import BagReader
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
 from clutch_common import cdr
 
+
 LOG_TIME = re.compile(r'\[(\d+\.\d+)\]')
 REPO = Path(__file__).resolve().parents[1]
+#: the programs of the suite's nodes (composed, or a process per node)
+NODE_PROGRAMS = {'composed_suite', 'dynamics_node', 'thermal_node', 'profile_player', 'recorder',
+                 'foxglove_bridge'}
 
 
 def run_suite_executable():
@@ -119,24 +127,46 @@ def realtime(args, out_dir):
     path = write_scenario(out_dir, 'engagement_realtime', duration_s=args.duration,
                           dynamics={'realtime_priority': args.priority},
                           recorder={'discovery_period_s': args.discovery_period_s})
-    bag = run(path, out_dir, 'realtime', not args.separate, args.foxglove)
+    floor = PlatformFloor()
+    try:
+        floor_before = floor.run(args.floor_seconds)
+        with CpuSampler(str(out_dir)) as cpu:
+            bag = run(path, out_dir, 'realtime', not args.separate, args.foxglove)
+        floor_after = floor.run(args.floor_seconds)
+    finally:
+        floor.close()
     period_ns = 1_000_000
     lateness = [raw.log_time_ns - cdr.CdrReader(raw.data).header_stamp_ns()
                 for raw in BagReader(bag, progress=False).messages({'/driveline_state'})]
     lateness_ms = np.array(lateness[1:]) / 1e6       # the first is the initial state at t = 0
     on_time = np.mean(lateness_ms <= period_ns / 1e6)
+    lines = dynamics_log(bag)
+    t0 = log_time(lines, 'realtime: t = 0 at')
+    window = (t0 + 1.0, t0 + args.duration - 0.5)     # the run's steady part [s, system clock]
+    nodes_cpu = cpu.rate(*window, names=NODE_PROGRAMS)
+    runner_cpu = cpu.rate(*window, names={'run_suite'})
     kind = 'separate processes' if args.separate else 'composed'
     bridge = '' if args.foxglove == 'off' else f', Foxglove bridge {args.foxglove}'
     print(f'realtime at 1 kHz, engagement_realtime ({args.duration:g} s, {kind}, SCHED_FIFO '
           f'{args.priority or "off"}, recorder on{bridge}):')
+    print(f'  CPU per 1 ms period: nodes {cpu_text(nodes_cpu)}, the runner (run_suite) '
+          f'{cpu_text(runner_cpu)} (/proc utime + stime over {window[1] - window[0]:.0f} s)')
     print(f'  recorded {len(lateness)} of {int(args.duration * 1000) + 1} periods; on time at the '
           f'recorder (<= 1 period late) {100 * on_time:.2f} %; lateness p50 '
           f'{np.percentile(lateness_ms, 50):.3f} ms, p99 {np.percentile(lateness_ms, 99):.3f} ms, '
           f'max {lateness_ms.max():.3f} ms')
-    lines = dynamics_log(bag)
+    floor_late = 1 - (floor_before[0] + floor_after[0]) / 2
+    ratio = f'{(1 - on_time) / floor_late:.1f}x the floor\'s' if floor_late > 0 else 'n/a (the floor met all)'
+    print(f'  the floor (C loop, SCHED_FIFO 30, {args.floor_seconds:g} s) before / after: on time '
+          f'{100 * floor_before[0]:.2f} % / {100 * floor_after[0]:.2f} % (worst {floor_before[2]:.1f} / '
+          f'{floor_after[2]:.1f} ms); late share of the suite {ratio}')
     warnings = [line for line in lines if 'SCHED_FIFO' in line or 'mlockall' in line]
     for line in warnings:
         print('  ' + line[line.index(']: ') + 3:] if ']: ' in line else line)
+
+
+def cpu_text(rate):
+    return 'n/a' if rate is None else f'{rate * 1e3:.0f} us ({100 * rate:.1f} % of a core)'   # [s/s] x 1 ms
 
 
 def main():
@@ -154,6 +184,9 @@ def main():
     parser.add_argument('--foxglove', choices=('off', 'idle', 'client', 'stalled'), default='off',
                         help='realtime, composed: the Foxglove bridge in the suite with no client, '
                              'a reading client or one that stops reading (tests/interop_js, npm)')
+    parser.add_argument('--floor-seconds', type=float, default=10.0,
+                        help="realtime: length of the platform floor's run before and after the "
+                             'suite [s] (benchmarks/platform_jitter.c)')
     parser.add_argument('--keep', help='write the bags here instead of a temporary directory')
     args = parser.parse_args()
     args.duration = args.duration or (3.0 if args.mode == 'lockstep' else 10.0)

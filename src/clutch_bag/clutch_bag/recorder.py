@@ -161,8 +161,8 @@ class Recorder(SuiteNode):
                                            self.queue_depth)
         events = (SubscriptionEventCallbacks(message_lost=message_lost_callback)
                   if self.counts_dds_lost else None)
-        self.subscriptions_by_topic[topic] = self.create_subscription(
-            msg_type, topic, topic_callback, qos, raw=True, event_callbacks=events)
+        self.subscriptions_by_topic[topic] = self.create_suite_subscription(
+            msg_type, topic, topic_callback, qos, event_callbacks=events)
         self.get_logger().info(f'recording {topic} [{type_name}]')
 
     def write_pending(self):

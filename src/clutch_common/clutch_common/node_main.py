@@ -10,14 +10,21 @@ What every node gets from it:
   ``ros2 launch`` adds its own SIGINT), only set a flag. The spin loop sees it within
   MAX_WAIT_S, every node finishes what it was doing (`SuiteNode.finish`), and the process
   exits 0. Nothing ever raises KeyboardInterrupt inside a callback or inside rclpy's C++;
-- one EventsExecutor for all nodes of the process, woken for the absolute steady-clock
-  deadlines nodes ask for (`SuiteNode.deadline_ns`; a period tick never accumulates drift
-  and never waits behind a timer queue) and the next housekeeping task;
-  it serves every event in its own loop until the next wake-up or a node that started a
-  deadline or ended (`SpinWake`): one Python round per wake-up, not per message;
+- in-process delivery between the nodes of the process (clutch_common.local_delivery) for
+  the per-period topics (`SuiteNode.create_suite_publisher` / `create_suite_subscription`):
+  a message published by one node reaches the others of the process as its bytes, without
+  DDS, and goes over DDS only when a subscriber outside the process has matched;
+- one EventsExecutor for all nodes of the process, for what comes over DDS (other
+  processes' messages, services, timers, the graph); the spin loop waits in it
+  (`spin_once`: one event, or the timeout) until the next absolute steady-clock deadline a
+  node asks for (`SuiteNode.deadline_ns`; a period tick never accumulates drift and never
+  waits behind a timer queue) or the next housekeeping task. A deadline's messages and their
+  answers (a period's contact, the temperatures it is answered with, the recorder's copies)
+  are served in the same wake-up: one wake-up per deadline, not one per message. Local
+  messages that keep coming (lockstep, where every answer makes the next period computable)
+  are served in slices of LOCAL_SLICE_NS, with DDS events, signals and housekeeping between;
 - housekeeping (diagnostics, a bag flush, graph polling: `SuiteNode.create_housekeeping`)
-  and the garbage collector run in the slack between deadlines: once the messages of the
-  last deadline have been served (HOUSEKEEPING_DELAY_NS after it) and never in the last
+  and the garbage collector run in the slack between deadlines, never in the last
   HOUSEKEEPING_SLACK_NS before the next, so half a millisecond of diagnostics does not make
   a 1 kHz period late (a task is run anyway once it is a whole period of its own overdue);
 - exit codes: 0 done or stopped, 1 a node failed (named on stderr, with the traceback of
@@ -29,23 +36,25 @@ import gc
 import sys
 import time
 import traceback
+import weakref
 
 import rclpy
 from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSCompatibility, qos_check_compatible
 from rclpy.signals import SignalHandlerOptions
-from rclpy.task import Future
 from rclpy.utilities import remove_ros_args
 
 from clutch_common.entry import stop_request
+from clutch_common.local_delivery import LocalDelivery
 from clutch_common.parameters import StartupError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 MAX_WAIT_S = 0.1            # the loop looks at the stop flag at least this often [s]
 HOUSEKEEPING_SLACK_NS = 400_000   # housekeeping starts only this long or more before a deadline
-HOUSEKEEPING_DELAY_NS = 250_000   # and this long or more after the last deadline's callbacks
+LOCAL_SLICE_NS = 2_000_000  # local messages are served in slices of this long at most [ns]
 GC_YOUNG_PERIOD_NS = 100_000_000  # collect the young generations this often [ns]
 GC_FULL_PERIOD_NS = 10_000_000_000   # and everything (what the run made) this often [ns]
 DRAIN_S = 0.3               # after the producers finished: their last messages reach the recorder [s]
@@ -69,24 +78,20 @@ class Housekeeping:
         self.due_ns = max(self.due_ns + self.period_ns, now_ns)
 
 
-class SpinWake:
-    """Ends the executor's current wait early. The spin loop serves events inside the
-    executor until its next wake-up (a deadline, a housekeeping task, MAX_WAIT_S); a
-    callback that makes a deadline appear (a realtime start) or ends its node's job calls
-    wake(), so neither waits for the wait to run out."""
+def _qos_compatible(publisher_qos, subscription_qos):
+    return qos_check_compatible(publisher_qos, subscription_qos)[0] is not QoSCompatibility.ERROR
 
-    def __init__(self):
-        self.future = Future()
 
-    def renewed(self):
-        """The future the next wait ends on."""
-        if self.future.done():
-            self.future = Future()
-        return self.future
+#: the in-process delivery of each rclpy context (one DDS participant) of the process
+_DELIVERIES = weakref.WeakKeyDictionary()
 
-    def wake(self):
-        if not self.future.done():
-            self.future.set_result(True)
+
+def local_delivery(context):
+    """The LocalDelivery of an rclpy context (made on first use)."""
+    delivery = _DELIVERIES.get(context)
+    if delivery is None:
+        delivery = _DELIVERIES[context] = LocalDelivery(_qos_compatible)
+    return delivery
 
 
 class SuiteNode(Node):
@@ -108,10 +113,30 @@ class SuiteNode(Node):
             self.add_on_set_parameters_callback(self.PARAMETERS.set_parameters_callback)
         self.done = False           # the node's job is over: its process ends (see end())
         self.exit_code = EXIT_OK
-        self.spin_wake = SpinWake()  # replaced by the process's one in run_nodes
+        self.local_delivery = local_delivery(self.context)
         self.housekeeping = []      # Housekeeping tasks, run by the spin loop
         self._next_warn_ns = 0
         self._warnings_held_back = 0
+
+    def create_suite_publisher(self, msg_type, topic, qos):
+        """A publisher of CDR bytes (clutch_common.cdr) that hands them to the subscriptions
+        of the process's nodes in-process and publishes over DDS when a subscriber outside
+        the process listens (clutch_common.local_delivery)."""
+        return self.local_delivery.publisher(self.create_publisher(msg_type, topic, qos))
+
+    def create_suite_subscription(self, msg_type, topic, callback, qos, **kwargs):
+        """A raw subscription (callback(bytes)) that also gets the process's own publications
+        in-process; what other processes publish comes over DDS as usual."""
+        resolved = self.resolve_topic_name(topic)
+        sink = self.local_delivery.subscribe(resolved, msg_type, qos, callback)
+        subscription = self.create_subscription(msg_type, resolved, self.local_delivery.dds_callback(sink),
+                                                qos, raw=True, **kwargs)
+        subscription.local_sink = sink
+        return subscription
+
+    def destroy_suite_subscription(self, subscription):
+        self.local_delivery.unsubscribe(subscription.local_sink)
+        self.destroy_subscription(subscription)
 
     def create_housekeeping(self, period_s, callback):
         """Run callback about every period_s [s, steady clock], in the slack between the
@@ -128,19 +153,13 @@ class SuiteNode(Node):
 
     def deadline_ns(self):
         """Next absolute deadline [ns, time.monotonic_ns] at which deadline_callback must run,
-        or None. Asked after every wait of the spin loop: a callback that makes a deadline
-        appear where there was none calls deadline_started()."""
+        or None. Asked after every event the spin loop serves, so a callback that makes a
+        deadline appear is heard at once."""
         return None
-
-    def deadline_started(self):
-        """A callback made deadline_ns() return a time where it returned None: the spin
-        loop's current wait ends now (it may have been planned up to MAX_WAIT_S long)."""
-        self.spin_wake.wake()
 
     def end(self, exit_code=EXIT_OK):
         """The node's job is over (its process ends): done, with exit_code, at once."""
         self.done, self.exit_code = True, exit_code
-        self.spin_wake.wake()
 
     def deadline_callback(self, now_ns):
         """Called by the spin loop once now_ns >= deadline_ns()."""
@@ -211,40 +230,43 @@ def node_of_traceback(error, nodes):
 
 def _spin(executor, nodes, stop):
     tasks = [task for node in nodes for task in node.housekeeping] + garbage_collection()
-    spin_wake = SpinWake()
-    for node in nodes:
-        node.spin_wake = spin_wake
-    last_deadline_run = 0
+    deliveries = list({id(node.local_delivery): node.local_delivery for node in nodes}.values())
+    clock = time.monotonic_ns
+
+    def serve_local(budget_ns=None):
+        for delivery in deliveries:
+            delivery.drain(budget_ns, clock)
+
     while stop.reason is None and not any(node.done for node in nodes):
-        now = time.monotonic_ns()
+        now = clock()
         next_deadline = None
         for node in nodes:
             deadline = node.deadline_ns()
             if deadline is not None and deadline <= now:
                 node.deadline_callback(now)
-                now = last_deadline_run = time.monotonic_ns()
+                serve_local()          # the period's messages and their answers, in this wake-up
+                now = clock()
                 deadline = node.deadline_ns()
             if deadline is not None and (next_deadline is None or deadline < next_deadline):
                 next_deadline = deadline
-        # after a deadline, the messages it published are served first (HOUSEKEEPING_DELAY_NS)
-        settled = now - last_deadline_run >= HOUSEKEEPING_DELAY_NS
+        serve_local(LOCAL_SLICE_NS)
+        now = clock()
         for task in tasks:
             slack = HOUSEKEEPING_SLACK_NS if next_deadline is None else next_deadline - now
-            if task.runnable(now, slack if settled else 0):
+            if task.runnable(now, slack):
                 task.run(now)
-                now = time.monotonic_ns()
-        wakes = [task.due_ns for task in tasks]
-        if not settled:
-            wakes.append(last_deadline_run + HOUSEKEEPING_DELAY_NS)
-        if next_deadline is not None:
-            wakes.append(next_deadline)
-        timeout_s = max(0.0, min([MAX_WAIT_S * NS_PER_S] + [t - now for t in wakes]) / NS_PER_S)
-        # serve every event until the next wake-up in the executor's own loop: one Python
-        # round per wake-up, not per message (one spin_once per message made realtime
-        # engagements lag and lockstep 1.5x slower). rclpy's (Jazzy) EventsExecutor leaks
-        # about 32 bytes per call (100 000 calls +3.1 MiB): a realtime node grows about
-        # 2-3.5 MiB a minute; known, not fixed here
-        executor.spin_until_future_complete(spin_wake.renewed(), timeout_sec=timeout_s)
+                serve_local()
+                now = clock()
+        if any(delivery.pending for delivery in deliveries):
+            timeout_ns = 0
+        else:   # what was served may have started a deadline (a realtime t = 0)
+            wakes = [task.due_ns for task in tasks]
+            wakes += [d for d in (node.deadline_ns() for node in nodes) if d is not None]
+            timeout_ns = max(0, min([MAX_WAIT_S * NS_PER_S] + [t - now for t in wakes]))
+        # one DDS event (another process's message, a service, a timer), or the timeout:
+        # spin_once, because Jazzy's EventsExecutor leaks about 32 bytes per
+        # spin_until_future_complete call (100 000 calls +3.1 MiB), spin_once none
+        executor.spin_once(timeout_sec=timeout_ns / NS_PER_S)
 
 
 def garbage_collection():
@@ -275,10 +297,13 @@ def finish_nodes(executor, nodes, reason, prog):
     code = EXIT_OK
     first = [node for node in nodes if not node.FINISH_LAST]
     last = [node for node in nodes if node.FINISH_LAST]
+    deliveries = {id(node.local_delivery): node.local_delivery for node in nodes}.values()
     for group in (first, last):
         for node in group:
             try:
                 node.finish(reason)
+                for delivery in deliveries:     # its last messages reach the others
+                    delivery.drain()
             except Exception:        # report, and still finish the others (the bag!)
                 print(f'{prog}: FAILED {node.get_name()} while finishing:\n{traceback.format_exc()}',
                       file=sys.stderr, flush=True)
@@ -288,6 +313,8 @@ def finish_nodes(executor, nodes, reason, prog):
             while time.monotonic() < deadline:
                 try:
                     executor.spin_once(timeout_sec=0.02)
+                    for delivery in deliveries:
+                        delivery.drain()
                 except Exception:     # a callback failing now must not cost the bag
                     break
     return code

@@ -111,8 +111,8 @@ class ProfilePlayer(SuiteNode):
         if self._time_mode == 'lockstep':
             # before the clamp_load publisher: the dynamics node publishes /clock = 0 as soon as it
             # sees that publisher, and this subscription must already be there to receive it
-            self.create_subscription(ClockMsg, '/clock', self.clock_callback, SUITE_QOS, raw=True)
-        self._clamp_load_publisher = self.create_publisher(ClampLoad, 'clamp_load', SUITE_QOS)
+            self.create_suite_subscription(ClockMsg, '/clock', self.clock_callback, SUITE_QOS)
+        self._clamp_load_publisher = self.create_suite_publisher(ClampLoad, 'clamp_load', SUITE_QOS)
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                             DIAGNOSTICS_QOS)
         for name, callback in (('start', self.start_callback), ('stop', self.stop_callback),
@@ -182,7 +182,6 @@ class ProfilePlayer(SuiteNode):
         self.destroy_timer(self._start_timer)
         self._grid_origin_ns = self._next_stamp_ns = time.time_ns()
         self._start_wall_ns = time.monotonic_ns()
-        self.deadline_started()
         self.get_logger().info(f'playing from {self._grid_origin_ns / NS_PER_S:.6f} s system time')
 
     def deadline_ns(self):

@@ -226,15 +226,14 @@ class DynamicsNode(SuiteNode):
         self.last_clock = b''         # the /clock message published last (CDR), for repeats
         self.thermal_was_lost = False            # lockstep: to log the re-coupling once
 
-        self.state_publisher = self.create_publisher(DrivelineState, 'driveline_state', SUITE_QOS)
-        self.contact_publisher = self.create_publisher(ClutchContact, 'clutch_contact', SUITE_QOS)
-        self.clock_publisher = (self.create_publisher(ClockMsg, '/clock', SUITE_QOS)
+        self.state_publisher = self.create_suite_publisher(DrivelineState, 'driveline_state', SUITE_QOS)
+        self.contact_publisher = self.create_suite_publisher(ClutchContact, 'clutch_contact', SUITE_QOS)
+        self.clock_publisher = (self.create_suite_publisher(ClockMsg, '/clock', SUITE_QOS)
                                 if self.time_mode == 'lockstep' else None)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                            DIAGNOSTICS_QOS)
-        self.temperatures_subscription = self.create_subscription(
-            ClutchTemperatures, 'clutch_temperatures', self.clutch_temperatures_callback,
-            SUITE_QOS, raw=True)
+        self.temperatures_subscription = self.create_suite_subscription(
+            ClutchTemperatures, 'clutch_temperatures', self.clutch_temperatures_callback, SUITE_QOS)
         self.clamp_load_subscription = None
         if self.time_mode == 'lockstep':
             self.subscribe_clamp_load()     # lockstep waits for its peers, so subscribe now
@@ -287,8 +286,8 @@ class DynamicsNode(SuiteNode):
 
     # ---- inputs -------------------------------------------------------------------------
     def subscribe_clamp_load(self):
-        self.clamp_load_subscription = self.create_subscription(
-            ClampLoad, 'clamp_load', self.clamp_load_callback, SUITE_QOS, raw=True)
+        self.clamp_load_subscription = self.create_suite_subscription(
+            ClampLoad, 'clamp_load', self.clamp_load_callback, SUITE_QOS)
 
     def clamp_load_callback(self, data):
         self.clamp_load_received += 1
@@ -449,7 +448,6 @@ class DynamicsNode(SuiteNode):
         self.destroy_timer(self.start_timer)
         wall_now, system_now = time.monotonic_ns(), self.system_now_ns()
         self.coupling.start(wall_now - (system_now - origin_ns))
-        self.deadline_started()
         self.publish_row(self.row, origin_ns)
         self.get_logger().info(f'realtime: t = 0 at {origin_ns / NS_PER_S:.6f} s system time '
                                f'({why})')

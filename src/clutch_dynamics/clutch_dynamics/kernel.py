@@ -544,6 +544,19 @@ def all_finite(row):
 
 
 @njit(cache=True, _nrt=False)
+def advance_record(q, v, w, state, t0, t_end, h, clamp_load, temperature, demand, brake,
+                   model, work, buf, wbuf, row):
+    """One period in one call: the driver inputs (demand, brake) into model.u, advance() to
+    t_end, and row = record_row at t_end; returns whether every number of row is finite.
+    The same arithmetic as those steps one by one (and as run_periods for one period)."""
+    model.u[U_ENGINE_DEMAND] = demand
+    model.u[U_BRAKE_TORQUE] = brake
+    advance(q, v, w, state, t0, t_end, h, clamp_load, temperature, model, work, buf, wbuf)
+    record_row(t_end, q, v, w, state, clamp_load, temperature, model, work, row)
+    return all_finite(row)
+
+
+@njit(cache=True, _nrt=False)
 def run_periods(q, v, w, state, t0, t_ends, h, clamp_loads, temperatures, demands, brakes,
                 model, work, buf, wbuf, records):
     """Advance period after period from t0 to each t_ends[k] [s] with clamp_loads[k],

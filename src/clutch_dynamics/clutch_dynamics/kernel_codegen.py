@@ -153,7 +153,7 @@ def _step_source(layout, a_tab, b_tab):
 
 # kernel functions that call rk_step, directly or through each other: the generated module
 # compiles their own source (the kernel's, not a copy kept here) against the generated step
-LOOP_FUNCTIONS = ('_locate_event', 'advance', 'run_periods')
+LOOP_FUNCTIONS = ('_locate_event', 'advance', 'advance_record', 'run_periods')
 
 
 def integrator_source(model, tab):
@@ -186,7 +186,7 @@ _LOADED = {}
 
 
 def generated_integrator(model, tab):
-    """A module with advance() and run_periods() (the kernel's signatures) whose steps are
+    """A module with advance(), advance_record() and run_periods() (the kernel's signatures) whose steps are
     the rk_step generated for this model's topology and this tableau; the generic kernel
     module itself (same numbers, slower) when the cache directory cannot be written."""
     source = integrator_source(model, tab)

@@ -34,7 +34,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from clutch_dynamics import kernel
 from clutch_dynamics.input_guard import NS_PER_S
 from clutch_dynamics.realtime_stats import PeriodTiming
 
@@ -94,10 +93,9 @@ def advance_period(simulator, inputs, row):
     """Advance simulator over the period of inputs, the state at its end into row (kernel
     record layout); raises Divergence (row then holds the non-finite state) if any number
     of the state is not finite."""
-    simulator.advance_record(inputs.t_end_ns / NS_PER_S, inputs.clamp_load_N,
-                             inputs.lining_temperature_C, row, inputs.engine_torque_demand_Nm,
-                             inputs.brake_torque_Nm)
-    if not kernel.all_finite(row):
+    if not simulator.advance_record(inputs.t_end_ns / NS_PER_S, inputs.clamp_load_N,
+                                    inputs.lining_temperature_C, row,
+                                    inputs.engine_torque_demand_Nm, inputs.brake_torque_Nm):
         raise _divergence(simulator, inputs)
 
 

@@ -7,6 +7,7 @@
 fixed Runge-Kutta steps (methods.py) of `step_s` (the last one shortened to land on t_end) and stick-slip
 events located inside the step. The shape a ROS timer wants: t, state, advance().
 """
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -210,10 +211,20 @@ class DrivelineSimulator:
     def _check_inputs(self, t_end, clamp_load_N, lining_temperature_C):
         if not t_end >= self.t:
             raise ValueError(f'advance: t_end = {t_end} s is before the current time {self.t} s')
-        if not (np.isfinite(clamp_load_N) and clamp_load_N >= 0.0):
+        if not (math.isfinite(clamp_load_N) and clamp_load_N >= 0.0):
             raise ValueError(f'advance: clamp load must be finite and >= 0 N, got {clamp_load_N}')
-        if not np.isfinite(lining_temperature_C):
+        if not math.isfinite(lining_temperature_C):
             raise ValueError(f'advance: lining temperature must be finite, got {lining_temperature_C}')
+
+    def _driver_inputs(self, engine_torque_demand_Nm, brake_torque_Nm):
+        """(engine torque demand [N m], brake torque [N m]) as the kernel holds them: None =
+        engine_mean_torque_Nm, the brake clamped to max_brake_torque_Nm; ValueError if bad."""
+        demand = self.params.engine_mean_torque_Nm if engine_torque_demand_Nm is None \
+            else engine_torque_demand_Nm
+        if not (math.isfinite(demand) and math.isfinite(brake_torque_Nm) and brake_torque_Nm >= 0.0):
+            raise ValueError(f'advance: the engine torque demand must be finite and the brake '
+                             f'torque finite and >= 0 N m, got {demand} and {brake_torque_Nm}')
+        return float(demand), min(float(brake_torque_Nm), self.params.max_brake_torque_Nm)
 
     def advance(self, t_end, clamp_load_N, lining_temperature_C, engine_torque_demand_Nm=None,
                 brake_torque_Nm=0.0):
@@ -228,29 +239,24 @@ class DrivelineSimulator:
     def set_driver_inputs(self, engine_torque_demand_Nm=None, brake_torque_Nm=0.0):
         """Hold an engine torque demand [N m] (None: engine_mean_torque_Nm) and a service
         brake torque [N m, >= 0, all wheels] from now on."""
-        demand = self.params.engine_mean_torque_Nm if engine_torque_demand_Nm is None \
-            else engine_torque_demand_Nm
-        if not (np.isfinite(demand) and np.isfinite(brake_torque_Nm) and brake_torque_Nm >= 0.0):
-            raise ValueError(f'advance: the engine torque demand must be finite and the brake '
-                             f'torque finite and >= 0 N m, got {demand} and {brake_torque_Nm}')
         inputs = self.model.u
-        inputs[kernel.U_ENGINE_DEMAND] = demand
-        inputs[kernel.U_BRAKE_TORQUE] = min(float(brake_torque_Nm), self.params.max_brake_torque_Nm)
+        inputs[kernel.U_ENGINE_DEMAND], inputs[kernel.U_BRAKE_TORQUE] = self._driver_inputs(
+            engine_torque_demand_Nm, brake_torque_Nm)
 
     def advance_record(self, t_end, clamp_load_N, lining_temperature_C, row,
                        engine_torque_demand_Nm=None, brake_torque_Nm=0.0):
         """advance(), writing the state at t_end into row (record layout) instead of
-        returning a DynamicsSample: the fast path of the coupled simulation."""
+        returning a DynamicsSample: the fast path of the coupled simulation, one compiled
+        call per period. Returns whether every number of row is finite."""
         self._check_inputs(t_end, clamp_load_N, lining_temperature_C)
-        self.set_driver_inputs(engine_torque_demand_Nm, brake_torque_Nm)
+        demand, brake = self._driver_inputs(engine_torque_demand_Nm, brake_torque_Nm)
         self.clamp_load = float(clamp_load_N)
         self.lining_temperature = float(lining_temperature_C)
-        self._integrator.advance(self.q, self.v, self.w, self.state, self.t, float(t_end), self.step_s,
-                       self.clamp_load, self.lining_temperature, self.model, self._work,
-                       self._buf, self._wbuf)
-        self.t = float(t_end)
-        kernel.record_row(self.t, self.q, self.v, self.w, self.state, self.clamp_load,
-                          self.lining_temperature, self.model, self._work, row)
+        t0, self.t = self.t, float(t_end)
+        return self._integrator.advance_record(
+            self.q, self.v, self.w, self.state, t0, self.t, self.step_s, self.clamp_load,
+            self.lining_temperature, demand, brake, self.model, self._work, self._buf,
+            self._wbuf, row)
 
     def run(self, t_ends, clamp_loads_N, lining_temperatures_C, engine_torque_demands_Nm=None,
             brake_torques_Nm=None, out=None):

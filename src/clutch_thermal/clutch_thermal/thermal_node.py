@@ -83,12 +83,12 @@ class ThermalNode(SuiteNode):
         self.reported_counts = dict(self.counts)
         self.last_problem = ''
 
-        self.temperatures_publisher = self.create_publisher(
+        self.temperatures_publisher = self.create_suite_publisher(
             ClutchTemperatures, 'clutch_temperatures', SUITE_QOS)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                            DIAGNOSTICS_QOS)
-        self.contact_subscription = self.create_subscription(
-            ClutchContact, 'clutch_contact', self.clutch_contact_callback, SUITE_QOS, raw=True)
+        self.contact_subscription = self.create_suite_subscription(
+            ClutchContact, 'clutch_contact', self.clutch_contact_callback, SUITE_QOS)
         self.create_housekeeping(1.0, self.diagnostics_timer_callback)
         self.get_logger().info(
             f'thermal network ready: lining {self.lining!r}, lining heat share '
