@@ -3,13 +3,21 @@
 :class:`BagReader` scans the MCAP file(s) record by record (bounded memory: one chunk at
 a time), so it reads finalized bags, bags of other tools, and bags cut short by a hard
 kill alike. A chunk whose CRC does not match, or that does not decompress, is skipped
-and counted; a record that cannot be parsed ends the scan (what follows is unreachable
-without an index). :attr:`BagReader.report` says what was read and what was skipped.
+and counted; a record that cannot be parsed ends the scan of its file (what follows is
+unreachable without an index), and the next file is read. :attr:`BagReader.report` says
+what was read and what was skipped.
+
+A split bag (several files) reads as one: the files in the order metadata.yaml lists them,
+then any .mcap file of the directory it does not list (the file a recorder had open when it
+was killed), in rosbag2's numbering (``_9`` before ``_10``). Each file has its own channel
+ids; a channel of the same topic, type, schema and metadata in several files is one
+:class:`TopicChannel` of the reader (ids numbered in order of appearance).
 
 :class:`MessageDecoder` turns raw CDR bytes into message objects with ``rosbags``, using
 only the type definitions stored in the bag (no ROS packages needed).
 No rclpy here.
 """
+import re
 import sys
 import time
 from dataclasses import dataclass, field
@@ -36,7 +44,7 @@ class BagError(Exception):
 class TopicChannel:
     """One channel of the bag: topic, type and the schema text to decode it."""
 
-    id: int
+    id: int                # the reader's (the same channel in every file of a split bag)
     topic: str
     type_name: str
     schema_encoding: str
@@ -51,6 +59,7 @@ class RawMessage:
     log_time_ns: int
     publish_time_ns: int
     data: bytes
+    file_index: int        # the file of BagReader.files it is in
 
 
 @dataclass
@@ -64,8 +73,8 @@ class ScanReport:
     chunks_skipped: int = 0
     messages: int = 0
     messages_without_channel: int = 0
-    finalized: bool = False
-    stopped: str = ''          # why the scan ended before the footer ('' = it did not)
+    finalized: set = field(default_factory=set)     # files whose footer was read
+    stopped: dict = field(default_factory=dict)     # file -> why its scan ended before the footer
     problems: list = field(default_factory=list)
     metadata_records: dict = field(default_factory=dict)
 
@@ -81,10 +90,12 @@ class ScanReport:
         if self.messages_without_channel:
             parts.append(f'skipped {self.messages_without_channel} message(s) of unknown '
                          'channels')
-        if self.stopped:
-            parts.append(f'stopped early: {self.stopped}')
-        elif not self.finalized:
-            parts.append('no MCAP footer (not finalized)')
+        for path in self.files:
+            where = f' in {Path(path).name}' if len(self.files) > 1 else ''
+            if path in self.stopped:
+                parts.append(f'stopped early{where}: {self.stopped[path]}')
+            elif path not in self.finalized:
+                parts.append(f'no MCAP footer{where} (not finalized)')
         return '; '.join(parts)
 
 
@@ -118,8 +129,15 @@ def _check_mcap_file(path):
         raise BagError(f'{path}: not an MCAP file')
 
 
+def split_order(path):
+    """Sort key of a bag's files: rosbag2 numbers them ``<bag>_<N>.mcap``, N compared as a
+    number."""
+    return [int(part) if part.isdigit() else part for part in re.split(r'(\d+)', path.name)]
+
+
 def mcap_files(path):
-    """The MCAP file(s) of a bag: a rosbag2 directory or one ``.mcap`` file."""
+    """The MCAP file(s) of a bag, in reading order: a rosbag2 directory (the files its
+    metadata.yaml lists, then the others of the directory; module doc) or one ``.mcap``."""
     path = Path(path)
     if not path.exists():
         raise BagError(f'{path}: no such file or directory')
@@ -129,9 +147,8 @@ def mcap_files(path):
             raise BagError(f'{path}: storage {info.get("storage_identifier")!r} is not '
                            'supported (only mcap)')
         names = (info or {}).get('relative_file_paths') or []
-        files = [path / n for n in names if (path / n).is_file()]
-        if not files:
-            files = sorted(path.glob('*.mcap'))
+        listed = [path / n for n in names if (path / n).is_file()]
+        files = listed + sorted(set(path.glob('*.mcap')) - set(listed), key=split_order)
         if not files:
             raise BagError(f'{path}: not a bag (no .mcap file in the directory)')
     else:
@@ -165,7 +182,8 @@ class Progress:
 
 
 class BagReader:
-    """Streams a bag's messages in file order; see the module docstring.
+    """Streams a bag's messages, file after file (a split bag as one); see the module
+    docstring.
 
     progress : show progress on stderr for long scans.
     """
@@ -175,7 +193,8 @@ class BagReader:
         self.files = mcap_files(self.path)
         self.metadata = read_metadata_yaml(self.path) if self.path.is_dir() else None
         self.progress = progress
-        self.channels = {}
+        self.channels = {}          # the reader's channel id -> TopicChannel
+        self._channel_ids = {}      # what makes a channel the same in two files -> its id
         self.report = ScanReport(files=[str(f) for f in self.files])
 
     @property
@@ -186,9 +205,9 @@ class BagReader:
         """Yield :class:`RawMessage` (optionally only of ``topics``, a set of names)."""
         progress = Progress(f'reading {self.path}', self.size_bytes) if self.progress else None
         done_before = 0
-        for path in self.files:
+        for index, path in enumerate(self.files):
             with open(path, 'rb') as f:
-                for item in self._scan_file(f, topics):
+                for item in _FileScan(self, index, str(path)).messages(f, topics):
                     yield item
                     if progress and self.report.messages % 4096 == 0:
                         progress.update(done_before + f.tell(), self.report.messages)
@@ -196,10 +215,32 @@ class BagReader:
         if progress:
             progress.done(self.report.messages)
 
-    def _scan_file(self, f, topics):
-        schemas = {}
-        reader = StreamReader(f, emit_chunks=True, record_size_limit=RECORD_SIZE_LIMIT_BYTES)
-        records = reader.records
+    def _channel_of(self, record, schema):
+        """The reader's TopicChannel of an MCAP Channel record (and its Schema or None)."""
+        fields = (record.topic, schema.name if schema else '', schema.encoding if schema else '',
+                  schema.data.decode('utf-8', 'replace') if schema else '',
+                  record.message_encoding, dict(record.metadata))
+        key = fields[:-1] + (tuple(sorted(fields[-1].items())),)
+        channel_id = self._channel_ids.get(key)
+        if channel_id is None:
+            channel_id = self._channel_ids[key] = len(self.channels) + 1
+            self.channels[channel_id] = TopicChannel(channel_id, *fields)
+        return self.channels[channel_id]
+
+
+class _FileScan:
+    """One file of a BagReader's scan: its schemas and channels (ids of this file)."""
+
+    def __init__(self, reader, index, path):
+        self.reader, self.report = reader, reader.report
+        self.index, self.path = index, path
+        self.schemas = {}           # schema id -> Schema record
+        self.channels = {}          # channel id of this file -> the reader's TopicChannel
+        self.chunks_read = 0
+
+    def messages(self, f, topics):
+        records = StreamReader(f, emit_chunks=True,
+                               record_size_limit=RECORD_SIZE_LIMIT_BYTES).records
         while True:
             try:
                 record = next(records)
@@ -207,12 +248,13 @@ class BagReader:
                 return
             except (McapError, ValueError, EOFError, OSError, MemoryError,
                     UnicodeDecodeError) as error:
-                self.report.stopped = (f'unreadable record after {self.report.chunks_read} '
-                                       f'chunk(s) ({type(error).__name__}: {error})'
-                                       if str(error) else 'file truncated')
+                self.report.stopped[self.path] = (
+                    f'unreadable record after {self.chunks_read} chunk(s) '
+                    f'({type(error).__name__}: {error})' if str(error) else 'file truncated')
                 return
             except Exception as error:   # the mcap parser raises many kinds on garbage
-                self.report.stopped = f'corrupt record ({type(error).__name__}: {error})'
+                self.report.stopped[self.path] = (f'corrupt record '
+                                                  f'({type(error).__name__}: {error})')
                 return
             if isinstance(record, Chunk):
                 try:
@@ -222,16 +264,17 @@ class BagReader:
                     self.report.problems.append(f'chunk skipped: {error}')
                     continue
                 self.report.chunks_read += 1
+                self.chunks_read += 1
                 for item in inner:
-                    message = self._handle(item, schemas, topics)
+                    message = self._handle(item, topics)
                     if message is not None:
                         yield message
             else:
-                message = self._handle(record, schemas, topics)
+                message = self._handle(record, topics)
                 if message is not None:
                     yield message
 
-    def _handle(self, record, schemas, topics):
+    def _handle(self, record, topics):
         if isinstance(record, Message):
             channel = self.channels.get(record.channel_id)
             if channel is None:
@@ -240,22 +283,19 @@ class BagReader:
             if topics is not None and channel.topic not in topics:
                 return None
             self.report.messages += 1
-            return RawMessage(channel, record.log_time, record.publish_time, record.data)
+            return RawMessage(channel, record.log_time, record.publish_time, record.data,
+                              self.index)
         if isinstance(record, Schema):
-            schemas[record.id] = record
+            self.schemas[record.id] = record
         elif isinstance(record, Channel):
-            schema = schemas.get(record.schema_id)
-            self.channels[record.id] = TopicChannel(
-                record.id, record.topic, schema.name if schema else '',
-                schema.encoding if schema else '',
-                schema.data.decode('utf-8', 'replace') if schema else '',
-                record.message_encoding, dict(record.metadata))
+            schema = self.schemas.get(record.schema_id)
+            self.channels[record.id] = self.reader._channel_of(record, schema)
         elif isinstance(record, Header):
             self.report.profile, self.report.library = record.profile, record.library
         elif isinstance(record, Metadata):
             self.report.metadata_records[record.name] = dict(record.metadata)
         elif isinstance(record, Footer):
-            self.report.finalized = True
+            self.report.finalized.add(self.path)
         return None
 
 

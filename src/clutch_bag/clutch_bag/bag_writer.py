@@ -4,63 +4,61 @@ The layout is what ``ros2 bag record -s mcap`` writes::
 
     <bag_dir>/metadata.yaml         version 9, storage_identifier mcap, ros_distro jazzy
     <bag_dir>/<bag_name>_0.mcap     profile ros2; one ros2msg schema per type (full
-                                    dependency text, see schemas.py), cdr channels with
-                                    metadata offered_qos_profiles and topic_type_hash,
+    <bag_dir>/<bag_name>_1.mcap     dependency text, see schemas.py), cdr channels with
+    ...                             metadata offered_qos_profiles and topic_type_hash,
                                     and a ``rosbag2`` metadata record (serialized_metadata)
 
-Messages go into chunks of ``chunk_size_bytes`` (optionally zstd/lz4 compressed); a
-chunk is written to the file when it is full or when :meth:`BagWriter.flush` is called,
-so a process killed hard loses at most the chunk in memory (see recovery.py). Memory is
-bounded by one chunk plus one index entry per chunk. No rclpy here.
+A bag is split into several files, as ``ros2 bag record --max-bag-duration / --max-bag-size``
+splits it, when ``max_bag_duration_s`` or ``max_bag_size_bytes`` is set (0 = off): before a
+message is written, the open file is closed if the message's log time is more than
+max_bag_duration_s after the file's first one, or if the file has reached max_bag_size_bytes
+on disk (it ends up larger by at most one chunk and its summary). Each file holds every topic's
+schema and channel and is finalized when it closes (mcap_file.py), and metadata.yaml is
+rewritten then (atomically: a temporary file renamed), listing the closed files; so a process
+killed hard leaves complete closed files, a metadata.yaml that describes exactly them, and the
+open file, which ``inspect recover`` rebuilds chunk by chunk (recovery.py). Memory is bounded
+by one chunk and the open file's chunk index (about 140 bytes per chunk); a closed file's
+index is freed. A split costs about 3-4 ms, mostly the metadata YAML (benchmarks/
+bench_bag_split.py). Channel ids are the same in every file. No rclpy here.
 """
+import math
 import os
-from dataclasses import dataclass, field
+import textwrap
 from pathlib import Path
 
 import yaml
-from mcap.writer import CompressionType, Writer
+
+from clutch_bag.mcap_file import COMPRESSIONS, BagWriteError, McapFile, TopicRecord
 
 ROS_DISTRO = 'jazzy'
 METADATA_VERSION = 9
-LIBRARY = 'clutch_bag (mcap python writer)'
-COMPRESSIONS = {'none': CompressionType.NONE, 'zstd': CompressionType.ZSTD,
-                'lz4': CompressionType.LZ4}
+NS_PER_S = 1_000_000_000
+#: libyaml's emitter when PyYAML has it (5x faster: a split writes the metadata twice)
+_DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
 
 
-class BagWriteError(OSError):
-    """The bag cannot be created or written."""
+def mcap_file_name(bag_dir, index):
+    """rosbag2's name of the bag's file number index: ``<bag_name>_<index>.mcap``."""
+    return f'{Path(bag_dir).name}_{index}.mcap'
 
 
-@dataclass
-class TopicRecord:
-    """One recorded topic: what metadata.yaml lists under topics_with_message_count."""
-
-    name: str
-    type_name: str
-    offered_qos_profiles: list = field(default_factory=list)   # rosbag2 v9 dicts
-    type_hash: str = ''
-    message_count: int = 0
-
-
-def mcap_file_name(bag_dir):
-    return f'{Path(bag_dir).name}_0.mcap'
-
-
-def bag_metadata(topics, file_name, start_ns, end_ns, compression=''):
+def bag_metadata(topics, files, compression=''):
     """The ``rosbag2_bagfile_information`` dictionary (metadata version 9).
 
-    topics : iterable of TopicRecord; start_ns, end_ns : first / last log time [ns].
+    topics : iterable of TopicRecord (message counts of the whole bag);
+    files : the ``files`` entries of the bag's files, in order (McapFile.entry).
     """
     topics = list(topics)
-    count = sum(t.message_count for t in topics)
-    start_ns = start_ns if count else 0
-    duration_ns = max(0, end_ns - start_ns) if count else 0
+    spans = [(f['starting_time']['nanoseconds_since_epoch'], f['duration']['nanoseconds'])
+             for f in files if f['message_count']]
+    start_ns = min((start for start, _ in spans), default=0)
+    end_ns = max((start + duration for start, duration in spans), default=0)
     return {
         'version': METADATA_VERSION,
         'storage_identifier': 'mcap',
-        'duration': {'nanoseconds': duration_ns},
+        'duration': {'nanoseconds': end_ns - start_ns},
         'starting_time': {'nanoseconds_since_epoch': start_ns},
-        'message_count': count,
+        'message_count': sum(t.message_count for t in topics),
         'topics_with_message_count': [
             {'topic_metadata': {'name': t.name, 'type': t.type_name,
                                 'serialization_format': 'cdr',
@@ -70,119 +68,153 @@ def bag_metadata(topics, file_name, start_ns, end_ns, compression=''):
             for t in topics],
         'compression_format': '',
         'compression_mode': '',
-        'relative_file_paths': [file_name],
-        'files': [{'path': file_name,
-                   'starting_time': {'nanoseconds_since_epoch': start_ns},
-                   'duration': {'nanoseconds': duration_ns},
-                   'message_count': count}],
+        'relative_file_paths': [f['path'] for f in files],
+        'files': list(files),
         'custom_data': {'mcap_chunk_compression': compression} if compression else None,
         'ros_distro': ROS_DISTRO,
     }
 
 
 def dump_yaml(data):
-    return yaml.safe_dump(data, default_flow_style=False, sort_keys=False)
+    return yaml.dump(data, Dumper=_DUMPER, default_flow_style=False, sort_keys=False)
 
 
-def write_metadata_yaml(bag_dir, info):
-    """Write ``metadata.yaml`` atomically (temporary file, then rename)."""
+def write_metadata_yaml(bag_dir, info_text):
+    """Write ``metadata.yaml`` atomically (temporary file, then rename); info_text is the
+    YAML of the rosbag2_bagfile_information dictionary (dump_yaml)."""
     path = Path(bag_dir) / 'metadata.yaml'
     tmp = path.with_suffix('.yaml.tmp')
-    tmp.write_text(dump_yaml({'rosbag2_bagfile_information': info}), encoding='utf-8')
+    tmp.write_text('rosbag2_bagfile_information:\n' + textwrap.indent(info_text, '  '),
+                   encoding='utf-8')
     os.replace(tmp, path)
 
 
+def split_limits_problem(chunk_size_bytes, max_bag_duration_s, max_bag_size_bytes):
+    """Why the split limits cannot be used ('' when they can); one line."""
+    if not 0 <= max_bag_duration_s < math.inf:
+        return (f'max_bag_duration_s must be a duration >= 0 [s] (0 = no split by duration), '
+                f'got {max_bag_duration_s!r}')
+    if max_bag_size_bytes < 0:
+        return (f'max_bag_size_bytes must be >= 0 (0 = no split by size), '
+                f'got {max_bag_size_bytes!r}')
+    if 0 < max_bag_size_bytes < chunk_size_bytes:
+        return (f'max_bag_size_bytes ({max_bag_size_bytes}) is below chunk_size_bytes '
+                f'({chunk_size_bytes}): a file holds at least one chunk; give '
+                f'{chunk_size_bytes} or more, or 0 (no split by size)')
+    return ''
+
+
 class BagWriter:
-    """A rosbag2 MCAP bag being written. Not thread safe: call from one thread.
+    """A rosbag2 MCAP bag being written, split or not (module doc). Not thread safe: call
+    from one thread.
 
     bag_dir : directory to create (must not exist yet);
     chunk_size_bytes : uncompressed chunk size that triggers a write to disk;
-    compression : 'none', 'zstd' or 'lz4' (per chunk).
+    compression : 'none', 'zstd' or 'lz4' (per chunk);
+    max_bag_duration_s [s], max_bag_size_bytes : split limits per file, 0 = none.
     """
 
-    def __init__(self, bag_dir, *, chunk_size_bytes=256 * 1024, compression='none'):
+    def __init__(self, bag_dir, *, chunk_size_bytes=256 * 1024, compression='none',
+                 max_bag_duration_s=0.0, max_bag_size_bytes=0):
         if compression not in COMPRESSIONS:
             raise ValueError(f'compression must be one of {sorted(COMPRESSIONS)}, '
                              f'not {compression!r}')
+        problem = split_limits_problem(chunk_size_bytes, max_bag_duration_s, max_bag_size_bytes)
+        if problem:
+            raise ValueError(problem)
         self.bag_dir = Path(bag_dir)
-        self.file_name = mcap_file_name(self.bag_dir)
-        self.compression = '' if compression == 'none' else compression
+        self._compression = compression
+        self._chunk_size_bytes = chunk_size_bytes
+        self._max_duration_ns = round(max_bag_duration_s * NS_PER_S)
+        self._max_size_bytes = max_bag_size_bytes
         try:
             self.bag_dir.mkdir(parents=True, exist_ok=False)
-            # buffered (the mcap writer would wrap a raw file in a buffer anyway); flush()
-            # pushes the buffer to the OS, so a hard kill loses nothing flushed
-            self._file = open(self.bag_dir / self.file_name, 'wb')
         except FileExistsError as error:
             raise BagWriteError(f'{self.bag_dir} already exists; choose another output '
                                 'path') from error
         except OSError as error:
-            raise BagWriteError(f'cannot create bag {self.bag_dir}: {error}') from error
-        self._writer = Writer(self._file, chunk_size=chunk_size_bytes,
-                              compression=COMPRESSIONS[compression])
-        self._writer.start(profile='ros2', library=LIBRARY)
-        self._schemas = {}        # type name -> schema id
-        self._channels = {}       # channel id -> TopicRecord
-        self.start_ns = None
-        self.end_ns = 0
+            raise BagWriteError(f'cannot create bag {self.bag_dir}: {error.strerror}') from error
+        self._topics = {}           # channel id (the same in every file) -> TopicRecord
+        self.files = []             # metadata.yaml's `files` entries of the closed files
+        self._file = self._open_file()
         self.closed = False
 
     @property
     def topics(self):
-        return list(self._channels.values())
+        return list(self._topics.values())
 
     @property
     def message_count(self):
-        return sum(t.message_count for t in self._channels.values())
+        """Messages written, in all files."""
+        return sum(t.message_count for t in self._topics.values())
+
+    @property
+    def file_count(self):
+        """Files of the bag so far (closed and open)."""
+        return len(self.files) + (0 if self.closed else 1)
+
+    def _open_file(self):
+        """The next file, with every topic registered (in channel id order: same ids)."""
+        mcap = McapFile(self.bag_dir / mcap_file_name(self.bag_dir, len(self.files)),
+                        chunk_size_bytes=self._chunk_size_bytes, compression=self._compression)
+        for topic in self._topics.values():
+            mcap.add_channel(topic)
+        return mcap
 
     def add_topic(self, name, type_name, definition, offered_qos_yaml='',
                   offered_qos_profiles=(), type_hash=''):
         """Register a topic; returns its channel id for :meth:`write`.
 
         definition : ros2msg schema text (schemas.full_definition);
-        offered_qos_yaml : the channel's offered_qos_profiles string (qos_ros.dump_profiles).
+        offered_qos_yaml : the channel's offered_qos_profiles string (qos_yaml.dump_profiles).
         """
-        schema_id = self._schemas.get(type_name)
-        if schema_id is None:
-            schema_id = self._writer.register_schema(
-                name=type_name, encoding='ros2msg', data=definition.encode('utf-8'))
-            self._schemas[type_name] = schema_id
-        channel_id = self._writer.register_channel(
-            topic=name, message_encoding='cdr', schema_id=schema_id,
-            metadata={'offered_qos_profiles': offered_qos_yaml, 'topic_type_hash': type_hash})
-        self._channels[channel_id] = TopicRecord(
-            name, type_name, list(offered_qos_profiles), type_hash)
+        topic = TopicRecord(name, type_name, definition, offered_qos_yaml,
+                            list(offered_qos_profiles), type_hash)
+        channel_id = self._file.add_channel(topic)
+        self._topics[channel_id] = topic
         return channel_id
 
     def write(self, channel_id, data, log_time_ns, publish_time_ns=None):
-        """Append one message: the raw CDR bytes as received, times in ns since epoch."""
-        record = self._channels[channel_id]
-        self._writer.add_message(
-            channel_id=channel_id, log_time=log_time_ns, data=bytes(data),
-            publish_time=log_time_ns if publish_time_ns is None else publish_time_ns,
-            sequence=record.message_count)
-        record.message_count += 1
-        if self.start_ns is None:
-            self.start_ns = log_time_ns
-        self.start_ns = min(self.start_ns, log_time_ns)
-        self.end_ns = max(self.end_ns, log_time_ns)
+        """Append one message: the raw CDR bytes as received, times in ns since epoch. The
+        open file is closed first when the message would take it past a split limit."""
+        topic = self._topics[channel_id]
+        if self._split_due(log_time_ns):
+            self.split()
+        self._file.write(channel_id, data, log_time_ns,
+                         log_time_ns if publish_time_ns is None else publish_time_ns,
+                         sequence=topic.message_count)
+        topic.message_count += 1
+
+    def _split_due(self, log_time_ns):
+        mcap = self._file
+        return bool(mcap.message_count) and (
+            (self._max_size_bytes and mcap.size_bytes >= self._max_size_bytes)
+            or (self._max_duration_ns and log_time_ns - mcap.start_ns > self._max_duration_ns))
+
+    def split(self):
+        """Close the open file (finalized, listed in metadata.yaml) and go on in the next
+        one; nothing to do while the open file holds no message."""
+        if self._file.message_count:
+            self._close_file()
+            self._file = self._open_file()
 
     def flush(self):
         """Write the chunk in progress to disk (bounds the loss of a hard kill)."""
-        self._writer.flush()
+        self._file.flush()
 
-    def info(self):
-        return bag_metadata(self.topics, self.file_name, self.start_ns or 0, self.end_ns,
-                            self.compression)
+    def _close_file(self):
+        """Finalize the open file with the bag's metadata so far and rewrite metadata.yaml:
+        the one way a file closes, at a split and at the end."""
+        entry = self._file.entry()
+        info_text = dump_yaml(bag_metadata(self._topics.values(), [*self.files, entry],
+                                           '' if self._compression == 'none' else self._compression))
+        self._file.close(info_text, ROS_DISTRO)
+        self.files.append(entry)
+        write_metadata_yaml(self.bag_dir, info_text)
 
     def close(self):
-        """Finalize: rosbag2 metadata record, MCAP summary and footer, metadata.yaml."""
+        """Finalize the open file and metadata.yaml."""
         if self.closed:
             return
         self.closed = True
-        info = self.info()
-        self._writer.flush()
-        self._writer.add_metadata('rosbag2', {'serialized_metadata': dump_yaml(info),
-                                              'ROS_DISTRO': ROS_DISTRO})
-        self._writer.finish()
-        self._file.close()
-        write_metadata_yaml(self.bag_dir, info)
+        self._close_file()
