@@ -1,7 +1,9 @@
-"""The inspect CLI: parser, info/report/csv/plot/compare/recover on bags written here,
-a bag written by rosbags itself, and broken inputs (clear error, no traceback, no hang)."""
+"""The inspect CLI: parser, info/report/csv/plot/compare/recover on bags written here (split
+into files, too), a bag written by rosbags itself, and broken inputs (clear error, no
+traceback, no hang)."""
 import csv
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +13,7 @@ import pytest
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from clutch_bag import schemas
+from clutch_bag.bag_reader import BagReader, split_order
 from clutch_bag.bag_writer import BagWriter
 from clutch_bag.inspect_cli import build_parser, main
 
@@ -47,11 +50,11 @@ def state_at(t):
     return 1 if t < FINAL_LOCK_S else 2
 
 
-def write_synthetic_bag(path, judder_amplitude):
+def write_synthetic_bag(path, judder_amplitude, **writer_options):
     """A slip that decays to lock-up, with a 12 Hz oscillation of the disc acceleration
     (amplitude [rad/s²]) before the final lock-up, and temperatures rising linearly."""
     store = typestore()
-    writer = BagWriter(path)
+    writer = BagWriter(path, **writer_options)
     ids = {topic: writer.add_topic(topic, type_name, schemas.full_definition(type_name))
            for topic, type_name in TYPES.items()}
     n = round(DURATION_S / PERIOD_S)
@@ -93,6 +96,13 @@ def bags(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('inspect')
     return (write_synthetic_bag(tmp / 'judder', judder_amplitude=40.0),
             write_synthetic_bag(tmp / 'smooth', judder_amplitude=0.0))
+
+
+@pytest.fixture(scope='module')
+def split_bag(tmp_path_factory):
+    """The judder bag split into files of 64 KiB."""
+    return write_synthetic_bag(tmp_path_factory.mktemp('inspect_split') / 'judder', 40.0,
+                               chunk_size_bytes=16384, max_bag_size_bytes=65536)
 
 
 def run(capsys, *argv):
@@ -189,6 +199,58 @@ def test_plot_and_compare_write_pngs(bags, capsys, tmp_path):
     assert code == 0
     assert 'judder' in out and 'smooth' in out and 'judder_index_rad_s2' in out
     assert len(list((tmp_path / 'cmp').glob('*.png'))) == 2
+
+
+def test_a_split_bag_inspects_as_the_unsplit_one(bags, split_bag, capsys, tmp_path):
+    files = sorted(split_bag.glob('*.mcap'))
+    assert len(files) >= 5
+    assert report_of(capsys, split_bag) == report_of(capsys, bags[0])
+    outputs = []
+    for bag in (bags[0], split_bag):
+        code, out, err = run(capsys, 'info', bag, '--no-progress')
+        assert code == 0 and not err
+        outputs.append(out.splitlines())
+        code, _, _ = run(capsys, 'csv', bag, '--topic', 'clutch_contact', '--fields',
+                         'state,friction_work', '-o', tmp_path / f'{bag.parent.name}.csv',
+                         '--no-progress')
+        assert code == 0
+    assert outputs[1][:len(files)] == [f'{"Files:" if k == 0 else "":<19}{path}'
+                                      for k, path in enumerate(sorted(files, key=split_order))]
+    after_files = [line for line in outputs[1][len(files):] if not line.startswith('Bag size')]
+    assert after_files == [line for line in outputs[0][1:] if not line.startswith('Bag size')]
+    assert (tmp_path / f'{bags[0].parent.name}.csv').read_text() == \
+        (tmp_path / f'{split_bag.parent.name}.csv').read_text()
+
+
+def test_recover_keeps_the_closed_files_and_rebuilds_the_one_cut_short(split_bag, capsys, tmp_path):
+    """What a recorder killed while writing its sixth file leaves: five finalized files that
+    metadata.yaml lists, the sixth cut short (no summary, no footer, half a chunk)."""
+    import yaml
+    killed = tmp_path / 'killed'
+    shutil.copytree(split_bag, killed)
+    info = yaml.safe_load((killed / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    names = info['relative_file_paths']
+    for name in names[6:]:
+        (killed / name).unlink()
+    cut = killed / names[5]
+    cut.write_bytes(cut.read_bytes()[:cut.stat().st_size * 2 // 3])
+    info['relative_file_paths'], info['files'] = names[:5], info['files'][:5]
+    (killed / 'metadata.yaml').write_text(yaml.safe_dump({'rosbag2_bagfile_information': info}))
+    code, out, err = run(capsys, 'recover', killed, '--no-progress')
+    assert code == 0 and 'in 6 files into' in out, out
+    assert f'in {names[5]}' in err and names[4] not in err, err      # the cut file only
+    recovered = tmp_path / 'killed_recovered'
+    original = [(m.file_index, m.channel.topic, m.data, m.log_time_ns)
+                for m in BagReader(split_bag, progress=False).messages()]
+    again = [(m.file_index, m.channel.topic, m.data, m.log_time_ns)
+             for m in BagReader(recovered, progress=False).messages()]
+    closed = [m for m in original if m[0] < 5]
+    assert again[:len(closed)] == closed                              # file by file
+    assert len(closed) < len(again) < len(closed) + info['files'][0]['message_count']
+    assert again[len(closed):] == original[len(closed):len(again)]
+    assert {m[0] for m in again} == set(range(6))
+    assert sorted(p.name for p in recovered.glob('*.mcap')) == \
+        sorted(f'killed_recovered_{k}.mcap' for k in range(6))
 
 
 def test_bag_written_by_rosbags_is_readable(tmp_path, capsys):

@@ -79,7 +79,7 @@ def _size(n):
 
 def format_summary(s):
     duration = ((s.end_ns - s.start_ns) * 1e-9) if s.start_ns is not None else 0.0
-    lines = [f'Files:             {", ".join(s.files)}',
+    lines = [f'Files:             {s.files[0]}', *(f'                   {f}' for f in s.files[1:]),
              f'Bag size:          {_size(s.size_bytes)}',
              f'Storage id:        {s.storage}',
              f'Duration:          {duration:.9f}s',

@@ -1,9 +1,12 @@
 """Recover a bag whose recorder was killed hard (``kill -9``, power loss).
 
-Such a bag has an MCAP file with every chunk written before the kill but no summary,
-no footer and no ``metadata.yaml``. :func:`recover` streams the chunks that made it to
-disk (skipping damaged ones, see bag_reader.py) and rewrites them, bytes unchanged, as a
-new finalized bag with its ``metadata.yaml``. The original is left untouched.
+Such a bag has an MCAP file with every chunk written before the kill but no summary and no
+footer; unsplit, it has no ``metadata.yaml`` either. A split bag (bag_writer.py) has its
+closed files complete, a metadata.yaml that lists them, and the open file like an unsplit
+bag's. :func:`recover` streams every file's chunks that made it to disk (skipping damaged
+ones, see bag_reader.py) and rewrites them, bytes unchanged, as a new finalized bag with its
+``metadata.yaml``, one file per file of the bag (a file with no readable message adds none).
+The original is left untouched.
 
 What is lost is the chunk that was still in the recorder's memory: at most
 ``chunk_size_bytes`` of messages or ``flush_period_s`` of time, whichever is less.
@@ -22,6 +25,7 @@ class RecoveryResult:
     output: Path
     messages: int
     topics: int
+    files: int
     skipped: str        # what the scan had to skip ('' = nothing)
 
 
@@ -36,8 +40,12 @@ def recover(bag, output=None, compression='none', progress=True):
     output = Path(output) if output else default_output(reader.path)
     writer = BagWriter(output, compression=compression)
     channel_ids = {}
+    file_index = 0
     try:
         for message in reader.messages():
+            if message.file_index != file_index:
+                writer.split()
+                file_index = message.file_index
             channel = message.channel
             new_id = channel_ids.get(channel.id)
             if new_id is None:
@@ -49,5 +57,5 @@ def recover(bag, output=None, compression='none', progress=True):
             writer.write(new_id, message.data, message.log_time_ns, message.publish_time_ns)
     finally:
         writer.close()
-    return RecoveryResult(output, writer.message_count, len(channel_ids),
+    return RecoveryResult(output, writer.message_count, len(channel_ids), writer.file_count,
                           reader.report.summary())

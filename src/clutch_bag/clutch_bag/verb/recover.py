@@ -15,7 +15,8 @@ def add_arguments(parser):
 
 def main(*, args):
     result = recovery.recover(args.bag, args.output, progress=args.progress)
-    print(f'recovered {result.messages} messages on {result.topics} topics into '
+    files = f' in {result.files} files' if result.files > 1 else ''
+    print(f'recovered {result.messages} messages on {result.topics} topics{files} into '
           f'{result.output}')
     if result.skipped:
         print(f'note: {result.skipped}', file=sys.stderr)
