@@ -284,6 +284,19 @@ def test_help_prints_parameters_and_records_nothing(processes, tmp_path):
     assert list(tmp_path.iterdir()) == []                   # no bag was started
 
 
+@pytest.mark.parametrize('param, problem', [
+    ('max_bag_duration_s:=-1.0', 'Parameter max_bag_duration_s out of range'),
+    ('max_bag_size_bytes:=-1', 'Parameter max_bag_size_bytes out of range'),
+    ('max_bag_size_bytes:=1000', 'max_bag_size_bytes (1000) is below chunk_size_bytes (16384)'),
+])
+def test_bad_split_limits_are_a_one_line_error(processes, tmp_path, param, problem):
+    recorder = start_recorder(processes, tmp_path / 'bag', param)
+    assert recorder.wait(30) == 2
+    output = processes.output(recorder).strip()
+    assert problem in output and len(output.splitlines()) == 1, output
+    assert not (tmp_path / 'bag').exists()
+
+
 def test_second_ctrl_c_while_closing_still_finalizes_the_bag(processes, tmp_path):
     bag = tmp_path / 'bag'
     recorder = start_recorder(processes, bag, 'chunk_size_bytes:=67108864')  # all in one chunk

@@ -4,17 +4,23 @@ lost is bounded by the chunk in the recorder's memory — at most flush_period_s
 time to fill chunk_size_bytes, whichever is less (recovery.py), plus delivery latency.
 
 The bound is computed from the message sizes and checked against the measured loss, so
-the test fails if the recorder loses more than one chunk's worth.
+the test fails if the recorder loses more than one chunk's worth. A split bag (a file every
+0.5 s) killed the same way: its closed files are complete and metadata.yaml describes them
+(rosbags reads the directory as it is), and the open file is recovered chunk by chunk, with
+the same bound.
 """
 import os
 import signal
 import subprocess
 import time
 
+import yaml
 from clutch_msgs.msg import ClampLoad, ClutchContact, DrivelineState
+from mcap.reader import make_reader
 from rclpy.serialization import serialize_message
+from rosbags.rosbag2 import Reader
 
-from clutch_bag.bag_reader import BagReader
+from clutch_bag.bag_reader import BagReader, split_order
 from clutch_common.qos import SUITE_QOS
 
 from conftest import executable
@@ -27,6 +33,7 @@ DELIVERY_MARGIN_S = 0.1            # in flight between publish and the recorder'
 PERIOD_S = 0.001
 NAMES = ['engine', 'flywheel', 'clutch_disc', 'gearbox', 'differential', 'left_half_shaft',
          'left_wheel', 'right_half_shaft', 'right_wheel']
+TYPES = {'/driveline_state': DrivelineState, '/clutch_contact': ClutchContact, '/clamp_load': ClampLoad}
 
 
 def suite_messages(k):
@@ -39,17 +46,20 @@ def suite_messages(k):
     return messages
 
 
-def test_recorder_killed_mid_write_loses_at_most_one_chunk(processes, tmp_path):
-    bag = tmp_path / 'killed'
-    recorder = processes.start('clutch_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
-                               '-p', 'discovery_period_s:=0.1', '-p', 'include_regex:=/(driveline_state|clutch_contact|clamp_load)')
+def record_and_kill(processes, bag, *params):
+    """Record the three topics at 1 kHz for 3.3 s, then SIGKILL the recorder; returns
+    ({topic: messages published}, wall time of the kill [ns], rate [Hz])."""
+    args = ['-p', f'output:={bag}', '-p', 'discovery_period_s:=0.1',
+            '-p', 'include_regex:=/(driveline_state|clutch_contact|clamp_load)']
+    for param in params:
+        args += ['-p', param]
+    recorder = processes.start('clutch_bag', 'recorder', '--ros-args', *args)
     bench = TestNode('recorder_kill_publisher')
     try:
-        types = {'/driveline_state': DrivelineState, '/clutch_contact': ClutchContact, '/clamp_load': ClampLoad}
-        publishers = {t: bench.node.create_publisher(cls, t, SUITE_QOS) for t, cls in types.items()}
+        publishers = {t: bench.node.create_publisher(cls, t, SUITE_QOS) for t, cls in TYPES.items()}
         assert bench.spin_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 20.0), \
             processes.output(recorder)
-        published = dict.fromkeys(types, 0)
+        published = dict.fromkeys(TYPES, 0)
         start = time.monotonic()
         k = 0
         while time.monotonic() - start < 3.3:           # not a multiple of the flush period
@@ -64,12 +74,16 @@ def test_recorder_killed_mid_write_loses_at_most_one_chunk(processes, tmp_path):
         rate_hz = k / (time.monotonic() - start)
     finally:
         bench.close()
+    return published, kill_wall_ns, rate_hz
 
-    recovered = tmp_path / 'recovered'
+
+def recover_and_check_the_loss(bag, recovered, published, kill_wall_ns, rate_hz):
+    """inspect recover BAG; what was lost is within one chunk (module doc). Returns the
+    recovered bag's messages per topic."""
     result = subprocess.run([str(executable('clutch_bag', 'inspect')), 'recover', '--no-progress',
                              str(bag), '-o', str(recovered)], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
-    counts = dict.fromkeys(types, 0)
+    counts = dict.fromkeys(TYPES, 0)
     last_log_ns = 0
     for message in BagReader(recovered, progress=False).messages():
         counts[message.channel.topic] += 1
@@ -80,10 +94,40 @@ def test_recorder_killed_mid_write_loses_at_most_one_chunk(processes, tmp_path):
     chunk_fill_s = CHUNK_SIZE_BYTES / (bytes_per_period * rate_hz)
     bound_s = min(FLUSH_PERIOD_S, chunk_fill_s) + DELIVERY_MARGIN_S
     lost_s = (kill_wall_ns - last_log_ns) / 1e9
-    lost = {topic: published[topic] - counts[topic] for topic in types}
+    lost = {topic: published[topic] - counts[topic] for topic in TYPES}
     print(f'\nrecorder kill -9 at {rate_hz:.0f} Hz x 3 topics ({bytes_per_period} B/period): '
           f'lost {lost} = {lost_s:.3f} s; bound {bound_s:.3f} s '
           f'(chunk fills in {chunk_fill_s:.3f} s, flush_period_s {FLUSH_PERIOD_S})')
     assert all(counts.values()), counts                    # the flushed chunks are there
     assert 0.0 <= lost_s <= bound_s
     assert all(0 <= n <= rate_hz * bound_s for n in lost.values()), lost
+    return counts
+
+
+def test_recorder_killed_mid_write_loses_at_most_one_chunk(processes, tmp_path):
+    bag = tmp_path / 'killed'
+    published, kill_wall_ns, rate_hz = record_and_kill(processes, bag)
+    recover_and_check_the_loss(bag, tmp_path / 'recovered', published, kill_wall_ns, rate_hz)
+
+
+def test_a_split_bag_killed_keeps_its_closed_files_and_recovers_the_open_one(processes, tmp_path):
+    bag = tmp_path / 'killed'
+    published, kill_wall_ns, rate_hz = record_and_kill(processes, bag, 'max_bag_duration_s:=0.5')
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    closed = info['relative_file_paths']
+    files = [p.name for p in sorted(bag.glob('*.mcap'), key=split_order)]
+    assert len(closed) >= 4 and files == closed + [f'killed_{len(closed)}.mcap'], (closed, files)
+    for entry in info['files']:                            # each closed file is complete
+        with open(bag / entry['path'], 'rb') as f:
+            statistics = make_reader(f).get_summary().statistics
+        assert statistics.message_count == entry['message_count'] > 0
+        assert statistics.message_start_time == entry['starting_time']['nanoseconds_since_epoch']
+    with Reader(bag) as reader:                            # the directory as the kill left it
+        assert sum(1 for _ in reader.messages()) == reader.message_count == info['message_count']
+    counts = recover_and_check_the_loss(bag, tmp_path / 'recovered', published, kill_wall_ns, rate_hz)
+    recovered = yaml.safe_load((tmp_path / 'recovered' / 'metadata.yaml').read_text())
+    recovered = recovered['rosbag2_bagfile_information']
+    assert [f['message_count'] for f in recovered['files'][:len(closed)]] == \
+        [f['message_count'] for f in info['files']]       # file by file
+    assert len(recovered['files']) in (len(closed), len(closed) + 1)
+    assert sum(counts.values()) > info['message_count']    # the open file's flushed chunks

@@ -8,6 +8,12 @@ serialized bytes and writes those exact wire bytes (never re-serialized) with
 Ctrl-C / SIGTERM finalizes the bag (further Ctrl-C / SIGTERM are ignored while it closes);
 after ``kill -9`` run ``inspect recover BAG``.
 
+With ``max_bag_duration_s`` or ``max_bag_size_bytes`` (``ros2 bag record --max-bag-duration /
+--max-bag-size``) the bag is split into files ``<bag>_0.mcap``, ``<bag>_1.mcap``, ... of one
+bag directory; a file closes (finalized, metadata.yaml rewritten) when the next message would
+take it past a limit, in the writes of the housekeeping (bag_writer.py), so a kill -9 leaves
+every closed file complete and memory holds the open file's chunk index only.
+
 Accounting (on /diagnostics at 1 Hz and at exit, never silent): ``received`` messages
 delivered to the callbacks, ``written`` messages in the bag, ``write_failed`` = received −
 written, ``missing`` messages that never arrived on topics stamped on a period grid
@@ -63,6 +69,12 @@ PARAMETERS = ParameterTable(
     Parameter('flush_period_s', 1.0, 'write the chunk in progress at least this often [s]; bounds '
               'what a hard kill loses at low data rates', 0.05, 3600.0),
     Parameter('compression', 'none', 'MCAP chunk compression', choices=tuple(sorted(COMPRESSIONS))),
+    Parameter('max_bag_duration_s', 0.0, 'split the bag: a file closes and the next one opens '
+              'before a message more than this after the file\'s first one [s, log time]; '
+              '0 = no split by duration', 0.0, 1e9),
+    Parameter('max_bag_size_bytes', 0, 'split the bag: a file closes and the next one opens once '
+              'it has this many bytes on disk (at least chunk_size_bytes; it ends up larger by '
+              'its last chunk and its summary); 0 = no split by size', 0, 2**62),
 )
 
 
@@ -90,7 +102,9 @@ class Recorder(SuiteNode):
             self.queue_depth = p['queue_depth']
             self.writer = BagWriter(p['output'] or default_output(),
                                     chunk_size_bytes=p['chunk_size_bytes'],
-                                    compression=p['compression'])
+                                    compression=p['compression'],
+                                    max_bag_duration_s=p['max_bag_duration_s'],
+                                    max_bag_size_bytes=p['max_bag_size_bytes'])
         except (ValueError, BagWriteError) as error:
             raise StartupError(str(error)) from None
         self.closed = False
@@ -208,7 +222,8 @@ class Recorder(SuiteNode):
             message=f'{lost} messages lost' if lost else 'recording, no loss')
         status.values = [KeyValue(key=k, value=str(v)) for k, v in counts.items()]
         status.values += [KeyValue(key='topics', value=str(len(self.subscriptions_by_topic))),
-                          KeyValue(key='bag', value=str(self.writer.bag_dir))]
+                          KeyValue(key='bag', value=str(self.writer.bag_dir)),
+                          KeyValue(key='files', value=str(self.writer.file_count))]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_publisher.publish(array)
@@ -226,8 +241,9 @@ class Recorder(SuiteNode):
         counts = self.accounting()
         lost = self.lost(counts)
         missing = ', '.join(f'{topic} {n}' for topic, n in self.missing_by_topic().items())
+        files = f' in {self.writer.file_count} files' if self.writer.file_count > 1 else ''
         summary = (f'bag {self.writer.bag_dir}: {counts["written"]} messages on '
-                   f'{len(self.subscriptions_by_topic)} topics; received {counts["received"]},'
+                   f'{len(self.subscriptions_by_topic)} topics{files}; received {counts["received"]},'
                    f' written {counts["written"]}, lost {lost} (write failures '
                    f'{counts["write_failed"]}, missing from the period grid {counts["missing"]}'
                    f'{f" ({missing})" if missing else ""}, middleware {counts["dds_lost"]})')
