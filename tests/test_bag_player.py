@@ -1,4 +1,5 @@
-"""The player node: publishes a bag's recorded bytes, in order, with /clock; clear errors."""
+"""The player node: publishes a bag's recorded bytes, in order, with /clock (a split bag as
+one); clear errors."""
 import time
 
 import pytest
@@ -17,10 +18,10 @@ START_NS = 1_700_000_000_000_000_000
 STEP_NS = 10_000_000
 
 
-def write_bag(path):
+def write_bag(path, **writer_options):
     store = get_typestore(Stores.EMPTY)
     store.register(get_types_from_msg(schemas.full_definition(TYPE), TYPE))
-    writer = BagWriter(path)
+    writer = BagWriter(path, **writer_options)
     reliable = [{'reliability': 'reliable', 'durability': 'volatile'}]
     channel = writer.add_topic('/clamp_load', TYPE, schemas.full_definition(TYPE),
                                'reliability: reliable', reliable)
@@ -84,9 +85,13 @@ def test_player_missing_bag_is_a_one_line_error(processes, tmp_path):
     assert 'no such file or directory' in output and 'Traceback' not in output
 
 
-def test_player_waits_for_subscribers_and_delivers_every_message(node, processes, tmp_path):
-    """Publishers exist before the first message; with wait_for_subscribers_s none is lost."""
-    bag = write_bag(tmp_path / 'bag')
+@pytest.mark.parametrize('split', [False, True], ids=['one_file', 'split'])
+def test_player_waits_for_subscribers_and_delivers_every_message(node, processes, tmp_path, split):
+    """Publishers exist before the first message; with wait_for_subscribers_s none is lost;
+    a bag split into files plays as one."""
+    options = {'chunk_size_bytes': 1024, 'max_bag_size_bytes': 1024} if split else {}
+    bag = write_bag(tmp_path / 'bag', **options)
+    assert len(list(bag.glob('*.mcap'))) >= (5 if split else 1)
     got = []
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     subscription = node.create_subscription(ClampLoad, '/clamp_load', got.append, qos)

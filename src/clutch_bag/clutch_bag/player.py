@@ -4,9 +4,10 @@ Publishes the recorded raw CDR bytes (never re-serialized) on the recorded topic
 message at ``start + (log_time − first log_time − start_offset_s) / rate``; optional
 ``/clock`` (rosgraph_msgs/Clock) carrying the recorded log time, ``loop``, topic selection
 by regex, QoS from the bag's ``offered_qos_profiles``. Every played topic's publisher is
-created up front (from the bag's summary), and with ``wait_for_subscribers_s`` the first
-message waits (bounded) until the subscribers the graph knows of have matched. Reads the bag as a stream
-(bag_reader.BagReader), so memory stays bounded and a damaged bag plays what is readable.
+created up front (from the summaries of the bag's files), and with ``wait_for_subscribers_s``
+the first message waits (bounded) until the subscribers the graph knows of have matched. Reads
+the bag as a stream (bag_reader.BagReader: a split bag plays as one, file after file), so
+memory stays bounded and a damaged bag plays what is readable.
 
 Run: ``install/clutch_bag/lib/clutch_bag/player --ros-args -p bag:=bags/run1 -p rate:=0.5``
 """
@@ -184,10 +185,11 @@ class Player(SuiteNode):
 
 
 def summary_topics(bag):
-    """(topic, type name, channel metadata) of every channel in the bag's MCAP summaries
-    (empty for a file without one, e.g. an unfinalized bag: its publishers are then
-    created as its messages are read)."""
-    topics = []
+    """(topic, type name, channel metadata) of every topic in the MCAP summaries of the bag's
+    files (every file of a split bag; a file without one, e.g. a recorder's file cut short by
+    a kill, adds nothing: publishers of topics only it holds are created as its messages are
+    read), once per topic."""
+    topics = {}
     for path in BagReader(bag, progress=False).files:
         with open(path, 'rb') as stream:
             try:
@@ -198,8 +200,9 @@ def summary_topics(bag):
             continue
         for channel in summary.channels.values():
             schema = summary.schemas.get(channel.schema_id)
-            topics.append((channel.topic, schema.name if schema else '', dict(channel.metadata)))
-    return topics
+            topics.setdefault(channel.topic, (channel.topic, schema.name if schema else '',
+                                              dict(channel.metadata)))
+    return list(topics.values())
 
 
 def main(args=None):
