@@ -49,6 +49,38 @@ def test_mapping_is_one_source_for_nodes_and_offline(tmp_path):
     assert len(scn.clamp_loads(s)) == s.periods == 125
 
 
+def test_the_recorder_block_splits_the_bag_through_run_suite_and_launch(tmp_path):
+    """max_bag_duration_s / max_bag_size_bytes reach the recorder in the params file that
+    run_suite and the launch file both give the nodes (write_run_files), duration as a float
+    (a YAML 600 is an integer, which the recorder's double parameter would refuse)."""
+    import yaml
+    from clutch_bringup.suite import write_run_files
+    s = scn.load_scenario(write(tmp_path, 'scenario:\n  recorder: {max_bag_duration_s: 600, '
+                                          'max_bag_size_bytes: 1000000000, flush_period_s: 2}\n'))
+    params_file = write_run_files(s, tmp_path / 'bag', tmp_path / 'bag.run')
+    recorder = yaml.safe_load(params_file.read_text())['/recorder']['ros__parameters']
+    assert recorder['max_bag_duration_s'] == 600.0 and isinstance(recorder['max_bag_duration_s'], float)
+    assert recorder['max_bag_size_bytes'] == 1_000_000_000
+    assert isinstance(recorder['flush_period_s'], float)
+
+
+def test_run_suite_takes_a_split_bag_as_finalized_once_every_file_is_listed(tmp_path):
+    """A killed recorder's split bag has a metadata.yaml of its closed files and one file
+    it does not list: not finalized (run_suite then says the recorder left no finalized bag)."""
+    from clutch_bag.bag_writer import BagWriter
+    from clutch_bringup.suite import Suite
+    writer = BagWriter(tmp_path / 'bag', chunk_size_bytes=4096, max_bag_size_bytes=4096)
+    topic = writer.add_topic('/chatter', 'std_msgs/msg/String', 'string data\n')
+    for k in range(400):
+        writer.write(topic, b'\0\1\0\0\3\0\0\0hi\0\0', k)
+    writer.close()
+    assert writer.file_count > 2
+    suite = Suite(scn.load_scenario('short_test'), tmp_path / 'bag', tmp_path / 'bag.run')
+    assert suite.bag_counts() == {'/chatter': 400}
+    (tmp_path / 'bag' / f'bag_{writer.file_count}.mcap').write_bytes(b'\x89MCAP0\r\n')
+    assert suite.bag_counts() == {}
+
+
 def test_scenario_text_loads_back_to_the_same_scenario(tmp_path):
     s = scn.load_scenario('engagement_worn', duration_s=0.2)
     copy = write(tmp_path, scn.scenario_text(s), 'copy.yaml')
@@ -74,6 +106,9 @@ def test_external_controller_has_no_profile_player(tmp_path):
     ('scenario:\n  dynamics: {warp_factor: 9}\n', 'dynamics.warp_factor', 'unknown parameter'),
     ('scenario:\n  profile: missing.csv\n', 'profile', 'no such file'),
     ('scenario:\n  thermal_coupling: maybe\n', 'thermal_coupling', 'true or false'),
+    ('scenario:\n  recorder: {max_bag_duration_s: -60}\n', 'recorder.max_bag_duration_s', 'must be in'),
+    ('scenario:\n  recorder: {max_bag_size_bytes: 1.5}\n', 'recorder.max_bag_size_bytes',
+     'must be an integer'),
     ('lining: new\n', 'scenario', 'top-level key "scenario"'),
     ('scenario: [1, 2\n', '', 'not valid YAML'),
 ])

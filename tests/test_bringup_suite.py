@@ -2,25 +2,31 @@
 
 Lockstep: every driveline_state / clutch_contact / clutch_temperatures / /clock message of
 the bag is byte for byte (header stamps included) the offline coupled simulation's, and
-two runs are identical. Realtime: wall-clock pace with an external controller. Ctrl-C and
+two runs are identical. The same run with its bag split into files (max_bag_size_bytes):
+the same messages, the same report, and each file opens alone in rosbags, mcap-ros2-support
+and Foxglove's decoders. Realtime: wall-clock pace with an external controller. Ctrl-C and
 a crashed node: finalized bag, no orphans, the failing node named.
 """
+import json
 import os
 import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import pytest
+import yaml
 from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import Reader
 
 from clutch_bag.bag_reader import BagReader, MessageDecoder
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
 from clutch_common import cdr
-from conftest import executable
+from conftest import executable, js_command
 from ros_bench import OrdinaryController
 
 MODEL_TOPICS = ('/clock', '/driveline_state', '/clutch_contact', '/clutch_temperatures')
@@ -157,6 +163,96 @@ def test_lockstep_bag_is_readable_by_rosbags(lockstep_runs):
         stamps = [reader.deserialize(raw, c.msgtype).header.stamp.nanosec
                   for c, _, raw in reader.messages(connections=connections)]
     assert stamps[:3] == [0, 1_000_000, 2_000_000]
+
+
+@pytest.fixture(scope='module')
+def split_run(lockstep_runs, tmp_path_factory):
+    """The lockstep scenario of lockstep_runs with the recorder splitting its bag every
+    64 KiB: (split bag, the unsplit bag of the composed run)."""
+    tmp = tmp_path_factory.mktemp('split')
+    path = write_scenario(tmp, 'short', duration_s=0.3, time_mode='lockstep', lining='new',
+                          recorder='{max_bag_size_bytes: 65536}')
+    bag, _ = run_complete(path, 'split')
+    return bag, lockstep_runs[0][0][0]
+
+
+def split_files(bag):
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    return info, [bag / name for name in info['relative_file_paths']]
+
+
+def test_a_split_lockstep_bag_holds_the_unsplit_bags_messages(split_run):
+    """Every file listed with its own start, duration and count; the model's and the
+    player's messages byte for byte those of the unsplit run (log times are receive times:
+    in order across the files)."""
+    split, unsplit = split_run
+    info, files = split_files(split)
+    assert len(files) >= 3 and sorted(split.glob('*.mcap')) == sorted(files)
+    log_times = []
+    for entry, path in zip(info['files'], files):
+        times = [m.log_time_ns for m in BagReader(path, progress=False).messages()]
+        assert entry['message_count'] == len(times)
+        assert entry['starting_time']['nanoseconds_since_epoch'] == min(times)
+        assert entry['duration']['nanoseconds'] == max(times) - min(times)
+        log_times += times
+    assert log_times == sorted(log_times) and info['message_count'] == len(log_times)
+    topics = MODEL_TOPICS + ('/clamp_load',)
+    first, second = raw_messages(split, topics), raw_messages(unsplit, topics)
+    for commands in (first, second):
+        commands['/clamp_load'] = [m for m in commands['/clamp_load']
+                                   if cdr.read_clamp_load(m).stamp_ns < 300 * 1_000_000]
+    for topic in topics:
+        assert first[topic] and first[topic] == second[topic], topic
+
+
+def test_a_split_bags_report_equals_the_unsplit_ones(split_run):
+    reports = []
+    for bag in split_run:
+        done = subprocess.run([str(executable('clutch_bag', 'inspect')), 'report', str(bag),
+                               '--json', '--no-progress'], capture_output=True, text=True, timeout=60)
+        assert done.returncode == 0 and not done.stderr, done.stderr
+        reports.append(json.loads(done.stdout))
+    assert reports[0] == reports[1] and reports[0]['friction_work_J'] > 0
+
+
+def test_each_file_of_a_split_bag_opens_alone_and_rosbags_reads_them_all(split_run):
+    """rosbags (one file, and the whole directory), mcap-ros2-support and Foxglove's
+    JavaScript decoders: each file gives its messages (topic, log time, the bytes or the
+    decoded header stamp) as clutch_bag reads them."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory    # (mcap_ros2.reader is deprecated)
+    split, _ = split_run
+    decoder = MessageDecoder()
+    foxglove = js_command('read_bag.mjs')
+
+    def stamp(header):
+        return None if header is None else (header['sec'], header['nanosec'])
+    whole = []
+    for path in split_files(split)[1]:
+        ours = [(m.channel.topic, m.log_time_ns, m.data, getattr(decoder.decode(m), 'header', None))
+                for m in BagReader(path, progress=False).messages()]
+        whole += ours
+        stamps = Counter((topic, t, None if h is None else (h.stamp.sec, h.stamp.nanosec))
+                         for topic, t, _, h in ours)
+        with Reader(path) as reader:
+            assert sorted((c.topic, t, bytes(d)) for c, t, d in reader.messages()) == \
+                sorted((topic, t, data) for topic, t, data, _ in ours), path
+        with open(path, 'rb') as f:
+            ros2 = Counter((channel.topic, message.log_time,
+                            (msg.header.stamp.sec, msg.header.stamp.nanosec)
+                            if hasattr(msg, 'header') else None)
+                           for _, channel, message, msg in make_reader(
+                               f, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
+        assert ros2 == stamps, path
+        done = subprocess.run([*foxglove, str(path)], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        lines = [json.loads(line) for line in done.stdout.splitlines()]
+        assert Counter((line['topic'], int(line['log_time']),
+                        stamp((line['message'].get('header') or {}).get('stamp')))
+                       for line in lines) == stamps, path
+    with Reader(split) as reader:
+        assert [(c.topic, t, bytes(d)) for c, t, d in reader.messages()] == \
+            [(topic, t, data) for topic, t, data, _ in whole]
 
 
 def test_realtime_runs_at_wall_clock_pace_with_an_ordinary_controller(tmp_path):

@@ -30,7 +30,8 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
       lining_temperature_C: 20.0   # mu(T) temperature while thermal_coupling is off [degC]
       dynamics: {engine_mean_torque_Nm: 250.0}   # dynamics_node physics parameters
       thermal: {ambient_temperature_C: 20.0}     # thermal_node parameters
-      recorder: {compression: none}              # recorder parameters
+      recorder: {compression: none}              # recorder parameters; a shift-long
+                                   # session splits its bag: max_bag_duration_s: 600
 
 Relative paths of input files (profile, lining CSV, parameter files) are relative to the
 scenario file; output_dir is relative to the working directory.
@@ -68,7 +69,10 @@ THERMAL_DEFAULTS = {'ambient_temperature_C': 20.0, 'engine_compartment_temperatu
                     'initial_temperature_C': 20.0}
 THERMAL_KEYS = tuple(THERMAL_DEFAULTS) + ('parameters_file',)
 RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_regex',
-                 'discovery_period_s', 'queue_depth', 'flush_period_s')
+                 'discovery_period_s', 'queue_depth', 'flush_period_s', 'max_bag_duration_s',
+                 'max_bag_size_bytes')
+#: recorder parameters that are counts (integers); its other numbers are durations [s]
+RECORDER_INTEGER_KEYS = ('chunk_size_bytes', 'queue_depth', 'max_bag_size_bytes')
 TOP_KEYS = ('description', 'lining', 'profile', 'profile_source_id', 'time_mode', 'duration_s', 'publish_rate_hz',
             'lookahead_periods', 'output_dir', 'controller', 'controller_source_id',
             'thermal_coupling', 'thermal_coupling_period_s', 'lining_temperature_C',
@@ -296,6 +300,11 @@ def validate(s):
     s.dynamics = _section(p, 'dynamics', s.dynamics, DYNAMICS_KEYS + DYNAMICS_NODE_KEYS)
     s.thermal = _section(p, 'thermal', s.thermal, THERMAL_KEYS)
     s.recorder = _section(p, 'recorder', s.recorder, RECORDER_KEYS)
+    for key, value in s.recorder.items():     # the recorder checks its own ranges
+        if key in RECORDER_INTEGER_KEYS:
+            _number(p, f'recorder.{key}', value, 0, 2**62, integer=True)
+        elif key.endswith('_s'):
+            _number(p, f'recorder.{key}', value, 0, 1e9)
     for key in DYNAMICS_FILE_KEYS:
         if s.dynamics.get(key):
             s.dynamics[key] = str(_relative(p, s.dynamics[key]))
@@ -375,7 +384,7 @@ def profile_player_parameters(s):
 def recorder_parameters(s, bag_dir):
     """ROS parameters of the recorder writing to bag_dir."""
     params = {'output': str(bag_dir), 'discovery_period_s': 0.05}
-    params.update(s.recorder)
+    params.update({k: float(v) if k.endswith('_s') else v for k, v in s.recorder.items()})
     return params
 
 

@@ -200,13 +200,17 @@ class Suite:
         rclpy.try_shutdown()
 
     def bag_counts(self):
-        """{topic: message count} from the finalized bag's metadata.yaml ({} if missing)."""
+        """{topic: message count} from the finalized bag's metadata.yaml ({} if the bag is
+        not finalized: no metadata.yaml, or a file of a split bag it does not list yet)."""
         try:
-            info = yaml.safe_load((self.bag_dir / 'metadata.yaml').read_text())
+            text = (self.bag_dir / 'metadata.yaml').read_text()
         except OSError:
             return {}
+        info = yaml.safe_load(text)['rosbag2_bagfile_information']
+        if {f.name for f in self.bag_dir.glob('*.mcap')} - set(info['relative_file_paths']):
+            return {}
         return {t['topic_metadata']['name']: t['message_count']
-                for t in info['rosbag2_bagfile_information']['topics_with_message_count']}
+                for t in info['topics_with_message_count']}
 
     def check_bag(self):
         """Lockstep: every period's sample must be in the bag; raise SuiteFailure if not."""
