@@ -5,7 +5,7 @@ Same configuration as recorded => the recorded outputs, byte for byte (lockstep)
 driver's throttle and brake (the Fig. 8 series); another lining => a different engagement
 from the same commands; two sources, stale and equal stamps and rejected values are taken
 as the live node takes them, by resimulate, resimulate --through-nodes and the profile
-player's bag replay alike.
+player's bag replay alike; a bag split into files replays as the unsplit one.
 """
 import math
 import subprocess
@@ -103,10 +103,10 @@ TAKEN = [TakenCommand(0, 100.0, None, 0.0), TakenCommand(2 * MS, 200.0, 50.0, 0.
          TakenCommand(4 * MS, 450.0, -20.0, 30.0), TakenCommand(6 * MS, 20000.0, None, 9000.0)]
 
 
-def write_command_bag(path, commands, accepted_source=None):
+def write_command_bag(path, commands, accepted_source=None, **writer_options):
     """A bag of clamp_load commands in recorded order and, if given, a dynamics node's
     /diagnostics naming its accepted source."""
-    writer = BagWriter(path)
+    writer = BagWriter(path, **writer_options)
     qos = qos_ros.qos_to_dict(SUITE_QOS)
 
     def topic(name, type_name):
@@ -178,6 +178,21 @@ def test_the_replayed_source_is_the_recorded_nodes_else_the_most_frequent_else_n
     assert read_recorded_commands(anyone).source_id == ''
     with pytest.raises(ReplayError, match="source 'nobody'"):
         read_recorded_commands(without, 'nobody')
+
+
+def test_a_split_bag_replays_as_the_unsplit_one(tmp_path):
+    """The replay rule and the profile player's bag profile over a bag split into a file per
+    chunk: the same commands, the same reactions, the same zero-order hold."""
+    unsplit = write_command_bag(tmp_path / 'unsplit', HOSTILE, accepted_source='ecu')
+    split = write_command_bag(tmp_path / 'split', HOSTILE, accepted_source='ecu',
+                              chunk_size_bytes=256, max_bag_size_bytes=256)
+    assert len(list(split.glob('*.mcap'))) >= 5
+    one, several = read_recorded_commands(unsplit), read_recorded_commands(split)
+    assert several.taken == one.taken == TAKEN and several.reactions == one.reactions
+    assert (several.source_id, several.origin_ns) == (one.source_id, one.origin_ns)
+    t_s = np.arange(10) * 1e-3
+    np.testing.assert_array_equal(load_profile(split).clamp_load_at(t_s),
+                                  load_profile(unsplit).clamp_load_at(t_s))
 
 
 def test_every_replay_path_of_a_hostile_bag_drives_the_same_run(tmp_path):
