@@ -37,6 +37,7 @@ QUICK = (
     ('bench_dds_floor', ['--count', '1000'], 120),
     ('bench_profile_player', ['--seconds', '3'], 60),
     ('bench_recorder', ['--duration-s', '3'], 90),
+    ('bench_bag_split', ['--minutes', '1', '--max-bag-duration-s', '20'], 120),
     ('bench_dynamics_node', ['--seconds', '10', '--priority', '20'], 120),
     ('bench_flood', ['--seconds', '5'], 120),
     ('bench_suite', ['lockstep', '--duration', '1', '--repeat', '1'], 150),
