@@ -116,7 +116,9 @@ def test_a_split_bag_killed_keeps_its_closed_files_and_recovers_the_open_one(pro
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     closed = info['relative_file_paths']
     files = [p.name for p in sorted(bag.glob('*.mcap'), key=split_order)]
-    assert len(closed) >= 4 and files == closed + [f'killed_{len(closed)}.mcap'], (closed, files)
+    # the open one (a kill between a file's close and the next one's opening leaves none)
+    assert len(closed) >= 4 and files[:len(closed)] == closed and len(files) - len(closed) <= 1, \
+        (closed, files)
     for entry in info['files']:                            # each closed file is complete
         with open(bag / entry['path'], 'rb') as f:
             statistics = make_reader(f).get_summary().statistics

@@ -181,7 +181,8 @@ class Recorder(SuiteNode):
 
     def write_pending(self):
         """Write what was received since the last time (in the slack between deadlines: an
-        MCAP chunk that fills up is finished here, not inside a subscription callback)."""
+        MCAP chunk that fills up is finished here, and a file that reaches a split limit
+        closed, not inside a subscription callback)."""
         pending, self.pending = self.pending, []
         grids = self.grids
         for channel_id, data, log_time_ns in pending:
