@@ -7,12 +7,15 @@ composed in one process or as separate processes.
   realtime: engagement_realtime at 1 kHz with the recorder: lateness of each period's
     driveline_state as the recorder received it (its receive time minus the sample's stamp,
     both on the system clock), share of periods on time (within one period), p50/p99/max,
-    periods recorded of periods run, and the dynamics node's own counters.
+    periods recorded of periods run, and the dynamics node's own counters; with
+    --max-bag-duration-s the recorder splits its bag, and the worst lateness of the periods
+    received around each split (10 ms before a file's first message to 50 ms after) is shown.
 
 Run:  source scripts/env.sh
       python benchmarks/bench_suite.py lockstep [--separate] [--coupling-period-s 0.01] [--repeat 3]
       python benchmarks/bench_suite.py realtime [--separate] [--priority 20] [--duration 60]
                                                 [--foxglove off|idle|client|stalled]
+                                                [--max-bag-duration-s 5]
 """
 import argparse
 import re
@@ -118,11 +121,13 @@ def lockstep(args, out_dir):
 def realtime(args, out_dir):
     path = write_scenario(out_dir, 'engagement_realtime', duration_s=args.duration,
                           dynamics={'realtime_priority': args.priority},
-                          recorder={'discovery_period_s': args.discovery_period_s})
+                          recorder={'discovery_period_s': args.discovery_period_s,
+                                    'max_bag_duration_s': args.max_bag_duration_s})
     bag = run(path, out_dir, 'realtime', not args.separate, args.foxglove)
     period_ns = 1_000_000
-    lateness = [raw.log_time_ns - cdr.CdrReader(raw.data).header_stamp_ns()
-                for raw in BagReader(bag, progress=False).messages({'/driveline_state'})]
+    samples = [(cdr.CdrReader(raw.data).header_stamp_ns(), raw.log_time_ns)
+               for raw in BagReader(bag, progress=False).messages({'/driveline_state'})]
+    lateness = [log_ns - stamp_ns for stamp_ns, log_ns in samples]
     lateness_ms = np.array(lateness[1:]) / 1e6       # the first is the initial state at t = 0
     on_time = np.mean(lateness_ms <= period_ns / 1e6)
     kind = 'separate processes' if args.separate else 'composed'
@@ -133,6 +138,14 @@ def realtime(args, out_dir):
           f'recorder (<= 1 period late) {100 * on_time:.2f} %; lateness p50 '
           f'{np.percentile(lateness_ms, 50):.3f} ms, p99 {np.percentile(lateness_ms, 99):.3f} ms, '
           f'max {lateness_ms.max():.3f} ms')
+    if args.max_bag_duration_s:
+        info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+        starts = [f['starting_time']['nanoseconds_since_epoch'] for f in info['files'][1:]]
+        around = [max((late for (_, log_ns), late in zip(samples, lateness)
+                       if start - 10_000_000 <= log_ns <= start + 50_000_000), default=0) / 1e6
+                  for start in starts]
+        print(f'  bag split every {args.max_bag_duration_s:g} s: {len(info["files"])} files; worst '
+              f'lateness around each split {", ".join(f"{ms:.1f}" for ms in around)} ms')
     lines = dynamics_log(bag)
     warnings = [line for line in lines if 'SCHED_FIFO' in line or 'mlockall' in line]
     for line in warnings:
@@ -154,6 +167,8 @@ def main():
     parser.add_argument('--foxglove', choices=('off', 'idle', 'client', 'stalled'), default='off',
                         help='realtime, composed: the Foxglove bridge in the suite with no client, '
                              'a reading client or one that stops reading (tests/interop_js, npm)')
+    parser.add_argument('--max-bag-duration-s', type=float, default=0.0,
+                        help="realtime: the recorder's max_bag_duration_s (0: one file)")
     parser.add_argument('--keep', help='write the bags here instead of a temporary directory')
     args = parser.parse_args()
     args.duration = args.duration or (3.0 if args.mode == 'lockstep' else 10.0)
