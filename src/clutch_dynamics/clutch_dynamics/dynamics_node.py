@@ -29,6 +29,8 @@ import sys
 import time
 import warnings
 
+import numpy as np
+
 from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, DrivelineState
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
@@ -48,7 +50,8 @@ from clutch_dynamics.friction import FrictionMode
 from clutch_dynamics.input_guard import ClampLoadGuard, GuardSettings, Reaction
 from clutch_dynamics.parameters import load_parameters
 from clutch_dynamics.period_protocol import (CouplingSettings, Divergence, LockstepCoupling,
-                                             PeriodInputs, RealtimeCoupling, advance_period)
+                                             PeriodInputs, RealtimeCoupling, advance_period,
+                                             advance_periods)
 from clutch_dynamics.simulator import DrivelineSimulator
 from clutch_dynamics.stability import StepStabilityWarning
 
@@ -476,21 +479,34 @@ class DynamicsNode(SuiteNode):
         self.state_publisher.publish(self.writers.driveline_state(row, stamp_ns))
         self.contact_publisher.publish(self.writers.clutch_contact(row, stamp_ns))
 
-    def compute(self, inputs):
-        """Advance one period and publish its sample; False when the run has ended."""
-        row = self.row.copy()
+    def compute(self, periods):
+        """Advance consecutive periods (a list of PeriodInputs; several in one compiled call)
+        and publish their samples; False when the run has ended (duration reached, or a
+        divergence: then the last finite sample is the last published)."""
+        rows = np.empty((len(periods), self.row.size))
         try:
-            advance_period(self.simulator, inputs, row)
+            if len(periods) == 1:            # a call per period costs less than a batch of one
+                advance_period(self.simulator, periods[0], rows[0])
+            else:
+                advance_periods(self.simulator, periods, rows)
         except Divergence as error:
+            self.publish_rows(periods[:error.period_index], rows)
             self.stop(1, f'divergence: {error}; integration stopped, last finite state at '
                          f'{float(self.row[kernel.R_T])!r} s')
             return False
-        self.row = row
-        self.publish_row(row, self.origin_ns + inputs.t_end_ns)
-        if self.duration_ns and inputs.t_end_ns >= self.duration_ns:
+        self.publish_rows(periods, rows)
+        if self.duration_ns and periods[-1].t_end_ns >= self.duration_ns:
             self.stop(0, '')
             return False
         return True
+
+    def publish_rows(self, periods, rows):
+        realtime_mode = self.time_mode == 'realtime'
+        for inputs, row in zip(periods, rows):
+            self.row = row
+            self.publish_row(row, self.origin_ns + inputs.t_end_ns)
+            if realtime_mode:
+                self.coupling.published(time.monotonic_ns())
 
     def deadline_ns(self):
         if self.time_mode != 'realtime' or self.done:
@@ -498,23 +514,32 @@ class DynamicsNode(SuiteNode):
         return self.coupling.deadline_ns()
 
     def deadline_callback(self, now_ns):
-        """realtime: compute the periods due by now (one, or a bounded catch-up)."""
-        for _ in range(self.coupling.due_periods(now_ns)):
-            if not self.compute(self.coupling.next_period(time.monotonic_ns())):
-                return
-            self.coupling.published(time.monotonic_ns())
+        """realtime: compute the periods due by now (one, or a bounded catch-up in one
+        compiled call, their inputs those each period would have had one by one)."""
+        due = self.coupling.due_periods(now_ns)
+        if due:
+            self.compute([self.coupling.next_period(now_ns) for _ in range(due)])
 
     def advance_lockstep(self):
-        """Compute every period whose inputs are held; /clock = the time reached at each
-        thermal coupling block's start and at the end (the same messages every run)."""
+        """Compute every period whose inputs are held, a thermal coupling block (or what of
+        it is held) in one compiled call; /clock = the time reached at each block's start
+        and at the end (the same messages every run)."""
         if self.phase != 'running' or self.done:
             return
-        while (inputs := self.coupling.next_period(time.monotonic_ns())) is not None:
-            running = self.compute(inputs)
+        while True:
+            block = []
+            while (inputs := self.coupling.next_period(time.monotonic_ns())) is not None:
+                block.append(inputs)
+                if self.coupling.at_block_start() or (
+                        self.duration_ns and inputs.t_end_ns >= self.duration_ns):
+                    break
+            if not block:
+                return
+            running = self.compute(block)
             if self.exit_code == 0 and (self.coupling.at_block_start() or not running):
                 self.publish_clock(self.coupling.t_ns())
             if not running:
-                break
+                return
 
     def publish_clock(self, t_ns):
         self.last_clock = cdr.write_clock(t_ns)

@@ -86,7 +86,12 @@ class PeriodInputs(NamedTuple):
 
 
 class Divergence(ArithmeticError):
-    """The model state became non-finite in a period."""
+    """The model state became non-finite in a period (period_index: its index among the
+    periods of the call, whose earlier rows are finite)."""
+
+    def __init__(self, message, period_index=0):
+        super().__init__(message)
+        self.period_index = period_index
 
 
 def advance_period(simulator, inputs, row):
@@ -111,13 +116,14 @@ def advance_periods(simulator, periods, rows):
                   [p.brake_torque_Nm for p in periods], out=rows)
     finite = np.isfinite(rows).all(axis=1)
     if not finite.all():
-        raise _divergence(simulator, periods[int(np.argmin(finite))])
+        first = int(np.argmin(finite))
+        raise _divergence(simulator, periods[first], first)
 
 
-def _divergence(simulator, inputs):
+def _divergence(simulator, inputs, period_index=0):
     return Divergence(f'the model state became non-finite in the period ending at '
                       f'{inputs.t_end_ns / NS_PER_S!r} s (clamp load {inputs.clamp_load_N!r} N, '
-                      f'step_s {simulator.step_s!r} s)')
+                      f'step_s {simulator.step_s!r} s)', period_index)
 
 
 class _Coupling:
