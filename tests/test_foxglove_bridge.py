@@ -7,7 +7,8 @@ with @foxglove/rosmsg2-serialization using the advertised ros2msg schema.
   (decoded by Foxglove's MCAP reader, read_bag.mjs), message for message over the span it
   was subscribed, while a second client that stopped reading after 50 messages stays
   connected: it holds up neither the bridge nor the suite (every period is in the bag);
-- the bridge subscribes to a ROS topic only while a client listens to its channel.
+- the bridge subscribes to a ROS topic only while a client listens to its channel, and a
+  client offering only foxglove.websocket.v1 or only foxglove.sdk.v1 is served under it.
 """
 import json
 import math
@@ -111,19 +112,27 @@ def test_a_client_that_stops_reading_holds_up_nobody(live_run):
     assert len(by_topic(live_run['recorded'])['/clutch_contact']) == 2001
 
 
-def test_the_bridge_listens_to_a_topic_only_while_a_client_does(processes):
+@pytest.mark.parametrize('subprotocol', ['foxglove.websocket.v1', 'foxglove.sdk.v1'])
+def test_the_bridge_listens_to_a_topic_only_while_a_client_does(processes, subprotocol):
+    """A client that offers only one of the protocol's two names is served under it:
+    foxglove.websocket.v1 (ws-protocol's own client, Lichtblick, earlier Foxglove apps) or
+    foxglove.sdk.v1 (current Foxglove apps)."""
     bench = TestNode('bridge_test_publisher')
     try:
         publisher = bench.node.create_publisher(ClutchContact, 'clutch_contact', SUITE_QOS)
         bridge, url = start_bridge(processes)
         bench.spin_for(1.5)                           # the bridge has seen the topic
         assert publisher.get_subscription_count() == 0, 'subscribed with no client'
-        client = start_client(processes, 'client', url, 3, ['/clutch_contact'])
-        assert bench.spin_until(lambda: publisher.get_subscription_count() == 1, 10.0)
+        client = start_client(processes, 'client', url, 3, ['/clutch_contact'],
+                              '--subprotocol', subprotocol)
+        assert bench.spin_until(lambda: publisher.get_subscription_count() == 1
+                                or client.poll() is not None, 10.0) and client.poll() is None, \
+            processes.output(client)
         for k in range(20):
             publisher.publish(ClutchContact(lining=f'message {k}'))
             bench.spin_for(0.01)
-        received, _ = client_lines(processes, client)
+        received, summary = client_lines(processes, client)
+        assert summary['subprotocol'] == subprotocol
         assert [m['message']['lining'] for m in received] == [f'message {k}' for k in range(20)]
         assert bench.spin_until(lambda: publisher.get_subscription_count() == 0, 10.0), \
             'still subscribed after the client left'

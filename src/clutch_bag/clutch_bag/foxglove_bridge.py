@@ -4,7 +4,9 @@ Every topic of its namespace (like the recorder: ``include_regex`` / ``exclude_r
 new topics advertised as they appear) is a channel with ``cdr`` message encoding and its
 ``ros2msg`` schema (the full text the recorder writes into bags), served by the
 `foxglove-sdk` WebSocket server (default ws://127.0.0.1:8765, this machine only unless
-``host`` says otherwise). The bridge subscribes to a ROS topic only while at least one
+``host`` says otherwise) under both names of the protocol, ``foxglove.websocket.v1`` and
+``foxglove.sdk.v1`` (the sdk accepts only the second: clutch_bag.subprotocol_front answers
+to the first in front of it). The bridge subscribes to a ROS topic only while at least one
 client is subscribed to its channel, and forwards the raw CDR bytes as received (never
 re-encoded): with no client it costs the suite nothing but its graph polling. Each client
 has its own queue of ``message_backlog_size`` messages in the server; a client that reads
@@ -25,6 +27,7 @@ import foxglove
 
 from clutch_bag import qos_ros
 from clutch_bag.graph_topics import NewTopics, TopicFilter, own_topics_regex
+from clutch_bag.subprotocol_front import SDK_SUBPROTOCOL, SPEC_SUBPROTOCOL, SubprotocolFront
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
 
@@ -85,20 +88,23 @@ class FoxgloveBridge(SuiteNode):
         self.queue_depth = p['queue_depth']
         self.foxglove_context = foxglove.Context()
         self.client_subscriptions = ClientSubscriptions()
+        # the sdk's server on a free loopback port, behind the front on the served address
+        self.server = foxglove.start_server(
+            name='clutch-hil', host='127.0.0.1', port=0, context=self.foxglove_context,
+            server_listener=self.client_subscriptions, supported_encodings=['cdr'],
+            message_backlog_size=p['message_backlog_size'])
         try:
-            self.server = foxglove.start_server(
-                name='clutch-hil', host=p['host'], port=p['port'], context=self.foxglove_context,
-                server_listener=self.client_subscriptions, supported_encodings=['cdr'],
-                message_backlog_size=p['message_backlog_size'])
-        except Exception as error:     # the sdk raises its own types (address in use, bad host)
+            self.front = SubprotocolFront(p['host'], p['port'], self.server.port)
+        except OSError as error:       # address in use, unknown host
+            self.server.stop()
             raise StartupError(f"cannot serve on ws://{p['host']}:{p['port']}: {error}") from None
         self.channels = {}           # channel id -> (graph_topics.NewTopic, foxglove.Channel)
         self.forwarding = {}         # channel id -> ROS subscription while a client listens
         self.new_topics = NewTopics(self, self._ignore)
         self.create_housekeeping(p['discovery_period_s'], self.discover)
         self.create_housekeeping(FOLLOW_CLIENTS_PERIOD_S, self.follow_clients)
-        self.get_logger().info(f"serving the graph on ws://{p['host']}:{self.server.port} "
-                               '(Foxglove WebSocket protocol)')
+        self.get_logger().info(f"serving the graph on ws://{p['host']}:{self.front.port} "
+                               f'(Foxglove WebSocket protocol, {SPEC_SUBPROTOCOL} or {SDK_SUBPROTOCOL})')
         self.discover()
 
     def _ignore(self, topic, reason):
@@ -134,17 +140,18 @@ class FoxgloveBridge(SuiteNode):
             self.get_logger().info(f'{new.topic}: forwarding to {count} client(s)')
 
     def finish(self, reason):
-        """Stop the server, waiting at most STOP_WAIT_S: the sdk's stop() waits for every
-        client's queue to go out, which never happens for a client that stopped reading
-        (measured: it blocked the process's exit for good). Such a connection is left to the
-        process's exit, which closes it."""
+        """Stop the server, waiting at most STOP_WAIT_S, then the front, which ends every
+        connection: the sdk's stop() waits for every client's queue to go out, which never
+        happens for a client that stopped reading (measured: it blocked the process's exit
+        for good)."""
         stopping = threading.Thread(target=self.server.stop, name='foxglove server stop',
                                     daemon=True)
         stopping.start()
         stopping.join(STOP_WAIT_S)
         if stopping.is_alive():
             self.get_logger().warn(f'a Foxglove client did not take its last messages within '
-                                   f'{STOP_WAIT_S} s; its connection is closed at exit')
+                                   f'{STOP_WAIT_S} s; its connection is closed')
+        self.front.close()
 
 
 def main(args=None):
