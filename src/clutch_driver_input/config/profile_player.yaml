@@ -2,6 +2,7 @@
 profile_player:
   ros__parameters:
     profile: gkinis2019_fig2    # profile to play: a shipped profile name, a .csv/.yaml path, or a recorded bag (its clamp_load); setting it at run time loads and plays the new profile from its t = 0
+    profile_source_id: ''    # a bag profile: the clamp_load source_id replayed; '' = the one the recorded dynamics node accepted (its /diagnostics; else the bag's most frequent); at run time it applies to the next profile set
     time_mode: realtime    # 'realtime' (system-clock stamps, steady-clock deadlines) or 'lockstep' (publish ahead of /clock)
     period_s: 0.001    # publish period and grid spacing [s] (0.001 = 1 kHz), equal to the dynamics node's period
     lookahead_periods: 50    # lockstep: commands published ahead of /clock [periods] (>= the dynamics node's thermal coupling period in periods, <= the QoS depth 1000)
