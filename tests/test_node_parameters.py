@@ -1,12 +1,18 @@
 """One parameter table per node: --help lists it, --example-params prints the example params
-file the package ships (so the shipped file cannot drift from the node), and the nodes'
-defaults agree on the time base (16.2: realtime everywhere, no node assumes lockstep)."""
+file the package ships (so the shipped file cannot drift from the node), the nodes'
+defaults agree on the time base (16.2: realtime everywhere, no node assumes lockstep), and
+an integer given for a float parameter is that double (at start and at run time, ranges
+kept)."""
 import subprocess
 
 import pytest
 import yaml
+from rcl_interfaces.msg import ParameterType
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 
 from conftest import executable
+from ros_bench import TestNode
 
 NODES = [('clutch_dynamics', 'dynamics_node', 'dynamics.yaml'),
          ('clutch_thermal', 'thermal_node', 'thermal_node.yaml'),
@@ -50,3 +56,49 @@ def test_every_node_defaults_to_the_realtime_time_base():
         defaults[name] = parameters.get('time_mode')
     assert defaults == {'dynamics_node': 'realtime', 'thermal_node': None,     # the same rule in both
                         'profile_player': 'realtime', 'recorder': None, 'foxglove_bridge': None}
+
+
+def test_an_integer_for_a_float_parameter_is_that_double(processes, tmp_path):
+    """ROS users type integers: given for a float parameter with -p, in a --params-file or
+    set at run time (ros2 param set: the SetParameters service), one is taken as the double,
+    and the node reads and reports a double; the range and the type still hold."""
+    params_file = tmp_path / 'thermal.yaml'
+    params_file.write_text('thermal_node:\n  ros__parameters:\n    initial_temperature_C: 30\n')
+    node = processes.start('clutch_thermal', 'thermal_node', '--ros-args',
+                           '-p', 'ambient_temperature_C:=25', '--params-file', params_file)
+    bench = TestNode('parameter_client')
+    try:
+        client = AsyncParameterClient(bench.node, 'thermal_node')
+        assert client.wait_for_services(30.0), processes.output(node)
+
+        def answer(future):
+            assert bench.spin_until(future.done, 10.0), processes.output(node)
+            return future.result()
+
+        def typed(*names):
+            return [(value.type, value.double_value)
+                    for value in answer(client.get_parameters(list(names))).values]
+
+        double = ParameterType.PARAMETER_DOUBLE
+        assert typed('ambient_temperature_C', 'initial_temperature_C') == [(double, 25.0),
+                                                                           (double, 30.0)]
+        results = answer(client.set_parameters([Parameter('input_timeout_s', value=value)
+                                                for value in (2, 0, 'soon')])).results
+        assert results[0].successful, results[0].reason
+        assert not results[1].successful and 'out of range' in results[1].reason
+        assert not results[2].successful and 'type' in results[2].reason
+        assert typed('input_timeout_s') == [(double, 2.0)]
+        assert node.poll() is None, processes.output(node)
+    finally:
+        bench.close()
+
+
+@pytest.mark.parametrize('package, name, parameter', [
+    ('clutch_dynamics', 'dynamics_node', 'publish_rate_hz:=-5'),
+    ('clutch_thermal', 'thermal_node', 'period_s:=2')])
+def test_an_integer_outside_a_float_parameters_range_exits_2_naming_the_range(package, name,
+                                                                              parameter):
+    done = run(package, name, '--ros-args', '-p', parameter)
+    assert done.returncode == 2 and 'Traceback' not in done.stderr, done.stderr
+    errors = [line for line in done.stderr.splitlines() if 'error' in line]
+    assert len(errors) == 1 and 'out of range' in errors[0], done.stderr

@@ -105,6 +105,7 @@ class SuiteNode(Node):
     def __init__(self, name, **kwargs):
         super().__init__(name, **kwargs)
         if self.PARAMETERS is not None:
+            self.add_pre_set_parameters_callback(self.PARAMETERS.pre_set_parameters_callback)
             self.add_on_set_parameters_callback(self.PARAMETERS.set_parameters_callback)
         self.done = False           # the node's job is over: its process ends (see end())
         self.exit_code = EXIT_OK

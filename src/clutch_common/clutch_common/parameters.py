@@ -9,6 +9,10 @@ range), validates choices, prints the node's --help and writes its example param
     values = TABLE.declare(node)            # {name: value}; StartupError on a bad choice
 
 The unit of a parameter is in its name (``_s``, ``_N``, ``_hz``...) and in its description.
+A parameter's type is its default's. ROS users type integers: an integer given for a float
+parameter (``-p duration_s:=1``, ``duration_s: 1`` in a --params-file, ``ros2 param set ...
+duration_s 1``) is taken as that double, before ROS checks the type and the range, so the
+parameter stays statically a double (what the node reads and ``ros2 param get`` shows).
 """
 from dataclasses import dataclass
 from typing import Optional
@@ -16,6 +20,7 @@ from typing import Optional
 import yaml
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+from rclpy.parameter import Parameter as RosParameter
 
 
 class StartupError(Exception):
@@ -46,6 +51,13 @@ class Parameter:
             descriptor.additional_constraints = f"one of: {', '.join(self.choices)}"
         return descriptor
 
+    def as_declared(self, given):
+        """given (an rclpy Parameter of this name) with an integer for a float parameter
+        made that double; anything else as it is, for ROS to check."""
+        if isinstance(self.default, float) and given.type_ == RosParameter.Type.INTEGER:
+            return RosParameter(given.name, RosParameter.Type.DOUBLE, float(given.value))
+        return given
+
     def problem(self, value):
         """Why value is not allowed ('' when it is): the choices; ROS checks the ranges."""
         if self.choices and value not in self.choices:
@@ -70,11 +82,16 @@ class ParameterTable:
         defaults (e.g. ones read from a file). Returns {name: value} of every parameter
         declared so far. Raises StartupError for a value outside its choices; ROS raises
         ParameterException for a wrong type or a value out of range. The node registers
-        set_parameters_callback once (SuiteNode does)."""
+        pre_set_parameters_callback and set_parameters_callback once (SuiteNode does)."""
         defaults = defaults or {}
+        # the values given at start (-p, --params-file) are the node's overrides, which
+        # declare_parameter type-checks; rclpy (Jazzy) has no public accessor of them
+        overrides = node._parameter_overrides
         for parameter in self:
             if names is not None and parameter.name not in names:
                 continue
+            if parameter.name in overrides:
+                overrides[parameter.name] = parameter.as_declared(overrides[parameter.name])
             node.declare_parameter(parameter.name, defaults.get(parameter.name, parameter.default),
                                    parameter.descriptor())
             problem = parameter.problem(node.get_parameter(parameter.name).value)
@@ -82,6 +99,13 @@ class ParameterTable:
                 raise StartupError(problem)
         return {name: node.get_parameter(name).value for name in self.parameters
                 if node.has_parameter(name)}
+
+    def pre_set_parameters_callback(self, parameters):
+        """Run-time sets with integers for float parameters made those doubles, before ROS
+        checks types and ranges (rclpy joins the lists of all pre-set callbacks of a node:
+        register only this one)."""
+        return [self.parameters[p.name].as_declared(p) if p.name in self.parameters else p
+                for p in parameters]
 
     def set_parameters_callback(self, parameters):
         """Reject run-time changes outside the choices (ROS checks read_only and ranges)."""
