@@ -16,17 +16,24 @@ offers ``foxglove.sdk.v1`` in its place, and the server's 101 answer names
 request goes through unchanged. After the handshake bytes are relayed unchanged both ways:
 the WebSocket framing, the protocol and each client's message queue stay the sdk's. A
 client that stops reading blocks only its own relay, so the sdk server's queue for it fills
-and drops its oldest messages, as without the front.
+and drops its oldest messages, as without the front. Towards the client the relay waits
+RELAY_COALESCE_S after each copy, so that a 1 kHz suite's messages go in a few copies a
+period instead of one wake-up of a Python thread each: up to 5 ms more latency for the
+live view, and about the CPU time of the bridge without the front (measured with a client
+on clutch_contact and driveline_state: relaying message by message took about 10 % of a
+core more).
 """
 import socket
 import threading
+import time
 
 SDK_SUBPROTOCOL = 'foxglove.sdk.v1'              # the only name foxglove-sdk accepts
 SPEC_SUBPROTOCOL = 'foxglove.websocket.v1'       # the specification's name, same messages
 SUBPROTOCOL_HEADER = 'sec-websocket-protocol'    # HTTP header names are case-insensitive
 HANDSHAKE_TIMEOUT_S = 10.0   # a connection that sends no complete request by then is closed
 MAX_HEADER_BYTES = 65536     # a larger header block is no WebSocket handshake
-RELAY_CHUNK_BYTES = 65536
+RELAY_CHUNK_BYTES = 262144
+RELAY_COALESCE_S = 0.005     # towards the client: wait this long after each copy [s]
 HEAD_END = b'\r\n\r\n'
 
 
@@ -82,12 +89,13 @@ def _shut(sock):
         pass
 
 
-def relay(source, sink):
+def relay(source, sink, coalesce_s=0.0):
     """Copy source to sink until source ends (then end sink's sending side) or either
-    fails (then end both connections)."""
+    fails (then end both connections); coalesce_s after each copy lets more come first."""
     try:
         while data := source.recv(RELAY_CHUNK_BYTES):
             sink.sendall(data)
+            time.sleep(coalesce_s)
         sink.shutdown(socket.SHUT_WR)
     except OSError:             # reset, or closed by SubprotocolFront.close()
         _shut(source)
@@ -141,7 +149,7 @@ class SubprotocolFront:
             for sock in (client, server):
                 sock.settimeout(None)
                 sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            to_client = threading.Thread(target=relay, args=(server, client),
+            to_client = threading.Thread(target=relay, args=(server, client, RELAY_COALESCE_S),
                                          name='foxglove front relay', daemon=True)
             to_client.start()
             relay(client, server)
