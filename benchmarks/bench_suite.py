@@ -27,6 +27,7 @@ import numpy as np
 import yaml
 
 from clutch_bag.bag_reader import BagReader
+from clutch_bag.foxglove_bridge import served_url
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
@@ -55,20 +56,23 @@ def write_scenario(out_dir, base, **changes):
 
 def run(path, out_dir, name, composed, foxglove='off'):
     """run_suite the scenario; foxglove (composed only): 'off', or the bridge in the suite's
-    process with no client ('idle'), one reading client ('client'), or one client that
-    stops reading after 50 messages ('stalled'), on clutch_contact and driveline_state."""
+    process (on a free port) with no client ('idle'), one reading client ('client'), or one
+    client that stops reading after 50 messages ('stalled'), on clutch_contact and
+    driveline_state."""
     argv = [str(run_suite_executable()), str(path), '--output-dir', str(out_dir), '--name', name,
-            '--composed' if composed else '--separate'] + (['--foxglove'] if foxglove != 'off' else [])
+            '--composed' if composed else '--separate']
+    argv += ['--foxglove-port', '0'] if foxglove != 'off' else []
     suite = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     clients = []
     if foxglove in ('client', 'stalled'):
         log = out_dir / f'{name}.run' / 'composed_suite.log'
-        while not (log.exists() and 'serving the graph on ws://' in log.read_text()):
+        while (url := served_url(log.read_text() if log.exists() else '')) is None:
             if suite.poll() is not None:
-                break
+                sys.exit(f'run failed ({suite.returncode}) before the bridge served:\n'
+                         f'{suite.stderr.read()}')
             time.sleep(0.05)
         client = [shutil.which('node'), str(REPO / 'tests' / 'interop_js' / 'live_client.mjs'),
-                  'ws://127.0.0.1:8765', '3600', '/clutch_contact,/driveline_state']
+                  url, '3600', '/clutch_contact,/driveline_state']
         clients.append(subprocess.Popen(client + (['--stall-after', '50'] if foxglove == 'stalled' else []),
                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
     _, stderr = suite.communicate()

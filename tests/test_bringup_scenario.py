@@ -64,6 +64,17 @@ def test_external_controller_has_no_profile_player(tmp_path):
     assert nodes['dynamics_node']['accepted_source_id'] == 'my_ecu'
 
 
+def test_the_foxglove_port_reaches_the_bridge(tmp_path):
+    """foxglove_port (default 8765) is the bridge's port; run_suite --foxglove-port sets it
+    and implies --foxglove."""
+    from clutch_bringup.run_suite import build_parser, load
+    assert scn.load_scenario('engagement_realtime').foxglove_port == 8765
+    s = load(build_parser().parse_args(['engagement_realtime', '--foxglove-port', '0']))
+    assert s.foxglove and s.foxglove_port == 0
+    nodes = {name: p for (_, _, name), p in scn.node_parameters(s, tmp_path / 'bag').items()}
+    assert nodes['foxglove_bridge'] == {'port': 0}
+
+
 @pytest.mark.parametrize('text, key, problem', [
     ('scenario:\n  lining: old\n', 'lining', 'must be new, worn'),
     ('scenario:\n  time_mode: fast\n', 'time_mode', 'must be one of lockstep, realtime'),
@@ -74,6 +85,7 @@ def test_external_controller_has_no_profile_player(tmp_path):
     ('scenario:\n  dynamics: {warp_factor: 9}\n', 'dynamics.warp_factor', 'unknown parameter'),
     ('scenario:\n  profile: missing.csv\n', 'profile', 'no such file'),
     ('scenario:\n  thermal_coupling: maybe\n', 'thermal_coupling', 'true or false'),
+    ('scenario:\n  foxglove_port: 70000\n', 'foxglove_port', 'must be in [0, 65535]'),
     ('lining: new\n', 'scenario', 'top-level key "scenario"'),
     ('scenario: [1, 2\n', '', 'not valid YAML'),
 ])

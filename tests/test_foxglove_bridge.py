@@ -12,7 +12,6 @@ with @foxglove/rosmsg2-serialization using the advertised ros2msg schema.
 """
 import json
 import math
-import re
 import subprocess
 import time
 from pathlib import Path
@@ -20,12 +19,26 @@ from pathlib import Path
 import pytest
 from clutch_msgs.msg import ClutchContact
 
+from clutch_bag.foxglove_bridge import served_url
 from conftest import js_command
 from clutch_common.qos import SUITE_QOS
 from ros_bench import TestNode
 
 TOPICS = ('/clutch_contact', '/driveline_state')
-PORT_LINE = re.compile(r'serving the graph on ws://127\.0\.0\.1:(\d+)')
+
+
+def wait_for_url(processes, process, log=None, timeout_s=60):
+    """The address the bridge logs once it serves (in log, a file, else the output of
+    process): the port it got (port 0), never an assumed one."""
+    def logged():
+        if log is None:
+            return processes.output(process)
+        return log.read_text() if log.exists() else ''
+    deadline = time.monotonic() + timeout_s
+    while (url := served_url(logged())) is None:
+        assert time.monotonic() < deadline and process.poll() is None, processes.output(process)
+        time.sleep(0.05)
+    return url
 
 
 def start_bridge(processes, *params):
@@ -33,14 +46,7 @@ def start_bridge(processes, *params):
     for param in params:
         args += ['-p', param]
     bridge = processes.start('clutch_bag', 'foxglove_bridge', *args)
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        found = PORT_LINE.search(processes.output(bridge))
-        if found:
-            return bridge, f'ws://127.0.0.1:{found.group(1)}'
-        assert bridge.poll() is None, processes.output(bridge)
-        time.sleep(0.05)
-    raise AssertionError(f'the bridge never served:\n{processes.output(bridge)}')
+    return bridge, wait_for_url(processes, bridge)
 
 
 def start_client(processes, name, url, seconds, topics, *extra):
@@ -142,18 +148,18 @@ def test_the_bridge_listens_to_a_topic_only_while_a_client_does(processes, subpr
 
 
 def test_run_suite_serves_foxglove_from_the_composed_process(tmp_path, processes):
-    """run_suite --foxglove: the bridge in the suite's process, on ws://127.0.0.1:8765."""
-    suite = processes.start('clutch_bringup', 'run_suite', 'engagement_realtime', '--foxglove',
-                            '--duration', '4', '--output-dir', tmp_path, '--name', 'run')
-    log = tmp_path / 'run.run' / 'composed_suite.log'
-    deadline = time.monotonic() + 60
-    while not (log.exists() and 'serving the graph on ws://127.0.0.1:8765' in log.read_text()):
-        assert time.monotonic() < deadline and suite.poll() is None, processes.output(suite)
-        time.sleep(0.05)
-    client = start_client(processes, 'client', 'ws://127.0.0.1:8765', 3, ['/clutch_contact'])
+    """run_suite --foxglove-port 0: the bridge in the suite's process, on a free port that
+    its log line and run_suite name."""
+    suite = processes.start('clutch_bringup', 'run_suite', 'engagement_realtime',
+                            '--foxglove-port', '0', '--duration', '4', '--output-dir', tmp_path,
+                            '--name', 'run')
+    url = wait_for_url(processes, suite, tmp_path / 'run.run' / 'composed_suite.log')
+    assert url.startswith('ws://127.0.0.1:') and not url.endswith(':0')
+    client = start_client(processes, 'client', url, 3, ['/clutch_contact'])
     received, _ = client_lines(processes, client)
     assert suite.wait(60) == 0, processes.output(suite)
     assert len(received) > 500 and all(m['topic'] == '/clutch_contact' for m in received)
+    assert f'run_suite: Foxglove bridge on {url}' in processes.output(suite)
 
 
 def test_the_shipped_layout_is_the_generated_one_and_each_plot_has_data(live_run):

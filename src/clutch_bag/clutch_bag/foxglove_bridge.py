@@ -18,6 +18,7 @@ load the layout the package ships (share/clutch_bag/config/clutch_hil.foxglove-l
 
 Run: ``install/clutch_bag/lib/clutch_bag/foxglove_bridge`` (``ros2 run clutch_bag foxglove_bridge``)
 """
+import re
 import sys
 import threading
 import time
@@ -33,6 +34,7 @@ from clutch_common.parameters import Parameter, ParameterTable, StartupError
 
 FOLLOW_CLIENTS_PERIOD_S = 0.05   # client (un)subscriptions reach ROS within this [s]
 STOP_WAIT_S = 1.0                # at exit, wait this long for the clients' queues [s]
+SERVING_LINE = re.compile(r'serving the graph on (ws://\S+) ')   # FoxgloveBridge's start line
 PARAMETERS = ParameterTable(
     Parameter('host', '127.0.0.1', "address to serve on ('0.0.0.0': every interface; then "
               'anyone who reaches this machine sees the topics)'),
@@ -47,6 +49,13 @@ PARAMETERS = ParameterTable(
     Parameter('message_backlog_size', 1024, "messages queued per client; a slower client loses "
               'the oldest', 1, 1000000),
 )
+
+
+def served_url(log_text):
+    """The ws:// address a bridge's log says it serves on, or None before that line: how a
+    script finds the port the bridge got (port 0: any free one)."""
+    found = SERVING_LINE.search(log_text)
+    return found.group(1) if found else None
 
 
 class ClientSubscriptions:
@@ -93,17 +102,18 @@ class FoxgloveBridge(SuiteNode):
             name='clutch-hil', host='127.0.0.1', port=0, context=self.foxglove_context,
             server_listener=self.client_subscriptions, supported_encodings=['cdr'],
             message_backlog_size=p['message_backlog_size'])
+        host = f"[{p['host']}]" if ':' in p['host'] else p['host']     # an IPv6 address
         try:
             self.front = SubprotocolFront(p['host'], p['port'], self.server.port)
         except OSError as error:       # address in use, unknown host
             self.server.stop()
-            raise StartupError(f"cannot serve on ws://{p['host']}:{p['port']}: {error}") from None
+            raise StartupError(f"cannot serve on ws://{host}:{p['port']}: {error}") from None
         self.channels = {}           # channel id -> (graph_topics.NewTopic, foxglove.Channel)
         self.forwarding = {}         # channel id -> ROS subscription while a client listens
         self.new_topics = NewTopics(self, self._ignore)
         self.create_housekeeping(p['discovery_period_s'], self.discover)
         self.create_housekeeping(FOLLOW_CLIENTS_PERIOD_S, self.follow_clients)
-        self.get_logger().info(f"serving the graph on ws://{p['host']}:{self.front.port} "
+        self.get_logger().info(f'serving the graph on ws://{host}:{self.front.port} '
                                f'(Foxglove WebSocket protocol, {SPEC_SUBPROTOCOL} or {SDK_SUBPROTOCOL})')
         self.discover()
 

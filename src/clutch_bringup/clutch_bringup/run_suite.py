@@ -70,7 +70,10 @@ def build_parser():
                           help='every node its own process; overrides the scenario')
     parser.add_argument('--foxglove', action='store_true', default=None,
                         help='also serve the live graph to Foxglove (foxglove_bridge, '
-                             'ws://127.0.0.1:8765); overrides the scenario')
+                             'ws://127.0.0.1:8765 unless --foxglove-port); overrides the scenario')
+    parser.add_argument('--foxglove-port', type=int, metavar='PORT',
+                        help="the Foxglove bridge's TCP port (0: any free one; run_suite prints "
+                             'the address); implies --foxglove; overrides foxglove_port')
     return parser
 
 
@@ -78,8 +81,9 @@ def load(args):
     return scn.load_scenario(args.scenario, lining=args.lining, time_mode=args.time_mode,
                              duration_s=args.duration, controller=args.controller,
                              controller_source_id=args.source_id, output_dir=args.output_dir,
-                             composed=args.composed, foxglove=args.foxglove,
-                             namespace=args.namespace,
+                             composed=args.composed, namespace=args.namespace,
+                             foxglove=True if args.foxglove_port is not None else args.foxglove,
+                             foxglove_port=args.foxglove_port,
                              profile=str(Path(args.profile).absolute()) if args.profile and
                              Path(args.profile).exists() else args.profile)
 

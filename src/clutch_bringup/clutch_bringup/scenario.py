@@ -26,6 +26,7 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
       composed: true               # every node in one process (composed_suite); false:
                                    # a process per node (4x slower in lockstep)
       foxglove: false              # also the Foxglove bridge (ws://127.0.0.1:8765, live view)
+      foxglove_port: 8765          # its TCP port (0: any free one, in its log and run_suite's)
       namespace: ''                # ROS namespace of the rig ('' = the root), e.g. /rig1
       lining_temperature_C: 20.0   # mu(T) temperature while thermal_coupling is off [degC]
       dynamics: {engine_mean_torque_Nm: 250.0}   # dynamics_node physics parameters
@@ -72,8 +73,8 @@ RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_re
 TOP_KEYS = ('description', 'lining', 'profile', 'profile_source_id', 'time_mode', 'duration_s', 'publish_rate_hz',
             'lookahead_periods', 'output_dir', 'controller', 'controller_source_id',
             'thermal_coupling', 'thermal_coupling_period_s', 'lining_temperature_C',
-            'peer_timeout_s', 'composed', 'foxglove', 'namespace', 'dynamics', 'thermal',
-            'recorder')
+            'peer_timeout_s', 'composed', 'foxglove', 'foxglove_port', 'namespace', 'dynamics',
+            'thermal', 'recorder')
 #: overrides that change what a run is, named in its bag's name (run_label)
 LABEL_KEYS = ('lining', 'time_mode', 'controller', 'profile', 'namespace')
 #: where shipped scenarios live inside the package (installed to share/clutch_bringup/config)
@@ -112,6 +113,7 @@ class Scenario:
     peer_timeout_s: float = 60.0
     composed: bool = True
     foxglove: bool = False           # also run the Foxglove bridge (clutch_bag foxglove_bridge)
+    foxglove_port: int = 8765        # the bridge's TCP port (0: any free one)
     namespace: str = ''              # ROS namespace of every node ('' = the root)
     overrides: dict = field(default_factory=dict)   # what was changed from the file
     dynamics: dict = field(default_factory=dict)
@@ -274,6 +276,7 @@ def validate(s):
                             'once per coupling period, so the player must publish at least that far ahead')
     _number(p, 'lining_temperature_C', s.lining_temperature_C, -60.0, 400.0)
     _number(p, 'peer_timeout_s', s.peer_timeout_s, 0.1, 3600.0)
+    _number(p, 'foxglove_port', s.foxglove_port, 0, 65535, integer=True)
     if not isinstance(s.namespace, str) or not NAMESPACE.fullmatch(s.namespace):
         raise ScenarioError(p, 'namespace', 'must be a ROS namespace such as /rig1 (letters, digits, '
                             f"'_', separated by '/'), or '' for the root; got {s.namespace!r}")
@@ -383,7 +386,7 @@ def node_parameters(s, bag_dir):
     """{(package, executable, node name): ROS parameters} of the suite for scenario s."""
     nodes = {('clutch_bag', 'recorder', 'recorder'): recorder_parameters(s, bag_dir)}
     if s.foxglove:
-        nodes[('clutch_bag', 'foxglove_bridge', 'foxglove_bridge')] = {}   # its defaults
+        nodes[('clutch_bag', 'foxglove_bridge', 'foxglove_bridge')] = {'port': s.foxglove_port}
     nodes[('clutch_thermal', 'thermal_node', 'thermal_node')] = thermal_parameters(s)
     nodes[('clutch_dynamics', 'dynamics_node', 'dynamics_node')] = dynamics_parameters(s)
     if s.controller == 'profile_player':

@@ -73,6 +73,7 @@ class Suite:
         self.first_progress = None             # (wall [s], simulated [s]) of the first report
         self.last_sim_time_s, self.last_advance_wall = None, None
         self.ends_run = None                    # the process whose exit 0 ends the run
+        self.foxglove_url = None                # where the bridge serves, once its log says
 
     # ---- set-up ---------------------------------------------------------------------
     def write_run_files(self):
@@ -116,6 +117,16 @@ class Suite:
             raise SuiteFailure(name, f'{name} stopped unexpectedly ({exit_description(code)}); '
                                      f'log {node.log_path}:\n{tail}')
 
+    def show_foxglove_url(self):
+        """Say once where the Foxglove bridge serves (with foxglove_port 0, the port it got)."""
+        if not self.s.foxglove or self.foxglove_url is not None:
+            return
+        from clutch_bag.foxglove_bridge import served_url
+        bridge = self.nodes.get('foxglove_bridge') or self.nodes['composed_suite']
+        self.foxglove_url = served_url(bridge.log_path.read_text(errors='replace'))
+        if self.foxglove_url is not None:
+            self.progress(f'run_suite: Foxglove bridge on {self.foxglove_url}')
+
     def show_progress(self):
         t = self.monitor.sim_time_s
         if t is None:
@@ -155,6 +166,7 @@ class Suite:
             self.check_nodes()
             self.spin(0.1)
             if time.monotonic() - last_shown >= 1.0:
+                self.show_foxglove_url()
                 self.show_progress()
                 last_shown = time.monotonic()
                 self.check_stall()

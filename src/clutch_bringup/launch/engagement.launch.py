@@ -75,7 +75,8 @@ def generate_launch_description():
         DeclareLaunchArgument('composed', default_value='',
                               description='override: true (one process) | false (a process per node)'),
         DeclareLaunchArgument('foxglove', default_value='',
-                              description='override: true (also serve Foxglove on ws://127.0.0.1:8765) | false'),
+                              description="override: true (also serve Foxglove, on the scenario's "
+                                          'foxglove_port, 8765 by default) | false'),
         DeclareLaunchArgument('name', default_value='', description='bag directory name'),
         OpaqueFunction(function=nodes_for),
     ])
