@@ -64,16 +64,23 @@ def client_lines(processes, proc, timeout_s=60):
 @pytest.fixture(scope='module')
 def live_run(tmp_path_factory):
     """A 2 s realtime run (run_suite engagement_realtime) with the bridge, one reading
-    client and one that stops reading; returns the clients' messages and the bag's."""
+    client and one that stops reading; returns the clients' messages and the bag's. The
+    dynamics node's t = 0 waits for the bridge's subscriptions too (wait_for_subscribers),
+    which come once the clients have subscribed to the channels: however long the bridge
+    takes to discover the suite's topics, the clients see the run from its start."""
+    import yaml
+    from clutch_bringup import scenario as scn
     from conftest import ProcessGroup
     tmp = tmp_path_factory.mktemp('live')
+    scenario = yaml.safe_load(scn.resolve('engagement_realtime').read_text())
+    scenario['scenario']['dynamics'] = {'wait_for_subscribers': 'recorder,thermal_node,foxglove_bridge'}
+    (tmp / 'live.yaml').write_text(yaml.safe_dump(scenario))
     processes = ProcessGroup(tmp)
     try:
         bridge, url = start_bridge(processes)
         reading = start_client(processes, 'client', url, 14, TOPICS)
         stalled = start_client(processes, 'stalled_client', url, 120, TOPICS, '--stall-after', 50)
-        time.sleep(1.0)
-        suite = processes.start('clutch_bringup', 'run_suite', 'engagement_realtime',
+        suite = processes.start('clutch_bringup', 'run_suite', tmp / 'live.yaml',
                                 '--duration', '2', '--output-dir', tmp, '--name', 'run')
         assert suite.wait(90) == 0, processes.output(suite)
         received, summary = client_lines(processes, reading)
