@@ -7,11 +7,11 @@ with @foxglove/rosmsg2-serialization using the advertised ros2msg schema.
   (decoded by Foxglove's MCAP reader, read_bag.mjs), message for message over the span it
   was subscribed, while a second client that stopped reading after 50 messages stays
   connected: it holds up neither the bridge nor the suite (every period is in the bag);
-- the bridge subscribes to a ROS topic only while a client listens to its channel.
+- the bridge subscribes to a ROS topic only while a client listens to its channel, and a
+  client offering only foxglove.websocket.v1 or only foxglove.sdk.v1 is served under it.
 """
 import json
 import math
-import re
 import subprocess
 import time
 from pathlib import Path
@@ -19,12 +19,26 @@ from pathlib import Path
 import pytest
 from clutch_msgs.msg import ClutchContact
 
+from clutch_bag.foxglove_bridge import served_url
 from conftest import js_command
 from clutch_common.qos import SUITE_QOS
 from ros_bench import TestNode
 
 TOPICS = ('/clutch_contact', '/driveline_state')
-PORT_LINE = re.compile(r'serving the graph on ws://127\.0\.0\.1:(\d+)')
+
+
+def wait_for_url(processes, process, log=None, timeout_s=60):
+    """The address the bridge logs once it serves (in log, a file, else the output of
+    process): the port it got (port 0), never an assumed one."""
+    def logged():
+        if log is None:
+            return processes.output(process)
+        return log.read_text() if log.exists() else ''
+    deadline = time.monotonic() + timeout_s
+    while (url := served_url(logged())) is None:
+        assert time.monotonic() < deadline and process.poll() is None, processes.output(process)
+        time.sleep(0.05)
+    return url
 
 
 def start_bridge(processes, *params):
@@ -32,14 +46,7 @@ def start_bridge(processes, *params):
     for param in params:
         args += ['-p', param]
     bridge = processes.start('clutch_bag', 'foxglove_bridge', *args)
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        found = PORT_LINE.search(processes.output(bridge))
-        if found:
-            return bridge, f'ws://127.0.0.1:{found.group(1)}'
-        assert bridge.poll() is None, processes.output(bridge)
-        time.sleep(0.05)
-    raise AssertionError(f'the bridge never served:\n{processes.output(bridge)}')
+    return bridge, wait_for_url(processes, bridge)
 
 
 def start_client(processes, name, url, seconds, topics, *extra):
@@ -57,16 +64,23 @@ def client_lines(processes, proc, timeout_s=60):
 @pytest.fixture(scope='module')
 def live_run(tmp_path_factory):
     """A 2 s realtime run (run_suite engagement_realtime) with the bridge, one reading
-    client and one that stops reading; returns the clients' messages and the bag's."""
+    client and one that stops reading; returns the clients' messages and the bag's. The
+    dynamics node's t = 0 waits for the bridge's subscriptions too (wait_for_subscribers),
+    which come once the clients have subscribed to the channels: however long the bridge
+    takes to discover the suite's topics, the clients see the run from its start."""
+    import yaml
+    from clutch_bringup import scenario as scn
     from conftest import ProcessGroup
     tmp = tmp_path_factory.mktemp('live')
+    scenario = yaml.safe_load(scn.resolve('engagement_realtime').read_text())
+    scenario['scenario']['dynamics'] = {'wait_for_subscribers': 'recorder,thermal_node,foxglove_bridge'}
+    (tmp / 'live.yaml').write_text(yaml.safe_dump(scenario))
     processes = ProcessGroup(tmp)
     try:
         bridge, url = start_bridge(processes)
         reading = start_client(processes, 'client', url, 14, TOPICS)
         stalled = start_client(processes, 'stalled_client', url, 120, TOPICS, '--stall-after', 50)
-        time.sleep(1.0)
-        suite = processes.start('clutch_bringup', 'run_suite', 'engagement_realtime',
+        suite = processes.start('clutch_bringup', 'run_suite', tmp / 'live.yaml',
                                 '--duration', '2', '--output-dir', tmp, '--name', 'run')
         assert suite.wait(90) == 0, processes.output(suite)
         received, summary = client_lines(processes, reading)
@@ -111,19 +125,27 @@ def test_a_client_that_stops_reading_holds_up_nobody(live_run):
     assert len(by_topic(live_run['recorded'])['/clutch_contact']) == 2001
 
 
-def test_the_bridge_listens_to_a_topic_only_while_a_client_does(processes):
+@pytest.mark.parametrize('subprotocol', ['foxglove.websocket.v1', 'foxglove.sdk.v1'])
+def test_the_bridge_listens_to_a_topic_only_while_a_client_does(processes, subprotocol):
+    """A client that offers only one of the protocol's two names is served under it:
+    foxglove.websocket.v1 (ws-protocol's own client, Lichtblick, earlier Foxglove apps) or
+    foxglove.sdk.v1 (current Foxglove apps)."""
     bench = TestNode('bridge_test_publisher')
     try:
         publisher = bench.node.create_publisher(ClutchContact, 'clutch_contact', SUITE_QOS)
         bridge, url = start_bridge(processes)
         bench.spin_for(1.5)                           # the bridge has seen the topic
         assert publisher.get_subscription_count() == 0, 'subscribed with no client'
-        client = start_client(processes, 'client', url, 3, ['/clutch_contact'])
-        assert bench.spin_until(lambda: publisher.get_subscription_count() == 1, 10.0)
+        client = start_client(processes, 'client', url, 3, ['/clutch_contact'],
+                              '--subprotocol', subprotocol)
+        assert bench.spin_until(lambda: publisher.get_subscription_count() == 1
+                                or client.poll() is not None, 10.0) and client.poll() is None, \
+            processes.output(client)
         for k in range(20):
             publisher.publish(ClutchContact(lining=f'message {k}'))
             bench.spin_for(0.01)
-        received, _ = client_lines(processes, client)
+        received, summary = client_lines(processes, client)
+        assert summary['subprotocol'] == subprotocol
         assert [m['message']['lining'] for m in received] == [f'message {k}' for k in range(20)]
         assert bench.spin_until(lambda: publisher.get_subscription_count() == 0, 10.0), \
             'still subscribed after the client left'
@@ -133,18 +155,18 @@ def test_the_bridge_listens_to_a_topic_only_while_a_client_does(processes):
 
 
 def test_run_suite_serves_foxglove_from_the_composed_process(tmp_path, processes):
-    """run_suite --foxglove: the bridge in the suite's process, on ws://127.0.0.1:8765."""
-    suite = processes.start('clutch_bringup', 'run_suite', 'engagement_realtime', '--foxglove',
-                            '--duration', '4', '--output-dir', tmp_path, '--name', 'run')
-    log = tmp_path / 'run.run' / 'composed_suite.log'
-    deadline = time.monotonic() + 60
-    while not (log.exists() and 'serving the graph on ws://127.0.0.1:8765' in log.read_text()):
-        assert time.monotonic() < deadline and suite.poll() is None, processes.output(suite)
-        time.sleep(0.05)
-    client = start_client(processes, 'client', 'ws://127.0.0.1:8765', 3, ['/clutch_contact'])
+    """run_suite --foxglove-port 0: the bridge in the suite's process, on a free port that
+    its log line and run_suite name."""
+    suite = processes.start('clutch_bringup', 'run_suite', 'engagement_realtime',
+                            '--foxglove-port', '0', '--duration', '4', '--output-dir', tmp_path,
+                            '--name', 'run')
+    url = wait_for_url(processes, suite, tmp_path / 'run.run' / 'composed_suite.log')
+    assert url.startswith('ws://127.0.0.1:') and not url.endswith(':0')
+    client = start_client(processes, 'client', url, 3, ['/clutch_contact'])
     received, _ = client_lines(processes, client)
     assert suite.wait(60) == 0, processes.output(suite)
     assert len(received) > 500 and all(m['topic'] == '/clutch_contact' for m in received)
+    assert f'run_suite: Foxglove bridge on {url}' in processes.output(suite)
 
 
 def test_the_shipped_layout_is_the_generated_one_and_each_plot_has_data(live_run):
