@@ -9,3 +9,5 @@ recorder:
     chunk_size_bytes: 16384    # MCAP chunk size [bytes]: a full chunk is written to disk (finishing one costs about 0.1 ms per 16 KiB); it bounds what a hard kill loses
     flush_period_s: 1.0    # write the chunk in progress at least this often [s]; bounds what a hard kill loses at low data rates
     compression: none    # MCAP chunk compression
+    max_bag_duration_s: 0.0    # split the bag: a file closes and the next one opens before a message more than this after the file's first one [s, log time]; 0 = no split by duration
+    max_bag_size_bytes: 0    # split the bag: a file closes and the next one opens once it has this many bytes on disk (at least chunk_size_bytes; it ends up larger by its last chunk and its summary); 0 = no split by size
