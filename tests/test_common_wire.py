@@ -111,6 +111,48 @@ def test_a_clamp_load_with_a_frame_id_is_read_like_rclpy_reads_it():
     assert command == (7, 5.0, 0.5, 'ecu', None, 0.0)
 
 
+def walked(kind, data):
+    """What the field-by-field CdrReader makes of a message (the readers' general path)."""
+    reader = cdr.CdrReader(data)
+    stamp = reader.header_stamp_ns()
+    if kind == 'clamp_load':
+        load, pedal = reader.float64s(2)
+        commanded = reader.uint8()
+        demand, brake = reader.float64s(2)
+        return (stamp, load, pedal, reader.string(), demand if commanded else None, brake)
+    if kind == 'contact':
+        state = reader.uint8()
+        return (stamp, state, reader.float64s(len(cdr.CONTACT_FIELDS)), reader.string())
+    return (stamp, reader.float64s(len(cdr.TEMPERATURE_FIELDS)), reader.string())
+
+
+READERS = {'clamp_load': cdr.read_clamp_load, 'contact': cdr.read_clutch_contact,
+           'temperatures': cdr.read_clutch_temperatures}
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from(sorted(READERS)), stamps, st.data())
+def test_the_readers_fast_path_reads_what_the_field_walk_reads(kind, stamp, data):
+    """The one-unpack path of the suite's own form and the CdrReader walk agree on the
+    suite's bytes and on them with any one byte changed (repr: NaN-safe)."""
+    if kind == 'clamp_load':
+        message = cdr.write_clamp_load(stamp, 5.0, 0.25, data.draw(names), -30.0, 100.0)
+    elif kind == 'contact':
+        message = cdr.ClutchContactWriter(data.draw(names)).write(stamp, 2, tuple(range(10)))
+    else:
+        message = cdr.ClutchTemperaturesWriter(data.draw(names)).write(stamp, tuple(range(7)))
+    index = data.draw(st.integers(0, len(message) - 1))
+    changed = message[:index] + bytes([data.draw(st.integers(0, 255))]) + message[index + 1:]
+    for candidate in (message, changed):
+        try:
+            expected = walked(kind, candidate)
+        except cdr.CdrError:
+            with pytest.raises(cdr.CdrError):
+                READERS[kind](candidate)
+            continue
+        assert repr(tuple(READERS[kind](candidate))) == repr(expected)
+
+
 @settings(max_examples=200, deadline=None)
 @given(st.binary(max_size=120))
 def test_malformed_bytes_are_a_cdr_error_never_another_exception(data):

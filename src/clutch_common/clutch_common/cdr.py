@@ -246,6 +246,47 @@ class CdrReader:
         return sec * 1_000_000_000 + nanosec
 
 
+class _Canonical:
+    """The fixed start of one message type as the suite writes it (an empty frame_id, then
+    the fixed fields, then the length of the one string that ends it), read with one
+    struct unpack: the readers' fast path. Anything else (another frame_id, short bytes, a
+    string without its NUL, not UTF-8) is left to CdrReader, which reads every form and
+    names what is wrong (the same values where both read; tests)."""
+
+    __slots__ = ('_struct', 'size')
+    FRAME_ID_NUL = 4 + 12        # the NUL of an empty frame_id: after sec, nanosec, length 1
+
+    def __init__(self, *fixed):
+        layout = _Layout()
+        layout.header()
+        for code, count in fixed:
+            layout.primitive(code, count)
+        layout.primitive('I')                    # the closing string's length
+        self._struct = struct.Struct(''.join(layout.parts))
+        self.size = self._struct.size
+
+    def read(self, data):
+        """(the fixed fields after the encapsulation, the closing string), or None."""
+        size = self.size
+        if len(data) < size or data[1] != 1 or data[0] != 0 or data[self.FRAME_ID_NUL] != 0:
+            return None
+        fields = self._struct.unpack_from(data)
+        length = fields[-1]
+        end = size + length
+        if fields[3] != 1 or length < 1 or end > len(data) or data[end - 1] != 0:
+            return None
+        try:
+            return fields[1:-1], bytes(data[size:end - 1]).decode('utf-8')
+        except UnicodeDecodeError:
+            return None
+
+
+# the fixed fields of each message after its header (sec, nanosec, frame_id length)
+_CLAMP_LOAD = _Canonical(('d', 2), ('B', 1), ('d', 2))
+_CONTACT = _Canonical(('B', 1), ('d', len(CONTACT_FIELDS)))
+_TEMPERATURES = _Canonical(('d', len(TEMPERATURE_FIELDS)))
+
+
 class ClampLoadCommand(NamedTuple):
     stamp_ns: int
     clamp_load: float        # [N]
@@ -257,6 +298,11 @@ class ClampLoadCommand(NamedTuple):
 
 def read_clamp_load(data):
     """A ClampLoadCommand from clutch_msgs/ClampLoad bytes (CdrError if malformed)."""
+    canonical = _CLAMP_LOAD.read(data)
+    if canonical is not None:
+        (sec, nanosec, _, load, pedal, commanded, demand, brake), source = canonical
+        return ClampLoadCommand(sec * 1_000_000_000 + nanosec, load, pedal, source,
+                                demand if commanded else None, brake)
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     load, pedal = reader.float64s(2)
@@ -277,6 +323,10 @@ class ContactReading(NamedTuple):
 
 
 def read_clutch_contact(data):
+    canonical = _CONTACT.read(data)
+    if canonical is not None:
+        (sec, nanosec, _, state, *values), lining = canonical
+        return ContactReading(sec * 1_000_000_000 + nanosec, state, tuple(values), lining)
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     state = reader.uint8()
@@ -291,6 +341,10 @@ class TemperaturesReading(NamedTuple):
 
 
 def read_clutch_temperatures(data):
+    canonical = _TEMPERATURES.read(data)
+    if canonical is not None:
+        (sec, nanosec, _, *values), lining = canonical
+        return TemperaturesReading(sec * 1_000_000_000 + nanosec, tuple(values), lining)
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     values = reader.float64s(len(TEMPERATURE_FIELDS))
