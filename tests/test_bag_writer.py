@@ -7,19 +7,21 @@ import math
 import pytest
 import yaml
 from mcap.reader import make_reader
-from mcap.writer import Writer
+from mcap.writer import CompressionType, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from clutch_bag import schemas
 from clutch_bag.bag_reader import BagReader
 from clutch_bag.bag_writer import BagWriter
-from clutch_bag.mcap_file import McapFile, TopicRecord
+from clutch_bag.mcap_file import LIBRARY, McapFile, TopicRecord
 
 STRING = 'std_msgs/msg/String'
 START_NS = 1_700_000_000_000_000_000
 STEP_NS = 1_000_000                         # one message per topic every 1 ms
 COUNT = 3000
 STORE = get_typestore(Stores.ROS2_JAZZY)
+COMPRESSION_TYPES = {'none': CompressionType.NONE, 'zstd': CompressionType.ZSTD,
+                     'lz4': CompressionType.LZ4}
 
 
 def cdr(text):
@@ -135,24 +137,42 @@ def test_metadata_yaml_lists_the_closed_files_as_each_closes(tmp_path):
     assert metadata(bag)['message_count'] == 40 and len(metadata(bag)['files']) == 4
 
 
-def test_files_keep_their_chunk_indexes_serialized_and_are_the_same_bytes(tmp_path):
-    """McapFile hands mcap's Writer a chunk index list that serializes each index as its
-    chunk is written: the file is byte for byte the one the Writer writes with its own list,
-    and the list is the one the Writer used."""
-    def write(path, own_list):
-        mcap = McapFile(path, chunk_size_bytes=4096, compression='none')
-        if own_list:
-            mcap._writer._Writer__chunk_indices = []
-        channel = mcap.add_channel(TopicRecord('/chatter', STRING, schemas.full_definition(STRING)))
+@pytest.mark.parametrize('compression', ['none', 'zstd', 'lz4'])
+def test_a_file_is_byte_for_byte_what_mcaps_own_writer_writes(tmp_path, compression):
+    """McapFile packs messages itself: the file is the one mcap's Writer writes for the same
+    schemas, channels (one registered after the first chunks), messages and metadata."""
+    topics = [TopicRecord('/chatter', STRING, schemas.full_definition(STRING), 'qos: a', [], 'RIHS01_x'),
+              TopicRecord('/late', STRING, schemas.full_definition(STRING), 'qos: b', [], 'RIHS01_y')]
+    ours = McapFile(tmp_path / 'ours.mcap', chunk_size_bytes=4096, compression=compression)
+    with open(tmp_path / 'mcap.mcap', 'wb') as stream:
+        theirs = Writer(stream, chunk_size=4096, compression=COMPRESSION_TYPES[compression])
+        theirs.start(profile='ros2', library=LIBRARY)
+        schema = theirs.register_schema(STRING, 'ros2msg', topics[0].definition.encode())
+
+        def register(topic):
+            ours.add_channel(topic)
+            return theirs.register_channel(topic.name, 'cdr', schema, {
+                'offered_qos_profiles': topic.offered_qos_yaml, 'topic_type_hash': topic.type_hash})
+        chatter = register(topics[0])
         for k in range(2000):
-            mcap.write(channel, cdr(f'chatter {k}'), START_NS + k, START_NS + k, k)
-        mcap.close('serialized: metadata', 'jazzy')
-        return mcap
-    serialized = write(tmp_path / 'serialized.mcap', own_list=False)
-    write(tmp_path / 'list.mcap', own_list=True)
-    assert (tmp_path / 'serialized.mcap').read_bytes() == (tmp_path / 'list.mcap').read_bytes()
-    with open(tmp_path / 'serialized.mcap', 'rb') as f:
-        assert serialized.chunk_indexes.count == len(make_reader(f).get_summary().chunk_indexes) > 10
+            if k == 700:
+                late = register(topics[1])
+            channel = late if k >= 700 and k % 3 == 0 else chatter
+            data, log_ns, publish_ns = cdr(f'message {k}'), START_NS + 7 * k, START_NS + 7 * k - 5
+            ours.write(channel, data, log_ns, publish_ns, k)
+            theirs.add_message(channel, log_ns, data, publish_ns, k)
+            if k == 1500:
+                ours.flush()
+                theirs.flush()
+        ours.close('serialized: metadata', 'jazzy')
+        theirs.flush()
+        theirs.add_metadata('rosbag2', {'serialized_metadata': 'serialized: metadata',
+                                        'ROS_DISTRO': 'jazzy'})
+        theirs.finish()
+    assert (tmp_path / 'ours.mcap').read_bytes() == (tmp_path / 'mcap.mcap').read_bytes()
+    with open(tmp_path / 'ours.mcap', 'rb') as f:
+        summary = make_reader(f).get_summary()
+    assert len(summary.chunk_indexes) > 10 and summary.statistics.message_count == 2000
 
 
 def test_files_are_read_in_split_order_without_metadata(tmp_path):
