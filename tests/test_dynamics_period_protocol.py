@@ -107,11 +107,11 @@ def test_settings_must_put_the_coupling_period_on_the_grid():
         LockstepCoupling(CouplingSettings(period_ns=P, coupling_periods=0), guard())
 
 
-def realtime(**settings):
+def realtime(periods=None, **settings):
     coupling = RealtimeCoupling(CouplingSettings(period_ns=P, **settings),
                                 ClampLoadGuard(GuardSettings(max_clamp_load_N=12000.0,
                                                              accepted_source_id='ecu')),
-                                max_catch_up_periods=2)
+                                max_catch_up_periods=2, periods=periods)
     coupling.start(wall_ns=10 * S)
     return coupling
 
@@ -130,6 +130,16 @@ def test_realtime_periods_are_due_at_their_end_and_catch_up_is_bounded_and_count
     assert c.timing.overruns == 1 and c.timing.max_lag_periods == 7
     assert c.timing.late_periods == 3, 'periods 1-3 were published more than a period late'
     assert c.lag_now_periods(10 * S + 8 * P) == 3
+
+
+def test_a_realtime_catch_up_never_runs_past_the_runs_last_period():
+    c = realtime(periods=4)
+    assert c.due_periods(10 * S + 3 * P) == 3
+    for _ in range(3):
+        c.next_period(0)
+    assert c.due_periods(10 * S + 9 * P) == 1, 'the 4th and last period only'
+    c.next_period(0)
+    assert c.due_periods(10 * S + 20 * P) == 0
 
 
 def test_realtime_commands_are_judged_at_their_arrival_and_held_then_ramped_on_silence():

@@ -201,11 +201,12 @@ class DynamicsNode(SuiteNode):
                 future_tolerance_ns=round(p['future_tolerance_s'] * NS_PER_S))
         except ValueError as error:      # ParameterError, TopologyError, LiningError, guard
             raise StartupError(str(error)) from None
+        self.duration_ns = round(p['duration_s'] * NS_PER_S)
         if self.time_mode == 'realtime':
-            self.coupling = RealtimeCoupling(settings, self.guard, p['max_catch_up_periods'])
+            self.coupling = RealtimeCoupling(settings, self.guard, p['max_catch_up_periods'],
+                                             -(-self.duration_ns // self.period_ns) or None)
         else:
             self.coupling = LockstepCoupling(settings, self.guard)
-        self.duration_ns = round(p['duration_s'] * NS_PER_S)
         self.waited_nodes = [name.strip() for name in p['wait_for_subscribers'].split(',')
                              if name.strip()]
         realtime.apply(p['realtime_priority'], self.get_logger())
@@ -281,11 +282,22 @@ class DynamicsNode(SuiteNode):
         return SetParametersResult(successful=True)
 
     def compile_kernel(self):
-        """Run one period the way compute() runs it and restart, so that numba has compiled
-        (or loaded from its cache) every function before timing starts."""
-        advance_period(self.simulator, PeriodInputs(0, self.period_ns, 1000.0, 20.0),
-                       self.simulator.record())
+        """Run periods the ways compute() runs them (one, and a block in one call) and
+        restart, so that numba has compiled (or loaded from its cache) every function before
+        timing starts: loading the block loop at the first catch-up made it 30 ms late."""
+        width = self.simulator.record().size
+        self.advance([PeriodInputs(0, self.period_ns, 1000.0, 20.0)], np.empty((1, width)))
+        self.advance([PeriodInputs(k, (k + 1) * self.period_ns, 1000.0, 20.0) for k in (1, 2)],
+                     np.empty((2, width)))
         self.simulator.restart(0.0)
+
+    def advance(self, periods, rows):
+        """rows[i] = the state at the end of periods[i] (PeriodInputs), several periods in one
+        compiled call; raises period_protocol.Divergence."""
+        if len(periods) == 1:            # a call per period costs less than a batch of one
+            advance_period(self.simulator, periods[0], rows[0])
+        else:
+            advance_periods(self.simulator, periods, rows)
 
     # ---- inputs -------------------------------------------------------------------------
     def subscribe_clamp_load(self):
@@ -485,10 +497,7 @@ class DynamicsNode(SuiteNode):
         divergence: then the last finite sample is the last published)."""
         rows = np.empty((len(periods), self.row.size))
         try:
-            if len(periods) == 1:            # a call per period costs less than a batch of one
-                advance_period(self.simulator, periods[0], rows[0])
-            else:
-                advance_periods(self.simulator, periods, rows)
+            self.advance(periods, rows)
         except Divergence as error:
             self.publish_rows(periods[:error.period_index], rows)
             self.stop(1, f'divergence: {error}; integration stopped, last finite state at '

@@ -296,9 +296,10 @@ class RealtimeCoupling(_Coupling):
     Wall times are time.monotonic_ns() values; stamps and the guard's axis are simulated
     time (the node converts the wire's system-clock stamps by subtracting the origin)."""
 
-    def __init__(self, settings, guard, max_catch_up_periods=10):
+    def __init__(self, settings, guard, max_catch_up_periods=10, periods=None):
         super().__init__(settings, guard)
         self.max_catch_up_periods = max_catch_up_periods
+        self.periods = periods                 # the run's periods (None: until stopped)
         self.start_wall_ns = None
         self.latest = None                     # (disc temperature [degC], wall ns received)
         self.timing = PeriodTiming(settings.period_ns)
@@ -337,10 +338,14 @@ class RealtimeCoupling(_Coupling):
         return self.start_wall_ns + (self.k + 1) * self.settings.period_ns
 
     def due_periods(self, wall_ns):
-        """How many periods to compute at this tick (bounded catch-up); counts the tick."""
+        """How many periods to compute at this tick (bounded catch-up, none past the run's
+        last period); counts the tick."""
         behind = (wall_ns - self.start_wall_ns) // self.settings.period_ns - self.k
         self.timing.tick(wall_ns, behind)
-        return max(0, min(behind, 1 + self.max_catch_up_periods))
+        due = min(behind, 1 + self.max_catch_up_periods)
+        if self.periods is not None:
+            due = min(due, self.periods - self.k)
+        return max(0, due)
 
     def next_period(self, wall_ns):
         """PeriodInputs of period k (always available: the latest input is held)."""
