@@ -16,7 +16,7 @@ composed in one process or as separate processes.
 
 Run:  source scripts/env.sh
       python benchmarks/bench_suite.py lockstep [--separate] [--coupling-period-s 0.01] [--repeat 3]
-      python benchmarks/bench_suite.py realtime [--separate] [--priority 20] [--duration 60]
+      python benchmarks/bench_suite.py realtime [--separate] [--priority 0] [--duration 60]
                                                 [--foxglove off|idle|client|stalled]
                                                 [--max-bag-duration-s 5]
 """
@@ -39,6 +39,7 @@ from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
 from clutch_common import cdr
+from clutch_common.realtime import DEFAULT_PRIORITY
 
 
 LOG_TIME = re.compile(r'\[(\d+\.\d+)\]')
@@ -194,7 +195,9 @@ def main():
     parser.add_argument('--coupling-period-s', type=float, default=None,
                         help="lockstep: thermal coupling period [s] (0 = one period; default: the "
                              "scenario's, 10 ms)")
-    parser.add_argument('--priority', type=int, default=0, help='realtime: SCHED_FIFO priority (0 off)')
+    parser.add_argument('--priority', type=int, default=DEFAULT_PRIORITY,
+                        help=f"realtime: the dynamics node's realtime_priority, SCHED_FIFO (default "
+                             f'{DEFAULT_PRIORITY}, the node\'s; 0 off)')
     parser.add_argument('--repeat', type=int, default=3, help='lockstep: runs')
     parser.add_argument('--discovery-period-s', type=float, default=0.05,
                         help="realtime: the recorder's graph polling period [s]")

@@ -27,6 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'tests'))   # the n
 from conftest import ProcessGroup        # noqa: E402
 from netns_rig import Rig, RigUnavailable   # noqa: E402
 import two_hosts as th                   # noqa: E402
+from clutch_common.realtime import DEFAULT_PRIORITY   # noqa: E402
 
 RECORD_ON_A = {'none': None, 'contact': '/clamp_load|/clutch_contact|/diagnostics', 'all': ''}
 
@@ -37,7 +38,7 @@ def run(args, tmp):
         env_a, env_b = ((th.SUBNET, th.SUBNET) if args.discovery == 'subnet'
                         else (th.static_peers(b), th.static_peers(a)))
         profile = th.write_ramp_profile(tmp, max(20.0, args.duration + 5))
-        dynamics = {'dynamics': {'realtime_priority': args.priority}} if args.priority else {}
+        dynamics = {'dynamics': {'realtime_priority': args.priority}}
         path = th.write_scenario(tmp, 'realtime', profile=profile, lining='new',
                                  time_mode='realtime', duration_s=args.duration, **dynamics)
         processes = ProcessGroup(tmp)
@@ -72,8 +73,9 @@ def main():
     parser.add_argument('--record-on-a', choices=tuple(RECORD_ON_A), default='contact',
                         help="host A's recorder: none, the command and clutch_contact "
                              '(default), or every topic')
-    parser.add_argument('--priority', type=int, default=0,
-                        help="SCHED_FIFO priority of host B's suite (0: off)")
+    parser.add_argument('--priority', type=int, default=DEFAULT_PRIORITY,
+                        help=f"SCHED_FIFO priority of host B's suite (default {DEFAULT_PRIORITY}, the "
+                             "dynamics node's; 0: off)")
     parser.add_argument('--discovery', choices=('static', 'subnet'), default='static')
     args = parser.parse_args()
     os.environ.setdefault('ROS_DOMAIN_ID', '57')

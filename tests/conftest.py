@@ -121,6 +121,17 @@ class ProcessGroup:
         proc.log.seek(0)
         return proc.log.read()
 
+    def wait_for_output(self, proc, text, timeout_s=60.0):
+        """Wait until proc's output holds text (AssertionError with the output if it exits
+        first or the text never comes)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if text in self.output(proc):
+                return
+            assert proc.poll() is None, f'exited {proc.returncode} before {text!r}:\n{self.output(proc)}'
+            time.sleep(0.05)
+        raise AssertionError(f'{text!r} never came:\n{self.output(proc)}')
+
     @staticmethod
     def interrupt(proc, timeout=10.0):
         """Ctrl-C the process group and wait; return the exit code (None if it hung: then

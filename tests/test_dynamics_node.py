@@ -427,3 +427,43 @@ def test_node_comes_up_with_the_installed_example_params_file(processes, bench, 
         assert bench.spin_until(lambda: any('waiting for peers' in s.message for s in bench.diagnostics),
                                 20.0), processes.output(node)
         assert node.poll() is None
+
+
+@pytest.mark.parametrize('mode, policy', [('realtime', 'SCHED_FIFO'), ('lockstep', 'SCHED_OTHER')])
+def test_realtime_mode_asks_for_sched_fifo_by_default(processes, mode, policy):
+    """Like ros2_control's controller manager: realtime runs under SCHED_FIFO (the default
+    realtime_priority) with locked memory where the process may (the tests run as root);
+    lockstep keeps the normal scheduler; realtime_priority:=0 switches it off."""
+    import os
+    for parameters, expected in (((f'time_mode:={mode}',), policy),
+                                 ((f'time_mode:={mode}', 'realtime_priority:=0'), 'SCHED_OTHER')):
+        node = start_node(processes, *parameters, 'controller_wait_s:=60.0', 'start_wait_s:=60.0')
+        processes.wait_for_output(node, 'ready:')
+        assert getattr(os, expected) == os.sched_getscheduler(node.pid), processes.output(node)
+        said = 'real-time scheduling: SCHED_FIFO priority 50, memory locked' in processes.output(node)
+        assert said == (expected == 'SCHED_FIFO'), processes.output(node)
+        assert processes.interrupt(node) == 0
+
+
+def test_a_refused_real_time_scheduling_is_one_warn_and_the_normal_scheduler(monkeypatch):
+    import os
+    from clutch_common import realtime
+
+    class Logger:
+        def __init__(self):
+            self.lines = []
+
+        def warn(self, text):
+            self.lines.append(('WARN', text))
+
+        def info(self, text):
+            self.lines.append(('INFO', text))
+
+    def refuse(*args):
+        raise PermissionError(1, 'Operation not permitted')
+    monkeypatch.setattr(os, 'sched_setscheduler', refuse)
+    monkeypatch.setattr(realtime, 'lock_memory', lambda: 'mlockall refused (test); memory not locked')
+    logger = Logger()
+    assert realtime.apply(realtime.DEFAULT_PRIORITY, logger) is False
+    assert len(logger.lines) == 1 and logger.lines[0][0] == 'WARN'
+    assert 'running with the normal scheduler' in logger.lines[0][1] and 'mlockall' in logger.lines[0][1]

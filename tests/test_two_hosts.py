@@ -132,7 +132,7 @@ def realtime_run(rig, tmp_path_factory):
                 sys.executable, HERE / 'two_hosts_outsider.py', REALTIME_S + 8,
                 OUTSIDER_LOAD_N), env=env)
             for name, env in outsiders.items()}
-        th.wait_for_output(processes, player, 'publishing')
+        processes.wait_for_output(player, 'publishing')
         time.sleep(CUT_AT_S)
         cut, restored = th.cut_link(a, CUT_S)
         assert th.wait_exit(processes, suite) == 0, processes.output(suite)

@@ -65,16 +65,6 @@ def start_source(processes, host, bag, env, recorder_include='', **player):
     return player, recorder
 
 
-def wait_for_output(processes, proc, text, timeout_s=60.0):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if text in processes.output(proc):
-            return
-        assert proc.poll() is None, f'exited {proc.returncode} before {text!r}:\n{processes.output(proc)}'
-        time.sleep(0.05)
-    raise AssertionError(f'{text!r} never came:\n{processes.output(proc)}')
-
-
 def wait_for_log(path, text, proc, timeout_s=60.0):
     """Wait until the log file at path (written by proc's children) holds text."""
     deadline = time.monotonic() + timeout_s

@@ -1,11 +1,12 @@
-"""Optional real-time scheduling of a node's process (Linux): SCHED_FIFO and memory locking.
+"""Real-time scheduling of a node's process (Linux): SCHED_FIFO and memory locking.
 
-Never a requirement: a HIL user switches it on (parameter realtime_priority > 0); without
-the permission (CAP_SYS_NICE / RLIMIT_RTPRIO, CAP_IPC_LOCK / RLIMIT_MEMLOCK) the node says
-so in one line and runs with the normal scheduler. The priority is applied to every thread
-the process has (the DDS threads included: they carry the samples the node waits for) and
-is inherited by threads created later. Memory locking (mlockall MCL_CURRENT | MCL_FUTURE)
-keeps page faults out of the periods.
+Asked for by default in realtime mode, the way ros2_control's controller manager asks for
+its loop (DEFAULT_PRIORITY, the dynamics node's realtime_priority; 0 switches it off), and
+never a requirement: without the permission (CAP_SYS_NICE / RLIMIT_RTPRIO, CAP_IPC_LOCK /
+RLIMIT_MEMLOCK) the node says so in one WARN line and runs with the normal scheduler. The
+priority is applied to every thread the process has (the DDS threads included: they carry
+the samples the node waits for) and is inherited by threads created later. Memory locking
+(mlockall MCL_CURRENT | MCL_FUTURE) keeps page faults out of the periods.
 """
 import ctypes
 import ctypes.util
@@ -13,6 +14,7 @@ import os
 
 MCL_CURRENT, MCL_FUTURE = 1, 2
 MAX_PRIORITY = 98          # leave 99 to the kernel's own watchdogs
+DEFAULT_PRIORITY = 50      # ros2_control's controller manager default (thread_priority)
 
 
 def process_thread_ids():
@@ -51,12 +53,12 @@ def lock_memory():
 
 def apply(priority, logger):
     """Switch real-time scheduling on for this process when priority > 0: FIFO priority and
-    locked memory, each refusal one WARN line. Returns True when both took effect."""
+    locked memory; what was refused in one WARN line. Returns True when both took effect."""
     if priority <= 0:
         return False
     problems = [problem for problem in (set_fifo_priority(priority), lock_memory()) if problem]
-    for problem in problems:
-        logger.warn(problem)
-    if not problems:
+    if problems:
+        logger.warn('; '.join(problems))
+    else:
         logger.info(f'real-time scheduling: SCHED_FIFO priority {priority}, memory locked')
     return not problems

@@ -124,8 +124,9 @@ PARAMETERS = ParameterTable(
     Parameter('controller_wait_s', 10.0, 'realtime: wait at most this long [s, wall] for the first '
               'clamp_load of accepted_source_id, whose stamp is t = 0; then start with the clutch '
               'open (WARN); 0 = start at once', 0.0, 3600.0),
-    Parameter('realtime_priority', 0, 'SCHED_FIFO priority of the whole process (1..98) and '
-              'locked memory; 0 = the normal scheduler', 0, 98),
+    Parameter('realtime_priority', realtime.DEFAULT_PRIORITY, 'realtime: SCHED_FIFO priority '
+              'of the whole process (1..98) and locked memory, where the process may have them '
+              '(else one WARN and the normal scheduler); 0 = the normal scheduler', 0, 98),
     Parameter('accepted_source_id', 'profile_player', "the only ClampLoad.source_id taken; '' = "
               'any; change at run time to hand control over', read_only=False),
     Parameter('stale_timeout_s', 1.0, 'reject clamp_load stamped more than this before the '
@@ -209,7 +210,8 @@ class DynamicsNode(SuiteNode):
             self.coupling = LockstepCoupling(settings, self.guard)
         self.waited_nodes = [name.strip() for name in p['wait_for_subscribers'].split(',')
                              if name.strip()]
-        realtime.apply(p['realtime_priority'], self.get_logger())
+        if self.time_mode == 'realtime':
+            realtime.apply(p['realtime_priority'], self.get_logger())
         self.get_logger().info('compiling the driveline kernel (numba; cached on disk after '
                                'the first run, which can take a minute) ...')
         self.compile_kernel()
