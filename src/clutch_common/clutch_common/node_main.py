@@ -238,48 +238,26 @@ def _spin(executor, nodes, stop):
         for delivery in deliveries:
             delivery.drain(budget_ns, clock)
 
-    import atexit, os
-    acc = {'deadline': 0, 'local': 0, 'house': 0, 'spin': 0, 'loops': 0, 'spin_wall': 0}
-    tt = time.thread_time_ns
-    p0, w0 = time.process_time_ns(), clock()
-    tasks_cost = {}
-    def report():
-        wall = clock() - w0
-        print('PROBE per ms of wall: ' + ', '.join(f'{k} {v / wall * 1e6 / 1e3:.1f} us' for k, v in acc.items() if k != 'loops')
-              + f", loops/ms {acc['loops'] / wall * 1e6:.2f}, process {(time.process_time_ns() - p0) / wall * 1e3:.1f} us", file=sys.stderr, flush=True)
-        print('PROBE tasks: ' + ', '.join(f'{k} {v / wall * 1e6 / 1e3:.1f} us' for k, v in sorted(tasks_cost.items(), key=lambda kv: -kv[1])[:8]), file=sys.stderr, flush=True)
-    atexit.register(report)
     while stop.reason is None and not any(node.done for node in nodes):
-        acc['loops'] += 1
-        a = tt()
         now = clock()
         next_deadline = None
         for node in nodes:
             deadline = node.deadline_ns()
             if deadline is not None and deadline <= now:
-                x = tt()
                 node.deadline_callback(now)
-                y = tt(); acc[node.get_name()] = acc.get(node.get_name(), 0) + y - x
                 serve_local()          # the period's messages and their answers, in this wake-up
-                acc['drain'] = acc.get('drain', 0) + tt() - y
                 now = clock()
                 deadline = node.deadline_ns()
             if deadline is not None and (next_deadline is None or deadline < next_deadline):
                 next_deadline = deadline
-        b = tt(); acc['deadline'] += b - a
         serve_local(LOCAL_SLICE_NS)
-        c = tt(); acc['local'] += c - b
         now = clock()
         for task in tasks:
             slack = HOUSEKEEPING_SLACK_NS if next_deadline is None else next_deadline - now
             if task.runnable(now, slack):
-                x = tt()
                 task.run(now)
-                name = getattr(task.callback, '__qualname__', str(task.callback))
-                tasks_cost[name] = tasks_cost.get(name, 0) + tt() - x
                 serve_local()
                 now = clock()
-        d = tt(); acc['house'] += d - c
         if any(delivery.pending for delivery in deliveries):
             timeout_ns = 0
         else:   # what was served may have started a deadline (a realtime t = 0)
@@ -289,9 +267,7 @@ def _spin(executor, nodes, stop):
         # one DDS event (another process's message, a service, a timer), or the timeout:
         # spin_once, because Jazzy's EventsExecutor leaks about 32 bytes per
         # spin_until_future_complete call (100 000 calls +3.1 MiB), spin_once none
-        wx = clock()
         executor.spin_once(timeout_sec=timeout_ns / NS_PER_S)
-        acc['spin'] += tt() - d; acc['spin_wall'] += clock() - wx
 
 
 def garbage_collection():
