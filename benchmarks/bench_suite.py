@@ -3,7 +3,8 @@ composed in one process or as separate processes.
 
   lockstep: the paper's engagement (engagement_new): real-time factor = simulated time /
     wall time from the dynamics node's "peers matched" to its "duration reached" log lines,
-    and the bag compared with the offline coupled simulation (byte for byte).
+    the CPU of the suite's processes per simulated period, and the bag compared with the
+    offline coupled simulation (byte for byte).
   realtime: engagement_realtime at 1 kHz with the recorder: the CPU per period of the
     suite's processes (/proc, over the run's steady part), lateness of each period's
     driveline_state as the recorder received it (its receive time minus the sample's stamp,
@@ -115,16 +116,21 @@ def lockstep(args, out_dir):
     expected = expected_bytes(coupled.simulate(scn.clamp_loads(s), **scn.simulate_arguments(s)))
     factors = []
     for i in range(args.repeat):
-        bag = run(path, out_dir, f'lockstep{i}', not args.separate)
+        with CpuSampler(str(out_dir), period_s=0.05) as cpu:
+            bag = run(path, out_dir, f'lockstep{i}', not args.separate)
         lines = dynamics_log(bag)
-        wall = log_time(lines, 'duration reached') - log_time(lines, 'peers matched')
+        start, end = log_time(lines, 'peers matched'), log_time(lines, 'duration reached')
+        wall = end - start
         factors.append(args.duration / wall)
+        nodes_cpu = cpu.rate(start, end, names=NODE_PROGRAMS)
+        per_period = (f'{nodes_cpu * wall / (args.duration * 1e3) * 1e6:.0f} us of CPU per '
+                      'simulated period' if nodes_cpu is not None else 'CPU n/a (a run too short)')
         recorded = {t: [] for t in ('/driveline_state', '/clutch_contact', '/clutch_temperatures')}
         for raw in BagReader(bag, progress=False).messages(set(recorded)):
             recorded[raw.channel.topic].append(bytes(raw.data))
         equal = all(recorded[t] == expected[t] for t in recorded)
-        print(f'  run {i + 1}: {args.duration / wall:.2f}x real time; bag equal to the offline '
-              f'simulation: {equal}')
+        print(f'  run {i + 1}: {args.duration / wall:.2f}x real time, {per_period}; bag equal to '
+              f'the offline simulation: {equal}')
     kind = 'separate processes' if args.separate else 'composed'
     print(f'lockstep, engagement_new ({args.duration:g} s, thermal coupling period '
           f'{s.coupling_periods * s.period_ns / 1e6:g} ms, {kind}, recorder on): real-time factor '

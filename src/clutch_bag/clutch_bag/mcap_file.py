@@ -133,16 +133,18 @@ class McapFile:
         chunk += _MESSAGE.pack(Opcode.MESSAGE, _MESSAGE_FIELDS_BYTES + len(data), channel_id,
                                sequence, log_time_ns, publish_time_ns)
         chunk += data
-        if self._chunk_messages:
-            self._chunk_start_ns = min(self._chunk_start_ns, log_time_ns)
-        else:
+        if not self._chunk_messages or log_time_ns < self._chunk_start_ns:
             self._chunk_start_ns = log_time_ns
-        self._chunk_end_ns = max(self._chunk_end_ns, log_time_ns)
+        if log_time_ns > self._chunk_end_ns:
+            self._chunk_end_ns = log_time_ns
         self._chunk_messages += 1
-        self._channel_counts[channel_id] = self._channel_counts.get(channel_id, 0) + 1
+        counts = self._channel_counts
+        counts[channel_id] = counts.get(channel_id, 0) + 1
         self.message_count += 1
-        self.start_ns = log_time_ns if self.start_ns is None else min(self.start_ns, log_time_ns)
-        self.end_ns = max(self.end_ns, log_time_ns)
+        if self.start_ns is None or log_time_ns < self.start_ns:
+            self.start_ns = log_time_ns
+        if log_time_ns > self.end_ns:
+            self.end_ns = log_time_ns
         if len(chunk) > self._chunk_size:
             self._write_chunk()
 

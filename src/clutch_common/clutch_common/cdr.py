@@ -18,6 +18,7 @@ malformed, so a hostile publisher's bytes cost a rejection, never an exception e
 The field tuples below name the float64 fields in message order; the models' record
 mappings use them, so the message layout is written down once.
 """
+import functools
 import struct
 from typing import NamedTuple
 
@@ -166,12 +167,17 @@ def write_clamp_load(stamp_ns, clamp_load_N, pedal_position, source_id,
     source = _encoded(source_id)
     sec, nanosec = split_ns(stamp_ns)
     commanded = engine_torque_demand_Nm is not None
-    # header ends at 13: pad to 16; the bool at 32 is padded to the float64 at 40; the
-    # string ends the payload at 60 + len + 1, padded to a multiple of 4
-    layout = struct.Struct(f'<4siIIx3xdd?7xddI{len(source)}sx{(-(len(source) + 1)) % 4}x')
-    return layout.pack(ENCAPSULATION, sec, nanosec, 1, clamp_load_N, pedal_position, commanded,
-                       engine_torque_demand_Nm if commanded else 0.0, brake_torque_Nm,
-                       len(source) + 1, source)
+    return _clamp_load_layout(len(source)).pack(
+        ENCAPSULATION, sec, nanosec, 1, clamp_load_N, pedal_position, commanded,
+        engine_torque_demand_Nm if commanded else 0.0, brake_torque_Nm, len(source) + 1, source)
+
+
+@functools.lru_cache(maxsize=64)
+def _clamp_load_layout(source_bytes):
+    """The ClampLoad struct for a source_id of source_bytes bytes: the header ends at 13,
+    padded to 16; the bool at 32 is padded to the float64 at 40; the string ends the payload
+    at 60 + len + 1, padded to a multiple of 4."""
+    return struct.Struct(f'<4siIIx3xdd?7xddI{source_bytes}sx{(-(source_bytes + 1)) % 4}x')
 
 
 class CdrReader:

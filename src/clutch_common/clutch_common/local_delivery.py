@@ -8,8 +8,10 @@ the process goes
   loop (`drain`), in publication order, without a DDS round trip and without waking the
   executor;
 - over DDS only when a subscriber outside the process has matched (the publisher's DDS
-  match count exceeds the local subscriptions it serves): every other process still gets
-  every message, and with no one outside a publish costs nothing but the local hand-over.
+  match count exceeds the local subscriptions it serves; counted again at each of its
+  matched events and when a local subscription comes or goes, not at every publish): every
+  other process still gets every message, and with no one outside a publish costs nothing
+  but the local hand-over.
 Each local subscription keeps its DDS subscription (the graph, `ros2 topic info` and the
 match counts are those of separate processes) and through it receives what other
 processes publish. When a local publisher also published to DDS, the copy that DDS then
@@ -49,11 +51,12 @@ class LocalPublisher:
     """Publishes CDR bytes to the process's local subscriptions and, when someone outside
     the process listens, over DDS (module doc). Other attributes are the rclpy publisher's."""
 
-    __slots__ = ('publisher', 'sinks', '_delivery')
+    __slots__ = ('publisher', 'sinks', 'remote', '_delivery')
 
-    def __init__(self, publisher, delivery):
-        self.publisher = publisher
+    def __init__(self, delivery):
+        self.publisher = None         # the rclpy publisher (set once it is created)
         self.sinks = []               # _Sink served locally (kept up to date by the delivery)
+        self.remote = True            # a subscriber outside the process has matched
         self._delivery = delivery
 
     def publish(self, data):
@@ -61,13 +64,18 @@ class LocalPublisher:
         if not sinks:
             self.publisher.publish(data)
             return
-        if self.publisher.get_subscription_count() > len(sinks):
+        if self.remote:
             self.publisher.publish(data)
             for sink in sinks:
                 sink.expected.append(data)
         queue = self._delivery.queue
         for sink in sinks:
             queue.append((sink.callback, data))
+
+    def recount(self, _matched_status=None):
+        """Whether someone outside the process listens: the publisher's matched event, or a
+        local subscription that came or went."""
+        self.remote = self.publisher.get_subscription_count() > len(self.sinks)
 
     def __getattr__(self, name):
         return getattr(self.publisher, name)
@@ -90,10 +98,13 @@ class LocalDelivery:
         return (publisher.topic_name == sink.topic and publisher.msg_type is sink.msg_type
                 and self._compatible(publisher.qos_profile, sink.qos))
 
-    def publisher(self, publisher):
-        """A LocalPublisher for an rclpy publisher of CDR bytes."""
-        local = LocalPublisher(publisher, self)
+    def publisher(self, create):
+        """A LocalPublisher of CDR bytes over the rclpy publisher create(matched) makes
+        (matched: the callback of its matched event)."""
+        local = LocalPublisher(self)
+        local.publisher = create(local.recount)
         local.sinks = [sink for sink in self._sinks if self._serves(local, sink)]
+        local.recount()
         self._publishers.append(local)
         return local
 
@@ -101,7 +112,8 @@ class LocalDelivery:
         self._publishers.remove(local)
 
     def subscribe(self, topic, msg_type, qos, callback):
-        """Serve callback(bytes) the local publications on topic (fully qualified name)."""
+        """Serve callback(bytes) the local publications on topic (fully qualified name);
+        call recount(sink) once its DDS subscription exists."""
         sink = _Sink(topic, msg_type, qos, callback)
         self._sinks.append(sink)
         for local in self._publishers:
@@ -109,11 +121,18 @@ class LocalDelivery:
                 local.sinks.append(sink)
         return sink
 
+    def recount(self, sink):
+        """The publishers that serve sink count their outside subscribers again."""
+        for local in self._publishers:
+            if sink in local.sinks:
+                local.recount()
+
     def unsubscribe(self, sink):
         self._sinks.remove(sink)
         for local in self._publishers:
             if sink in local.sinks:
                 local.sinks.remove(sink)
+                local.recount()
 
     def dds_callback(self, sink):
         """The callback of the sink's DDS subscription: what other processes publish, and

@@ -40,6 +40,7 @@ import weakref
 
 import rclpy
 from rclpy.exceptions import NameValidationException, ParameterException
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -55,6 +56,7 @@ EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 MAX_WAIT_S = 0.1            # the loop looks at the stop flag at least this often [s]
 HOUSEKEEPING_SLACK_NS = 400_000   # housekeeping starts only this long or more before a deadline
 LOCAL_SLICE_NS = 2_000_000  # local messages are served in slices of this long at most [ns]
+COALESCE_NS = 100_000       # deadlines this close after the earliest share its wake-up [ns]
 GC_YOUNG_PERIOD_NS = 100_000_000  # collect the young generations this often [ns]
 GC_FULL_PERIOD_NS = 10_000_000_000   # and everything (what the run made) this often [ns]
 DRAIN_S = 0.3               # after the producers finished: their last messages reach the recorder [s]
@@ -123,7 +125,8 @@ class SuiteNode(Node):
         """A publisher of CDR bytes (clutch_common.cdr) that hands them to the subscriptions
         of the process's nodes in-process and publishes over DDS when a subscriber outside
         the process listens (clutch_common.local_delivery)."""
-        return self.local_delivery.publisher(self.create_publisher(msg_type, topic, qos))
+        return self.local_delivery.publisher(lambda matched: self.create_publisher(
+            msg_type, topic, qos, event_callbacks=PublisherEventCallbacks(matched=matched)))
 
     def create_suite_subscription(self, msg_type, topic, callback, qos, **kwargs):
         """A raw subscription (callback(bytes)) that also gets the process's own publications
@@ -133,6 +136,7 @@ class SuiteNode(Node):
         subscription = self.create_subscription(msg_type, resolved, self.local_delivery.dds_callback(sink),
                                                 qos, raw=True, **kwargs)
         subscription.local_sink = sink
+        self.local_delivery.recount(sink)
         return subscription
 
     def destroy_suite_subscription(self, subscription):
@@ -232,42 +236,72 @@ def node_of_traceback(error, nodes):
 def _spin(executor, nodes, stop):
     tasks = [task for node in nodes for task in node.housekeeping] + garbage_collection()
     deliveries = list({id(node.local_delivery): node.local_delivery for node in nodes}.values())
+    timed = [node for node in nodes if type(node).deadline_ns is not SuiteNode.deadline_ns]
     clock = time.monotonic_ns
+    max_wait_ns = round(MAX_WAIT_S * NS_PER_S)
 
     def serve_local(budget_ns=None):
         for delivery in deliveries:
             delivery.drain(budget_ns, clock)
 
+    def local_pending():
+        return any(delivery.queue for delivery in deliveries)
+
+    next_task_ns = min(task.due_ns for task in tasks)
     while stop.reason is None and not any(node.done for node in nodes):
         now = clock()
-        next_deadline = None
-        for node in nodes:
+        for node in timed:
             deadline = node.deadline_ns()
             if deadline is not None and deadline <= now:
                 node.deadline_callback(now)
                 serve_local()          # the period's messages and their answers, in this wake-up
                 now = clock()
-                deadline = node.deadline_ns()
-            if deadline is not None and (next_deadline is None or deadline < next_deadline):
-                next_deadline = deadline
-        serve_local(LOCAL_SLICE_NS)
-        now = clock()
-        for task in tasks:
-            slack = HOUSEKEEPING_SLACK_NS if next_deadline is None else next_deadline - now
-            if task.runnable(now, slack):
-                task.run(now)
-                serve_local()
-                now = clock()
-        if any(delivery.pending for delivery in deliveries):
+        if local_pending():
+            serve_local(LOCAL_SLICE_NS)
+            now = clock()
+        # what was served may have started a deadline (a realtime t = 0)
+        deadlines = [d for d in (node.deadline_ns() for node in timed) if d is not None]
+        next_deadline = min(deadlines) if deadlines else None
+        if now >= next_task_ns:
+            for task in tasks:
+                if task.runnable(now, HOUSEKEEPING_SLACK_NS if next_deadline is None
+                                 else next_deadline - now):
+                    task.run(now)
+                    serve_local()
+                    now = clock()
+            next_task_ns = min(task.due_ns for task in tasks)
+        if local_pending():
             timeout_ns = 0
-        else:   # what was served may have started a deadline (a realtime t = 0)
-            wakes = [task.due_ns for task in tasks]
-            wakes += [d for d in (node.deadline_ns() for node in nodes) if d is not None]
-            timeout_ns = max(0, min([MAX_WAIT_S * NS_PER_S] + [t - now for t in wakes]))
+        else:
+            wake = min(now + max_wait_ns, _task_wake(next_task_ns, next_deadline),
+                       _coalesced(deadlines, now + max_wait_ns))
+            timeout_ns = max(0, wake - now)
         # one DDS event (another process's message, a service, a timer), or the timeout:
         # spin_once, because Jazzy's EventsExecutor leaks about 32 bytes per
         # spin_until_future_complete call (100 000 calls +3.1 MiB), spin_once none
         executor.spin_once(timeout_sec=timeout_ns / NS_PER_S)
+
+
+def _task_wake(next_task_ns, next_deadline):
+    """When the next housekeeping task can run: at its due time, or, where that leaves less
+    than HOUSEKEEPING_SLACK_NS before the next deadline, right after that deadline (not in a
+    loop of empty waits until it has passed)."""
+    if next_deadline is None or next_deadline - next_task_ns >= HOUSEKEEPING_SLACK_NS:
+        return next_task_ns
+    return next_deadline
+
+
+def _coalesced(deadlines, default):
+    """The wake-up for the earliest deadline, moved to the last of those within
+    COALESCE_NS after it: deadlines of several nodes a few microseconds apart (two clocks'
+    readings of one period grid) are served in one wake-up instead of two."""
+    if not deadlines:
+        return default
+    wake = min(deadlines)
+    for deadline in sorted(deadlines):
+        if wake < deadline <= wake + COALESCE_NS:
+            wake = deadline
+    return wake
 
 
 def garbage_collection():
