@@ -1,15 +1,23 @@
 """A test-side rclpy node in its own context and executor (one per test), so tests never
-share rclpy's global context and can spin deterministically with timeouts."""
+share rclpy's global context and can spin deterministically with timeouts. The executor is
+rclpy's EventsExecutor: a test that takes 1 kHz topics in Python keeps up beside CPU-bound
+processes (the SingleThreadedExecutor's wait-set round per message cost a loaded test
+process enough to fall behind and lose what its reader history could not hold)."""
 import time
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 
 #: how long [s] to spin once our side of a DDS match is seen: the other process's side lags
 #: it, and what is sent to or by it before its side has matched is lost (a CI run lost
 #: thermal_node answers this way)
 MATCH_SETTLE_S = 1.0
+#: the tests' readers keep every sample that reaches the process (like the recorder): a test
+#: starved by a busy machine for over a second must not lose what a node published
+READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
 
 
 def set_stamp(stamp, ns):
@@ -23,7 +31,7 @@ def stamp_ns(header):
 
 
 class TestNode:
-    """Owns a context, a node and a SingleThreadedExecutor; close() tears all down."""
+    """Owns a context, a node and an EventsExecutor; close() tears all down."""
 
     __test__ = False     # not a pytest class
 
@@ -31,7 +39,7 @@ class TestNode:
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
 
     def spin_until(self, condition, timeout_s, period_s=0.02):

@@ -194,12 +194,13 @@ def test_record_rows_map_onto_the_messages_of_the_sample():
         sim.advance(k * 0.005, 4000.0, 25.0)
         row, sample = sim.record(), sim.sample()
         stamp = k * 5_000_000
-        state = deserialize_message(writers.driveline_state(row, stamp), DrivelineState)
+        state_bytes, contact_bytes = writers.messages(row, stamp)
+        state = deserialize_message(state_bytes, DrivelineState)
         assert list(state.inertia_names) == list(sample.names)
         assert state.angular_velocity.tolist() == sample.omega.tolist()
         assert state.angular_acceleration.tolist() == sample.alpha.tolist()
         assert state.vehicle_speed == sample.vehicle_speed
-        contact = deserialize_message(writers.clutch_contact(row, stamp), ClutchContact)
+        contact = deserialize_message(contact_bytes, ClutchContact)
         assert contact.state == int(sample.mode) and contact.lining == 'worn'
         for name in cdr.CONTACT_FIELDS:
             assert getattr(contact, name) == getattr(sample, name), name

@@ -6,7 +6,7 @@ import pytest
 from rclpy.parameter import Parameter
 
 from clutch_driver_input.profiles import load_profile, shipped
-from ros_bench import TestNode, set_stamp
+from ros_bench import READER_QOS, TestNode, set_stamp
 
 PERIOD_NS = 1_000_000
 CLOCK0_NS = 10_000_000_000      # the /clock of the lockstep tests starts at 10 s
@@ -26,7 +26,7 @@ class Observer(TestNode):
         from clutch_common.qos import SUITE_QOS
         super().__init__('player_observer')
         self.messages, self.diagnostics = [], []
-        self.clamp_load = self.node.create_subscription(ClampLoad, 'clamp_load', self.messages.append, SUITE_QOS)
+        self.clamp_load = self.node.create_subscription(ClampLoad, 'clamp_load', self.messages.append, READER_QOS)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
         self.clock = self.node.create_publisher(Clock, '/clock', SUITE_QOS)
         self._clock_type = Clock

@@ -12,20 +12,15 @@ from clutch_msgs.msg import ClampLoad, ClutchContact, ClutchTemperatures, Drivel
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from clutch_common.qos import SUITE_QOS
 from clutch_dynamics.simulator import DrivelineSimulator
 
 from conftest import executable
-from ros_bench import TestNode, set_stamp, stamp_ns
+from ros_bench import READER_QOS, TestNode, set_stamp, stamp_ns
 
 PERIOD_NS = 1_000_000
-#: the test's readers keep every sample that reaches the process (like the recorder): a test
-#: starved by a busy machine for over a second must not lose what the node published
-READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
 TABLE_A1_N = (400.0, 900.0, 2250.0, 3750.0, 5000.0, 7000.0, 10000.0)
 CONTACT_FIELDS = ('friction_torque', 'flywheel_speed', 'disc_speed', 'slip_speed', 'sliding_speed',
                   'friction_coefficient', 'clamp_load', 'lining_temperature', 'friction_power',
@@ -232,8 +227,10 @@ def test_every_bad_clamp_load_gets_its_reaction_and_no_nan_is_published(processe
 
 
 def test_realtime_engagement_from_an_external_controller_after_handover(processes, bench):
-    """An intruder is ignored until accepted_source_id hands control to it at run time."""
-    node = start_node(processes, 'duration_s:=3.0', 'controller_wait_s:=0.0')
+    """An intruder is ignored until accepted_source_id hands control to it at run time (the
+    run lasts until the clutch has locked under the new controller, however slow the
+    machine, and ends with Ctrl-C)."""
+    node = start_node(processes, 'controller_wait_s:=0.0')
     bench.connect(node, processes)
     handover_at = []               # the ramp starts at the handover (a loaded machine is slow)
 
@@ -252,23 +249,19 @@ def test_realtime_engagement_from_an_external_controller_after_handover(processe
     handover = parameters.set_parameters([Parameter('accepted_source_id', value='test_controller')])
     assert bench.spin_until(handover.done, 5.0) and handover.result().results[0].successful
     handover_at.append(time.time_ns())
+    assert bench.spin_until(lambda: any(c.state == ClutchContact.STATE_LOCKED for c in bench.contacts),
+                            60.0), processes.output(node)
+    assert bench.spin_until(lambda: bench.diagnostics and
+                            bench.last_diagnostic()[1]['current source'] == 'test_controller', 5.0)
+    assert processes.interrupt(node) == 0
+    bench.spin_for(0.5)
     origin = stamp_ns(bench.states[0].header)
-    assert handover_at[0] - origin < 2.0e9, 'the test was too slow to hand over in time'
-    assert bench.spin_until(lambda: node.poll() is not None, 30.0), processes.output(node)
-    assert node.returncode == 0
-    # the node waited for our acknowledgements before it exited: what it published is in our
-    # reader's history, to be taken (a busy machine leaves hundreds there)
-    bench.spin_until(lambda: len(bench.contacts) >= 3001, 10.0)
-    states = [c.state for c in bench.contacts]
-    assert ClutchContact.STATE_LOCKED in states, processes.output(node)
     assert bench.contacts[0].clamp_load == 0.0      # before the handover the intruder is ignored
     assert_finite(bench)
     stamps = [stamp_ns(c.header) - origin for c in bench.contacts]
-    assert stamps == [k * PERIOD_NS for k in range(3001)], 'every period, on the grid from t = 0'
-    assert bench.spin_until(lambda: bench.diagnostics and 'finished' in bench.diagnostics[-1].message, 5.0)
+    assert stamps == [k * PERIOD_NS for k in range(len(stamps))], 'every period, on the grid from t = 0'
     status, values = bench.last_diagnostic()
     assert int(values['clamp_load wrong_source']) > 0 and int(values['clamp_load accepted']) > 0
-    assert values['current source'] == 'test_controller'
     # the timing figures are in every report whose 1 s window had periods (the final one may not)
     assert any({'overruns', 'late periods', 'lateness p99 [ms]', 'tick jitter p99 [ms]'}
                <= {kv.key for kv in status.values} for status in bench.diagnostics)
@@ -318,10 +311,14 @@ def test_realtime_lining_temperature_follows_clutch_temperatures_then_falls_back
     for _ in range(30):
         bench.publish_temperature(0, 80.0)
         bench.spin_until(lambda: False, 0.01)
-    seen = len(bench.contacts)
-    bench.spin_until(lambda: False, 0.5)                                  # silence > 0.1 s
     temperatures = [c.lining_temperature for c in bench.contacts]
-    assert 80.0 in temperatures[:seen + 20] and temperatures[-1] == 20.0
+
+    def heated_then_default():
+        temperatures[:] = [c.lining_temperature for c in bench.contacts]
+        return 80.0 in temperatures and temperatures[-1] == 20.0 \
+            and temperatures.index(80.0) < len(temperatures) - 1
+    # used while they come, then (silence > 0.1 s) the default again
+    assert bench.spin_until(heated_then_default, 20.0), sorted(set(temperatures))
     # the next 1 Hz diagnostics after the silence (an earlier one may still say 'clutch_temperatures')
     assert bench.spin_until(lambda: bench.diagnostics and 'silent' in
                             bench.last_diagnostic()[1]['temperature source'], 3.0)

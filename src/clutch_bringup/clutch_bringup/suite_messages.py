@@ -23,11 +23,9 @@ def expected_bytes(result):
     writers = SampleWriters(result.simulator)
     stamps = [int(s) for s in result.stamp_ns]
     last, block = len(stamps) - 1, result.coupling_periods
+    states, contacts = zip(*(writers.messages(row, s) for row, s in zip(result.dynamics, stamps)))
     out = {'/clock': [cdr.write_clock(s) for k, s in enumerate(stamps) if k % block == 0 or k == last],
-           '/driveline_state': [writers.driveline_state(row, s)
-                                for row, s in zip(result.dynamics, stamps)],
-           '/clutch_contact': [writers.clutch_contact(row, s)
-                               for row, s in zip(result.dynamics, stamps)]}
+           '/driveline_state': list(states), '/clutch_contact': list(contacts)}
     if result.network is not None:
         temperatures = cdr.ClutchTemperaturesWriter(result.network.lining)
         out['/clutch_temperatures'] = [temperatures.write(s, tuple(map(float, row)))

@@ -26,21 +26,19 @@ class SampleWriters:
         self._state = DrivelineStateWriter(simulator.names)
         self._contact = ClutchContactWriter(simulator.lining.name)
 
-    def driveline_state(self, row, stamp_ns):
+    def messages(self, row, stamp_ns):
+        """(DrivelineState bytes, ClutchContact bytes) of one record row, from one list of
+        its numbers (a numpy access per field costs more than the packing)."""
+        values = row.tolist()
         n, q0 = self.n, r.R_SCALARS
-        return self._state.write(
-            stamp_ns, row[q0:q0 + n].tolist(), row[q0 + n:q0 + 2 * n].tolist(),
-            row[q0 + 2 * n:q0 + 3 * n].tolist(),
-            (float(row[r.R_ENGINE_TORQUE]), float(row[r.R_ROAD_TORQUE]),
-             float(row[r.R_VEHICLE_SPEED])))
-
-    def clutch_contact(self, row, stamp_ns):
-        v0 = r.R_SCALARS + self.n
-        flywheel = float(row[v0 + self._driving])
-        disc = float(row[v0 + self._driven])
+        v0 = q0 + n
+        state = self._state.write(
+            stamp_ns, values[q0:v0], values[v0:v0 + n], values[v0 + n:v0 + 2 * n],
+            (values[r.R_ENGINE_TORQUE], values[r.R_ROAD_TORQUE], values[r.R_VEHICLE_SPEED]))
+        flywheel, disc = values[v0 + self._driving], values[v0 + self._driven]
         slip = flywheel - disc
-        return self._contact.write(stamp_ns, int(row[r.R_MODE]), (
-            float(row[r.R_FRICTION_TORQUE]), flywheel, disc, slip,
-            abs(slip) * self._sliding_radius_m, float(row[r.R_MU]), float(row[r.R_CLAMP]),
-            float(row[r.R_TEMPERATURE]), float(row[r.R_FRICTION_POWER]),
-            float(row[r.R_W_FRICTION])))
+        contact = self._contact.write(stamp_ns, int(values[r.R_MODE]), (
+            values[r.R_FRICTION_TORQUE], flywheel, disc, slip, abs(slip) * self._sliding_radius_m,
+            values[r.R_MU], values[r.R_CLAMP], values[r.R_TEMPERATURE],
+            values[r.R_FRICTION_POWER], values[r.R_W_FRICTION]))
+        return state, contact

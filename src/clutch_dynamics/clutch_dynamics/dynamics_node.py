@@ -490,8 +490,9 @@ class DynamicsNode(SuiteNode):
 
     # ---- stepping -----------------------------------------------------------------------
     def publish_row(self, row, stamp_ns):
-        self.state_publisher.publish(self.writers.driveline_state(row, stamp_ns))
-        self.contact_publisher.publish(self.writers.clutch_contact(row, stamp_ns))
+        state, contact = self.writers.messages(row, stamp_ns)
+        self.state_publisher.publish(state)
+        self.contact_publisher.publish(contact)
 
     def compute(self, periods):
         """Advance consecutive periods (a list of PeriodInputs; several in one compiled call)

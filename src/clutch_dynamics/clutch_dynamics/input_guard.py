@@ -166,42 +166,44 @@ class ClampLoadGuard:
 
     def _check(self, now_ns, stamp_ns, load, source_id):
         s = self.settings
-        stamp_s = stamp_ns / NS_PER_S
         if s.accepted_source_id and source_id != s.accepted_source_id:
             return Reaction.WRONG_SOURCE, (f'clamp_load from source {source_id!r} ignored: '
                                            f'accepted_source_id is {s.accepted_source_id!r}')
         if self.newest_stamp_ns is not None and stamp_ns < self.newest_stamp_ns:
-            return Reaction.STALE, (f'clamp_load stamped {stamp_s!r} s rejected: older than '
-                                    f'the last accepted {self.newest_stamp_ns / NS_PER_S!r} s')
+            return Reaction.STALE, (f'clamp_load stamped {stamp_ns / NS_PER_S!r} s rejected: older '
+                                    f'than the last accepted {self.newest_stamp_ns / NS_PER_S!r} s')
         if stamp_ns < now_ns - s.stale_timeout_s * NS_PER_S:
-            return Reaction.STALE, (f'clamp_load stamped {stamp_s!r} s rejected: more than '
-                                    f'stale_timeout_s = {s.stale_timeout_s!r} s old')
+            return Reaction.STALE, (f'clamp_load stamped {stamp_ns / NS_PER_S!r} s rejected: more '
+                                    f'than stale_timeout_s = {s.stale_timeout_s!r} s old')
         if stamp_ns > now_ns + s.future_tolerance_s * NS_PER_S:
-            return Reaction.FUTURE, (f'clamp_load stamped {stamp_s!r} s rejected: more than '
-                                     f'future_tolerance_s = {s.future_tolerance_s!r} s ahead')
+            return Reaction.FUTURE, (f'clamp_load stamped {stamp_ns / NS_PER_S!r} s rejected: more '
+                                     f'than future_tolerance_s = {s.future_tolerance_s!r} s ahead')
         if not math.isfinite(load):
-            return Reaction.NON_FINITE, f'clamp_load {load!r} N stamped {stamp_s!r} s rejected'
+            return Reaction.NON_FINITE, f'clamp_load {load!r} N stamped {stamp_ns / NS_PER_S!r} s rejected'
         if load < 0.0:
-            return Reaction.NEGATIVE, f'negative clamp_load {load!r} N stamped {stamp_s!r} s rejected'
+            return Reaction.NEGATIVE, (f'negative clamp_load {load!r} N stamped '
+                                       f'{stamp_ns / NS_PER_S!r} s rejected')
         if load > s.max_clamp_load_N:
-            return Reaction.CLAMPED, (f'clamp_load {load!r} N stamped {stamp_s!r} s clamped to '
-                                      f'max_clamp_load_N = {s.max_clamp_load_N!r} N')
+            return Reaction.CLAMPED, (f'clamp_load {load!r} N stamped {stamp_ns / NS_PER_S!r} s '
+                                      f'clamped to max_clamp_load_N = {s.max_clamp_load_N!r} N')
         return Reaction.ACCEPTED, ''
 
     def _check_driver(self, stamp_ns, demand, brake):
         """(Reaction, message) of bad driver inputs; (None, '') when they can be used
         (a brake torque above the maximum is clamped: reported as CLAMPED)."""
-        stamp_s = stamp_ns / NS_PER_S
         if demand is not None and not math.isfinite(demand):
-            return Reaction.NON_FINITE, (f'engine_torque_demand {demand!r} N m stamped {stamp_s!r} '
-                                         's rejected')
+            return Reaction.NON_FINITE, (f'engine_torque_demand {demand!r} N m stamped '
+                                         f'{stamp_ns / NS_PER_S!r} s rejected')
         if not math.isfinite(brake):
-            return Reaction.NON_FINITE, f'brake_torque {brake!r} N m stamped {stamp_s!r} s rejected'
+            return Reaction.NON_FINITE, (f'brake_torque {brake!r} N m stamped '
+                                         f'{stamp_ns / NS_PER_S!r} s rejected')
         if brake < 0.0:
-            return Reaction.NEGATIVE, f'negative brake_torque {brake!r} N m stamped {stamp_s!r} s rejected'
+            return Reaction.NEGATIVE, (f'negative brake_torque {brake!r} N m stamped '
+                                       f'{stamp_ns / NS_PER_S!r} s rejected')
         if brake > self.settings.max_brake_torque_Nm:
-            return Reaction.CLAMPED, (f'brake_torque {brake!r} N m stamped {stamp_s!r} s clamped to '
-                                      f'max_brake_torque_Nm = {self.settings.max_brake_torque_Nm!r} N m')
+            return Reaction.CLAMPED, (f'brake_torque {brake!r} N m stamped {stamp_ns / NS_PER_S!r} '
+                                      f's clamped to max_brake_torque_Nm = '
+                                      f'{self.settings.max_brake_torque_Nm!r} N m')
         return None, ''
 
     def pending_commands(self):
