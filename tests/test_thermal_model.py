@@ -173,3 +173,35 @@ def test_bad_parameters_are_rejected_with_the_reason(kwargs, match):
 def test_missing_parameter_file_names_the_file(tmp_path):
     with pytest.raises(ThermalParameterError, match='cannot read'):
         load_parameters(tmp_path / 'absent.yaml')
+
+
+#: a network stepped through laminar and turbulent faces, rests, long gaps and a fixed
+#: coefficient; prints the samples' float64 bytes (hex), run here and under NUMBA_DISABLE_JIT
+STEP_SERIES = '''
+import numpy as np
+from clutch_thermal.network import ThermalNetwork
+rng = np.random.default_rng(3)
+rows = []
+for lining, overrides in (('new', {}), ('state:0.3', {}), ('worn', {'fixed_convection_W_m2K': 12.0})):
+    network, t, work = ThermalNetwork.from_config(lining=lining, **overrides), 0.0, 0.0
+    for _ in range(3000):
+        t += float(rng.choice([1e-3, 1e-2, 0.37]))
+        work += float(rng.exponential(5.0)) * float(rng.random() < 0.7)
+        flywheel = float(rng.choice([0.0, -0.0, rng.normal(100, 50), rng.uniform(0, 3000)]))
+        disc = float(rng.choice([0.0, rng.normal(50, 50), -rng.uniform(0, 3000)]))
+        rows.append(network.advance(t, work, flywheel, disc)[:8])
+print(np.array(rows).tobytes().hex())
+'''
+
+
+def test_the_compiled_step_is_the_same_arithmetic_as_its_source_run_by_cpython():
+    """network_step.advance compiled (numba) against the same source run by CPython
+    (NUMBA_DISABLE_JIT): every sample to the last bit, the convection's pow and sqrt over
+    laminar and turbulent Reynolds numbers included."""
+    import os
+    import subprocess
+    import sys
+    runs = [subprocess.run([sys.executable, '-c', STEP_SERIES], capture_output=True, text=True,
+                           env={**os.environ, 'NUMBA_DISABLE_JIT': jit}, check=True).stdout
+            for jit in ('0', '1')]
+    assert len(runs[0]) > 1000 and runs[0] == runs[1]

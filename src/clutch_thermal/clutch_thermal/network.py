@@ -28,12 +28,17 @@ energy balance closes by construction: with the increments defined at the new te
 (convected = dt * sum h A (T' - T_air), conducted out = dt * sum G (T' - T_env)),
 ``heat_generated == heat_stored + heat_convected + heat_conducted_out`` to round-off.
 The 3x3 system is an arrow (flywheel and pressure plate are coupled only through the
-disc), solved in closed form with scalar arithmetic: no allocation per step.
+disc), solved in closed form with scalar arithmetic: no allocation per step. The step is
+compiled (clutch_thermal.network_step, one call per period): ThermalNetwork keeps its
+state and coefficients in the flat arrays that step works on, so the compiled coupled loop
+of clutch_bringup advances a network with the same function and the same numbers.
 """
 import math
 from typing import NamedTuple
 
-from clutch_thermal.convection import rotating_cylinder_coefficient, rotating_disc_coefficient
+import numpy as np
+
+from clutch_thermal import network_step as step
 from clutch_thermal.parameters import ThermalParameters, load_parameters
 
 
@@ -122,13 +127,50 @@ class ThermalNetwork:
         self._pp_inner_rim_m2 = _rim_area(p.pressure_plate_inner_radius_m, p.pressure_plate_thickness_m)
         self._pp_outer_rim_m2 = _rim_area(p.pressure_plate_outer_radius_m, p.pressure_plate_thickness_m)
 
-        self._t = 0.0
-        self._work_J = 0.0
-        self._initial_C = p.initial_temperature_C
-        self._disc_C = self._flywheel_C = self._pp_C = p.initial_temperature_C
-        self._generated_J = self._convected_J = self._conducted_out_J = 0.0
-        self._speeds = None
-        self._convection = None
+        self.coefficients = self._coefficients(p)
+        #: the stepped state (network_step.S_*): time, work consumed, temperatures, books
+        self.state = np.zeros(step.N_STATE)
+        self.state[[step.S_DISC, step.S_FLYWHEEL, step.S_PRESSURE_PLATE]] = p.initial_temperature_C
+
+    def _coefficients(self, p):
+        """What the compiled step needs of the parameters, as network_step.C_* (the squares
+        and Pr^(1/3) of the convection correlations computed here, once)."""
+        c = np.zeros(step.N_COEFFICIENTS)
+        c[step.C_CAPACITY_DISC] = self.capacity_disc_J_K
+        c[step.C_CAPACITY_FLYWHEEL] = self.capacity_flywheel_J_K
+        c[step.C_CAPACITY_PRESSURE_PLATE] = self.capacity_pressure_plate_J_K
+        c[step.C_G_DISC_FLYWHEEL] = self.conductance_disc_flywheel_W_K
+        c[step.C_G_DISC_PRESSURE_PLATE] = self.conductance_disc_pressure_plate_W_K
+        c[step.C_G_CRANKSHAFT] = p.crankshaft_conductance_W_K
+        c[step.C_G_COVER] = p.clutch_cover_conductance_W_K
+        c[step.C_LINING_SHARE] = self.lining_share
+        c[step.C_T_AIR] = p.ambient_temperature_C
+        c[step.C_T_ENGINE] = p.engine_compartment_temperature_C
+        c[step.C_T_INITIAL] = p.initial_temperature_C
+        c[step.C_AIR_VISCOSITY] = p.air_kinematic_viscosity_m2_s
+        c[step.C_AIR_CONDUCTIVITY] = p.air_conductivity_W_mK
+        c[step.C_PRANDTL_CBRT] = p.air_prandtl ** (1.0 / 3.0)
+        c[step.C_NATURAL] = p.natural_convection_W_m2K
+        c[step.C_FIXED] = math.nan if p.fixed_convection_W_m2K is None else p.fixed_convection_W_m2K
+        for radius, at in ((p.flywheel_outer_radius_m, step.C_FLYWHEEL_R),
+                           (p.pressure_plate_outer_radius_m, step.C_PP_R)):
+            c[at], c[at + 1] = radius, radius ** 2
+        for radius, at in ((p.lining_inner_radius_m, step.C_LINING_INNER_D),
+                           (p.lining_outer_radius_m, step.C_LINING_OUTER_D),
+                           (p.flywheel_outer_radius_m, step.C_FLYWHEEL_D),
+                           (p.pressure_plate_inner_radius_m, step.C_PP_INNER_D),
+                           (p.pressure_plate_outer_radius_m, step.C_PP_OUTER_D)):
+            diameter = 2.0 * radius
+            c[at], c[at + 1] = diameter, diameter ** 2
+        c[step.C_A_DISC_INNER_RIM] = self._disc_inner_rim_m2
+        c[step.C_A_DISC_OUTER_RIM] = self._disc_outer_rim_m2
+        c[step.C_A_FLYWHEEL_ENGINE_FACE] = self._flywheel_engine_face_m2
+        c[step.C_A_FLYWHEEL_UNCOVERED_FACE] = self._flywheel_uncovered_face_m2
+        c[step.C_A_FLYWHEEL_RIM] = self._flywheel_rim_m2
+        c[step.C_A_PP_FACE] = self._pp_face_m2
+        c[step.C_A_PP_INNER_RIM] = self._pp_inner_rim_m2
+        c[step.C_A_PP_OUTER_RIM] = self._pp_outer_rim_m2
+        return c
 
     @classmethod
     def from_config(cls, parameters=None, lining='new', **overrides):
@@ -139,12 +181,12 @@ class ThermalNetwork:
     @property
     def t(self):
         """Current simulation time [s]."""
-        return self._t
+        return float(self.state[step.S_T])
 
     @property
     def friction_work(self):
         """Cumulative friction work consumed so far [J]."""
-        return self._work_J
+        return float(self.state[step.S_WORK])
 
     def restart(self, t0_s, friction_work_J=0.0):
         """Set the time origin and the friction-work reference without changing temperatures
@@ -152,86 +194,44 @@ class ThermalNetwork:
         if not (math.isfinite(t0_s) and math.isfinite(friction_work_J) and friction_work_J >= 0.0):
             raise ValueError(f'restart needs a finite t0 and friction work >= 0, '
                              f'got t0={t0_s!r} s, work={friction_work_J!r} J')
-        self._t = float(t0_s)
-        self._work_J = float(friction_work_J)
+        self.state[step.S_T] = float(t0_s)
+        self.state[step.S_WORK] = float(friction_work_J)
 
     def convection_conductances(self, flywheel_speed_rad_s, disc_speed_rad_s):
         """(disc->air, flywheel->air, flywheel->engine compartment, pressure plate->air) h A [W/K].
 
         Disc rims turn with the disc; flywheel and pressure plate with the flywheel.
         """
-        p, w_f, w_d = self.params, flywheel_speed_rad_s, disc_speed_rad_s
-        h_disc = (rotating_cylinder_coefficient(w_d, p.lining_inner_radius_m, p) * self._disc_inner_rim_m2
-                  + rotating_cylinder_coefficient(w_d, p.lining_outer_radius_m, p) * self._disc_outer_rim_m2)
-        h_face_fw = rotating_disc_coefficient(w_f, p.flywheel_outer_radius_m, p)
-        h_fw_air = (h_face_fw * self._flywheel_uncovered_face_m2
-                    + rotating_cylinder_coefficient(w_f, p.flywheel_outer_radius_m, p) * self._flywheel_rim_m2)
-        h_fw_engine = h_face_fw * self._flywheel_engine_face_m2
-        h_pp = (rotating_disc_coefficient(w_f, p.pressure_plate_outer_radius_m, p) * self._pp_face_m2
-                + rotating_cylinder_coefficient(w_f, p.pressure_plate_inner_radius_m, p) * self._pp_inner_rim_m2
-                + rotating_cylinder_coefficient(w_f, p.pressure_plate_outer_radius_m, p) * self._pp_outer_rim_m2)
-        return h_disc, h_fw_air, h_fw_engine, h_pp
+        return step.convection_conductances(self.coefficients, float(flywheel_speed_rad_s),
+                                            float(disc_speed_rad_s))
 
     def advance(self, t_end, friction_work_J, flywheel_speed_rad_s, disc_speed_rad_s):
         """Integrate to ``t_end`` [s] with the heat friction_work_J - previous work [J] spread
-        evenly over the period, convection at the given face speeds [rad/s].
+        evenly over the period, convection at the given face speeds [rad/s] (one call of
+        the compiled network_step.advance).
 
         Raises ValueError (network unchanged) when t_end is not after ``t``, the work is not
         finite or decreases, or a speed is not finite.
         """
-        dt = t_end - self._t
-        if not dt > 0.0 or not math.isfinite(dt):
-            raise ValueError(f't_end must be finite and after t = {self._t!r} s, got {t_end!r} s')
-        heat = friction_work_J - self._work_J
-        if not heat >= 0.0 or not math.isfinite(heat):
-            raise ValueError(f'friction work must be finite and non-decreasing: got {friction_work_J!r} J '
-                             f'after {self._work_J!r} J')
-        if not (math.isfinite(flywheel_speed_rad_s) and math.isfinite(disc_speed_rad_s)):
-            raise ValueError(f'speeds must be finite, got flywheel {flywheel_speed_rad_s!r}, '
-                             f'disc {disc_speed_rad_s!r} rad/s')
-        speeds = (flywheel_speed_rad_s, disc_speed_rad_s)
-        if speeds != self._speeds:
-            self._speeds = speeds
-            self._convection = self.convection_conductances(*speeds)
-        h_d, h_f_air, h_f_eng, h_p = self._convection
-        p = self.params
-        t_air, t_eng = p.ambient_temperature_C, p.engine_compartment_temperature_C
-        g_f, g_p = self.conductance_disc_flywheel_W_K, self.conductance_disc_pressure_plate_W_K
-        g_crank, g_cover = p.crankshaft_conductance_W_K, p.clutch_cover_conductance_W_K
-        c_d = self.capacity_disc_J_K / dt
-        c_f = self.capacity_flywheel_J_K / dt
-        c_p = self.capacity_pressure_plate_J_K / dt
-        q_lining = self.lining_share * heat / dt          # both interfaces, Eq. (33) Z = 2
-        q_steel = 0.5 * (heat / dt - q_lining)            # each of flywheel and pressure plate
-
-        # Backward Euler of Eqs. (34)-(36) in increment form (rest stays exactly at rest):
-        # a_i dT_i - sum_j G_ij dT_j = r_i, r_i = net heat rate into body i at the old temperatures
-        t_d, t_f, t_p = self._disc_C, self._flywheel_C, self._pp_C
-        a_d = c_d + g_f + g_p + h_d
-        a_f = c_f + g_f + h_f_air + h_f_eng + g_crank
-        a_p = c_p + g_p + h_p + g_cover
-        r_d = q_lining + g_f * (t_f - t_d) + g_p * (t_p - t_d) - h_d * (t_d - t_air)
-        r_f = q_steel - g_f * (t_f - t_d) - h_f_air * (t_f - t_air) - (h_f_eng + g_crank) * (t_f - t_eng)
-        r_p = q_steel - g_p * (t_p - t_d) - (h_p + g_cover) * (t_p - t_air)
-        d_disc = (r_d + g_f * r_f / a_f + g_p * r_p / a_p) / (a_d - g_f * g_f / a_f - g_p * g_p / a_p)
-        disc = t_d + d_disc
-        flywheel = t_f + (r_f + g_f * d_disc) / a_f
-        pressure_plate = t_p + (r_p + g_p * d_disc) / a_p
-
-        self._convected_J += dt * (h_d * (disc - t_air) + h_f_air * (flywheel - t_air)
-                                   + h_f_eng * (flywheel - t_eng) + h_p * (pressure_plate - t_air))
-        self._conducted_out_J += dt * (g_crank * (flywheel - t_eng) + g_cover * (pressure_plate - t_air))
-        self._generated_J += heat
-        self._disc_C, self._flywheel_C, self._pp_C = disc, flywheel, pressure_plate
-        self._work_J = friction_work_J
-        self._t = t_end
+        code = step.advance(self.state, self.coefficients, float(t_end), float(friction_work_J),
+                            float(flywheel_speed_rad_s), float(disc_speed_rad_s))
+        if code != step.OK:
+            raise ValueError(self.step_problem(code, t_end, friction_work_J, flywheel_speed_rad_s,
+                                               disc_speed_rad_s))
         return self.sample()
+
+    def step_problem(self, code, t_end, friction_work_J, flywheel_speed_rad_s, disc_speed_rad_s):
+        """The message of a network_step.advance return code other than OK."""
+        if code == step.BAD_TIME:
+            return f't_end must be finite and after t = {self.t!r} s, got {t_end!r} s'
+        if code == step.BAD_WORK:
+            return (f'friction work must be finite and non-decreasing: got {friction_work_J!r} J '
+                    f'after {self.friction_work!r} J')
+        return (f'speeds must be finite, got flywheel {flywheel_speed_rad_s!r}, '
+                f'disc {disc_speed_rad_s!r} rad/s')
 
     def sample(self):
         """Current state as a ThermalSample, without advancing."""
-        t0 = self._initial_C
-        stored = (self.capacity_disc_J_K * (self._disc_C - t0)
-                  + self.capacity_flywheel_J_K * (self._flywheel_C - t0)
-                  + self.capacity_pressure_plate_J_K * (self._pp_C - t0))
-        return ThermalSample(self._t, self._disc_C, self._flywheel_C, self._pp_C, self._generated_J,
-                             stored, self._convected_J, self._conducted_out_J, self.lining)
+        t, _, disc, flywheel, pressure_plate, generated, stored, convected, conducted = self.state.tolist()
+        return ThermalSample(t, disc, flywheel, pressure_plate, generated, stored, convected,
+                             conducted, self.lining)
