@@ -115,9 +115,13 @@ def advance_periods(simulator, periods, rows):
 
 
 def _divergence(simulator, inputs):
-    return Divergence(f'the model state became non-finite in the period ending at '
-                      f'{inputs.t_end_ns / NS_PER_S!r} s (clamp load {inputs.clamp_load_N!r} N, '
-                      f'step_s {simulator.step_s!r} s)')
+    return Divergence(divergence_message(inputs.t_end_ns, inputs.clamp_load_N, simulator.step_s))
+
+
+def divergence_message(t_end_ns, clamp_load_N, step_s):
+    """What a Divergence says of the first period whose state is not finite."""
+    return (f'the model state became non-finite in the period ending at {t_end_ns / NS_PER_S!r} s '
+            f'(clamp load {clamp_load_N!r} N, step_s {step_s!r} s)')
 
 
 class _Coupling:
@@ -155,8 +159,14 @@ class _Coupling:
 class LockstepCoupling(_Coupling):
     """Lockstep periods: computed once their inputs are held (module doc)."""
 
-    def __init__(self, settings, guard, initial_temperature_C=None, first_period=0):
+    def __init__(self, settings, guard, initial_temperature_C=None, first_period=0,
+                 commands_at_hand=False):
         super().__init__(settings, guard, first_period)
+        #: offline: the command stamped at a period's start is offered before the period and
+        #: no later one can change what is in force then, so a period never waits for one
+        #: (a rejected command leaves the one before it in force, as in a node, which waits
+        #: for the next command and then computes the period with the same held one)
+        self.commands_at_hand = commands_at_hand
         self.temperatures = {}                 # block-start stamp [ns] -> disc temperature [degC]
         self.last_received = None              # (disc temperature [degC], stamp [ns])
         self.thermal_lost_at_ns = None         # t_k at which the thermal node was given up
@@ -228,7 +238,7 @@ class LockstepCoupling(_Coupling):
     def waiting_for(self):
         """What period k still needs: '' when it can be computed, else what is missing."""
         t_k = self.t_ns()
-        if not self.guard.holds_input_for(t_k):
+        if not (self.commands_at_hand or self.guard.holds_input_for(t_k)):
             return f'clamp_load stamped >= {t_k / NS_PER_S!r} s'
         if self.at_block_start() and self.waits_for_thermal() and t_k not in self.temperatures:
             return f'clutch_temperatures stamped {t_k / NS_PER_S!r} s'

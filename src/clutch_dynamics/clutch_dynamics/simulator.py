@@ -154,7 +154,7 @@ class DrivelineSimulator:
         self._work = kernel.make_workspace(n, method)
         # the integration loop compiled with the Runge-Kutta step generated for this
         # topology and method, or the generic kernel: the same numbers to the last bit (tests)
-        self._integrator = generated_integrator(self.model, method) if generated_step else kernel
+        self.integrator = generated_integrator(self.model, method) if generated_step else kernel
         self._buf = np.empty((4, n))
         self._wbuf = np.empty((2, 4))
         self._driving = self.names.index(topology.clutch_driving)
@@ -181,6 +181,11 @@ class DrivelineSimulator:
         self.state = kernel.new_state()      # mode, armed, lock/unlock events, RK steps
         self.clamp_load = 0.0
         self.lining_temperature = 20.0
+
+    def kernel_arguments(self):
+        """(q, v, w, state, model, work, buf, wbuf): the arrays the integrator's compiled
+        functions (kernel.advance's signature) work on, for a compiled loop of its own."""
+        return self.q, self.v, self.w, self.state, self.model, self._work, self._buf, self._wbuf
 
     @classmethod
     def from_config(cls, topology=None, parameters=None, lining='new', generated_step=True,
@@ -253,7 +258,7 @@ class DrivelineSimulator:
         self.clamp_load = float(clamp_load_N)
         self.lining_temperature = float(lining_temperature_C)
         t0, self.t = self.t, float(t_end)
-        return self._integrator.advance_record(
+        return self.integrator.advance_record(
             self.q, self.v, self.w, self.state, t0, self.t, self.step_s, self.clamp_load,
             self.lining_temperature, demand, brake, self.model, self._work, self._buf,
             self._wbuf, row)
@@ -298,7 +303,7 @@ class DrivelineSimulator:
                              'torques finite and >= 0 N m')
         brakes = np.ascontiguousarray(np.minimum(brakes, self.params.max_brake_torque_Nm))
         records = np.empty((t_ends.size, width)) if out is None else out
-        self._integrator.run_periods(self.q, self.v, self.w, self.state, self.t, t_ends, self.step_s,
+        self.integrator.run_periods(self.q, self.v, self.w, self.state, self.t, t_ends, self.step_s,
                                      loads, temps, demands, brakes, self.model, self._work, self._buf,
                                      self._wbuf, records)
         self.t = float(t_ends[-1])

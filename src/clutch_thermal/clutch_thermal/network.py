@@ -220,6 +220,11 @@ class ThermalNetwork:
                                                disc_speed_rad_s))
         return self.sample()
 
+    def load_compiled(self):
+        """Load the compiled step (numba's cache, or a compile the first time) now rather than
+        at the first advance: a node does this at start-up, before its first period."""
+        step.advance(self.state.copy(), self.coefficients, self.t + 1.0, self.friction_work, 0.0, 0.0)
+
     def step_problem(self, code, t_end, friction_work_J, flywheel_speed_rad_s, disc_speed_rad_s):
         """The message of a network_step.advance return code other than OK."""
         if code == step.BAD_TIME:

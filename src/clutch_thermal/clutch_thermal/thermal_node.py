@@ -73,6 +73,7 @@ class ThermalNode(SuiteNode):
                 initial_temperature_C=p['initial_temperature_C'])
         except ThermalParameterError as error:
             raise StartupError(str(error)) from None
+        self.network.load_compiled()      # not at the first contact, which would wait for it
         self.period_ns = round(p['period_s'] * NS_PER_S)
         self.books = ContactBooks()
         self.writer = cdr.ClutchTemperaturesWriter(self.network.lining)
