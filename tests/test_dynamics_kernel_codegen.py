@@ -32,7 +32,7 @@ def both(**config):
 @pytest.mark.parametrize('lining', ['new', 'worn'])
 def test_the_generated_step_gives_the_generic_kernels_numbers(method, step_s, lining):
     generic, generated = both(lining=lining, integration_method=method, step_s=step_s)
-    assert generated._integrator is not kernel and generic._integrator is kernel
+    assert generated.integrator is not kernel and generic.integrator is kernel
     inputs = paper_inputs(1500)
     a, b = generic.run(*inputs), generated.run(*inputs)
     modes = set(a[:, kernel.R_MODE].astype(int))
@@ -87,7 +87,7 @@ def test_a_second_process_loads_the_compiled_step_from_the_cache(tmp_path):
               'sim = DrivelineSimulator.from_config(topology=sys.argv[1],\n'
               '                                     integration_method="rk4", step_s=2e-5)\n'
               'sim.run(np.array([1e-3]), np.array([500.0]), np.array([20.0]))\n'
-              'print(type(sim._integrator).__name__, sim._integrator.__file__)\n')
+              'print(type(sim.integrator).__name__, sim.integrator.__file__)\n')
 
     def run():
         done = subprocess.run([sys.executable, '-c', script, str(data_path('two_inertia_rig.yaml'))],
@@ -124,7 +124,7 @@ def test_an_unwritable_cache_falls_back_to_the_generic_kernel(tmp_path, monkeypa
     monkeypatch.setattr(kernel_codegen, '_LOADED', {})
     with pytest.warns(UserWarning, match='generic kernel'):
         sim = DrivelineSimulator.from_config(lining='new')
-    assert sim._integrator is kernel
+    assert sim.integrator is kernel
 
 
 @pytest.mark.parametrize('method, stable_s, unstable_s', [('dop853', 2.1e-4, 2.3e-4),

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from clutch_dynamics.engagement_metrics import judder_index, lockup_times, stick_slip_transitions
-from clutch_dynamics import kernel
+from clutch_dynamics import kernel, stability
+from clutch_dynamics.methods import tableau
 from clutch_dynamics.friction import FrictionMode, LiningError, csv_lining, load_lining
 from clutch_dynamics.modes import elastic_frequencies_hz, locked_modes, slipping_modes
 from clutch_dynamics.parameters import ParameterError, data_path, load_parameters
@@ -242,13 +243,15 @@ def test_flywheel_and_disc_speeds_are_identical_while_locked(engagements):
 
 
 def test_energy_balance_closes_to_round_off(engagements):
-    """engine work = kinetic + potential + damping loss + friction work + road-load work."""
+    """engine work = kinetic + potential + damping loss + friction work + road-load work (the
+    books integrate the powers with the method's own stages: what is left is its truncation
+    error, up to 1.5e-13 relative, 1.5e-8 J, at the model's 1/6 ms step)."""
     for lining, (sim, samples) in engagements.items():
         e0 = 0.5 * 1.3 * 100.0 ** 2           # engine and flywheel at 100 rad/s, rest at rest
         for s in samples[::50] + samples[-1:]:
             books = (s.kinetic_energy - e0) + s.potential_energy + s.damping_loss \
                 + s.friction_work + s.road_load_work
-            assert s.engine_work - books == pytest.approx(0.0, abs=1e-11 * s.engine_work + 1e-9), lining
+            assert s.engine_work - books == pytest.approx(0.0, abs=1e-11 * s.engine_work + 1e-8), lining
         assert samples[-1].friction_work > 1000.0
 
 
@@ -456,3 +459,36 @@ def test_a_marginal_unlock_sticks_again_instead_of_driving_the_slip_it_opposes()
     assert power.min() >= 0.0 and np.diff(work).min() >= 0.0
     modes = result.dynamics[1070:1080, kernel.R_MODE]
     assert FrictionMode.LOCKED in modes[3:], 'the clutch sticks again after the marginal unlock'
+
+
+# -- the model's step ---------------------------------------------------------------
+
+def test_the_model_step_of_the_paper_driveline_is_a_sixth_of_the_period():
+    """dop853 at 1 kHz: 1/6 ms (0.76 of its 220 us limit; 200 us would be 0.91 of it and
+    err by 0.34 on the stiffest mode's decay); rk4: 1/17 ms inside its 96 us limit; the
+    default simulator takes it, a step_s given takes precedence."""
+    sim = DrivelineSimulator.from_config()
+    chosen = sim.model_step
+    assert chosen.steps_per_period == 6 and sim.step_s == 1e-3 / 6
+    assert 219e-6 < chosen.stability_limit_s < 221e-6
+    assert chosen.step_s <= stability.STABILITY_MARGIN * chosen.stability_limit_s
+    assert chosen.amplification_error <= stability.AMPLIFICATION_TOLERANCE
+    lambdas = stability.eigenvalues(sim.model, np.zeros(len(sim.names)), sim.v)
+    assert stability.amplification_error(tableau('dop853'), 2e-4, lambdas) > stability.AMPLIFICATION_TOLERANCE
+    assert DrivelineSimulator.from_config(integration_method='rk4').model_step.steps_per_period == 17
+    assert DrivelineSimulator.from_config(step_s=1e-4).step_s == 1e-4
+    assert DrivelineSimulator.from_config(period_s=2e-3).step_s == 2e-3 / 12
+
+
+def test_the_model_step_of_the_two_inertia_rig_is_the_period():
+    """No stiff mode (its eigenvalues are of order -20 1/s): one step per period, and the
+    closed-form lock-up still holds at it."""
+    sim = DrivelineSimulator.from_config(data_path('two_inertia_rig.yaml'))
+    assert sim.model_step.steps_per_period == 1 and sim.step_s == 1e-3
+    assert sim.model_step.stability_limit_s > 0.1
+
+
+def test_the_dynamics_nodes_help_names_the_model_step_it_takes():
+    from clutch_dynamics.dynamics_node import PARAMETERS
+    text = PARAMETERS['step_s'].default_text
+    assert f'{DrivelineSimulator.from_config().step_s:.6g} s' in text and '1/6 ms' in text

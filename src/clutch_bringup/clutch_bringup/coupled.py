@@ -131,7 +131,7 @@ def simulate(clamp_loads_N, *, engine_torque_demands_Nm=None, brake_torques_Nm=N
     """
     sim = simulator or DrivelineSimulator.from_config(
         topology=topology, parameters=dynamics_parameters, lining=lining,
-        **(dynamics_overrides or {}))
+        period_s=int(period_ns) / 1e9, **(dynamics_overrides or {}))
     net = network
     if thermal_coupling and net is None:
         net = ThermalNetwork.from_config(parameters=thermal_parameters, lining=lining,

@@ -70,8 +70,16 @@ PHYSICS = {
                             'ClampLoad.brake_torque is clamped to it', 0.0, 1e6),
     'vehicle_mass_kg': ('Vehicle mass m_v [kg] (Eq. 26)', 1.0, 1e5),
     'grade_rad': ('Road grade delta [rad] (Eq. 27)', -0.5, 0.5),
-    'step_s': ('Inner integration step [s], at most the period (rk4 is stable below about '
-               '96 us, dop853 below about 220 us)', 1e-7, 1.0),
+    'step_s': ('Inner integration step [s], at most the period; 0 = the model\'s step: the '
+               'largest step that divides the period within 0.8 of the method\'s stability '
+               'limit with every decaying mode\'s amplification within 0.1 of its exact decay, '
+               'from the eigenvalues of the linearised driveline (clutch_dynamics.stability.'
+               'model_step; printed at start)', 0.0, 1.0),
+}
+#: --help's default of the physics parameters whose default is not only the file's value
+PHYSICS_DEFAULT_TEXT = {
+    'step_s': 'from parameters_file; the shipped file: 0, the model\'s step, 1/6 ms = '
+              '0.000166667 s for the paper\'s driveline with dop853 at 1 kHz',
 }
 GUARD_PARAMETERS = ('accepted_source_id', 'stale_timeout_s', 'future_tolerance_s',
                     'input_timeout_s', 'safe_clamp_load_N', 'safe_ramp_rate_N_s')
@@ -136,7 +144,8 @@ PARAMETERS = ParameterTable(
               0.0, 1e6, read_only=False),
     Parameter('safe_ramp_rate_N_s', 20000.0, 'rate of the silence ramp [N/s]', 1e-3, 1e9,
               read_only=False),
-    *(Parameter(name, 0.0, text, low, high, default_text='from parameters_file')
+    *(Parameter(name, 0.0, text, low, high,
+                default_text=PHYSICS_DEFAULT_TEXT.get(name, 'from parameters_file'))
       for name, (text, low, high) in PHYSICS.items()),
     Parameter('damping_model', 'printed', "'printed' (Table A3 c) or 'proportional' (c = beta k, "
               'Eqs. 21-23)', choices=('printed', 'proportional'), default_text='from parameters_file'),
@@ -150,7 +159,7 @@ FILE_DEFAULTS = (*PHYSICS, 'damping_model', 'integration_method')
 def physics_defaults(parameters_file):
     """Defaults of the physics parameters: the values of parameters_file."""
     physics = load_parameters(parameters_file or None)
-    defaults = {name: float(getattr(physics, name)) for name in PHYSICS}
+    defaults = {name: float(getattr(physics, name) or 0.0) for name in PHYSICS}   # step_s None: 0
     defaults.update(damping_model=physics.damping_model,
                     integration_method=physics.integration_method)
     return defaults
@@ -184,7 +193,8 @@ class DynamicsNode(SuiteNode):
                 warnings.simplefilter('always', StepStabilityWarning)
                 self.simulator = DrivelineSimulator.from_config(
                     p['topology_file'] or None, p['parameters_file'] or None, p['lining'],
-                    damping_model=p['damping_model'], integration_method=p['integration_method'],
+                    period_s=self.period_ns / NS_PER_S, damping_model=p['damping_model'],
+                    integration_method=p['integration_method'],
                     **{name: p[name] for name in PHYSICS})
             for warning in said:
                 self.get_logger().warn(str(warning.message))
@@ -246,8 +256,17 @@ class DynamicsNode(SuiteNode):
             f"ready: {self.time_mode}, lining {p['lining']!r}, {len(self.simulator.names)} "
             f'coordinates, period {self.period_ns / 1e6} ms, thermal coupling '
             f"{'every ' + str(settings.coupling_periods) + ' period(s)' if p['thermal_coupling'] else 'off'}, "
-            f"{p['integration_method']} step {p['step_s']} s, accepting clamp_load from "
+            f"{p['integration_method']} step {self.step_text()}, accepting clamp_load from "
             f"{self.guard.settings.accepted_source_id or 'any source'!r}")
+
+    def step_text(self):
+        """The integration step and where it comes from, for the start-up line."""
+        sim, chosen = self.simulator, self.simulator.model_step
+        if sim.step_s != chosen.step_s or sim.params.step_s is not None:
+            return f'{sim.step_s:.6g} s (step_s; the model\'s would be {chosen.step_s:.6g} s)'
+        return (f'{sim.step_s:.6g} s from the model (period / {chosen.steps_per_period}: '
+                f'{sim.step_s / chosen.stability_limit_s:.2f} of the stability limit '
+                f'{chosen.stability_limit_s:.3g} s, amplification error {chosen.amplification_error:.2g})')
 
     # ---- parameters -------------------------------------------------------------------
     def guard_settings(self, values):

@@ -6,6 +6,7 @@ In Python the parameters are a flat frozen dataclass whose field names carry the
 so that overrides (ROS parameters, sweeps) use one name per quantity.
 """
 from dataclasses import dataclass, fields, replace
+from typing import Optional
 from importlib import resources
 from pathlib import Path
 
@@ -60,7 +61,7 @@ class DrivelineParameters:
     damping_mode: int
     # integrator
     integration_method: str
-    step_s: float
+    step_s: Optional[float]      # None: the model's step (simulator, stability.model_step)
 
 
 # (section, key in the file) -> field name
@@ -111,6 +112,9 @@ _NON_NEGATIVE = {'rolling_resistance_coefficient', 'air_density_kg_m3', 'frontal
 DAMPING_MODELS = ('printed', 'proportional')
 INTEGRATION_METHODS = ('rk4', 'dop853')      # methods.py
 
+#: step_s values that mean "the model's step" ('model' in a file, 0 as a node parameter)
+STEP_FROM_MODEL = ('model', 0, 0.0)
+
 DEFAULT_PARAMETERS = 'gkinis2019_parameters.yaml'
 DEFAULT_TOPOLOGY = 'gkinis2019_powertrain.yaml'
 
@@ -134,6 +138,8 @@ def _convert(name, value):
             raise ParameterError(f'integration method must be one of {INTEGRATION_METHODS}, '
                                  f'got {value!r}')
         return value
+    if name == 'step_s' and (value is None or value in STEP_FROM_MODEL):
+        return None             # the simulator takes the model's step (stability.model_step)
     if isinstance(value, bool):
         raise ParameterError(f'{name}: expected a number, got {value!r}')
     try:

@@ -5,7 +5,9 @@
 
 `advance` integrates with the inputs held (zero-order hold) from `sim.t` to t_end with
 fixed Runge-Kutta steps (methods.py) of `step_s` (the last one shortened to land on t_end) and stick-slip
-events located inside the step. The shape a ROS timer wants: t, state, advance().
+events located inside the step. step_s is the parameters' step_s, or, when that is None
+(the shipped parameters: 'model'), the model's own: the largest step that divides the
+period and keeps the margins of stability.model_step on the linearised driveline. The shape a ROS timer wants: t, state, advance().
 """
 import math
 import warnings
@@ -20,6 +22,9 @@ from .topology import assemble, load_topology
 from .kernel_codegen import generated_integrator
 from .methods import tableau
 from .modes import proportional_shaft_damping
+
+#: the publish period the model's step divides unless told otherwise (1 kHz) [s]
+DEFAULT_PERIOD_S = 1e-3
 
 
 @dataclass(frozen=True)
@@ -140,17 +145,21 @@ def initial_speeds(topology, engine_speed):
 class DrivelineSimulator:
     """Stick-slip driveline of a topology, advanced in time with held inputs."""
 
-    def __init__(self, topology, params, lining, generated_step=True):
+    def __init__(self, topology, params, lining, generated_step=True, period_s=DEFAULT_PERIOD_S):
         self.topology = topology
         self.params = params
         self.lining = lining
         self.model, self.matrices = compile_model(topology, params, lining)
         self.names = tuple(topology.coordinates)
         n = len(self.names)
-        self.step_s = params.step_s
         self.restart(0.0)
         method = tableau(params.integration_method)
-        self._warn_if_unstable(method)
+        lambdas = stability.eigenvalues(self.model, np.zeros(n), self.v)
+        #: the step from the linearised driveline's eigenvalues for period_s (stability.model_step)
+        self.model_step = stability.model_step(method, lambdas, period_s)
+        #: the integration step [s]: params.step_s, or the model's when that is None
+        self.step_s = self.model_step.step_s if params.step_s is None else params.step_s
+        self._warn_if_unstable(method, lambdas)
         self._work = kernel.make_workspace(n, method)
         # the integration loop compiled with the Runge-Kutta step generated for this
         # topology and method, or the generic kernel: the same numbers to the last bit (tests)
@@ -160,8 +169,7 @@ class DrivelineSimulator:
         self._driving = self.names.index(topology.clutch_driving)
         self._driven = self.names.index(topology.clutch_driven)
 
-    def _warn_if_unstable(self, method):
-        lambdas = stability.eigenvalues(self.model, np.zeros(len(self.names)), self.v)
+    def _warn_if_unstable(self, method, lambdas):
         if not stability.is_stable(method, self.step_s, lambdas):
             limit = stability.stable_step_limit(method, lambdas)
             stiffest = min(lam.real for lam in lambdas)
@@ -189,13 +197,14 @@ class DrivelineSimulator:
 
     @classmethod
     def from_config(cls, topology=None, parameters=None, lining='new', generated_step=True,
-                    **overrides):
+                    period_s=DEFAULT_PERIOD_S, **overrides):
         """Build from files: topology YAML (default: the paper's powertrain), parameter
         YAML (default: the paper's) with overrides by field name, lining 'new' / 'worn' /
-        CSV path; generated_step=False uses the generic kernel.rk_step."""
+        CSV path; generated_step=False uses the generic kernel.rk_step; period_s [s]: the
+        period the inputs change at, which the model's step divides."""
         topo = load_topology(topology if topology is not None else data_path(DEFAULT_TOPOLOGY))
         params = load_parameters(parameters, **overrides)
-        return cls(topo, params, load_lining(lining), generated_step)
+        return cls(topo, params, load_lining(lining), generated_step, period_s)
 
     @property
     def mode(self):

@@ -14,8 +14,24 @@ interval -6.39) is stable up to about 220 us and rk4 (-2.785) up to about 96 us.
 limit the integration need not diverge: dop853 at 250 us runs to the end with chattering
 locks and nonsense speeds. The eigenvalues are those of the Jacobian of kernel.rhs at
 the initial state with the clutch open and locked.
+
+The model's step (model_step): the default integration step is the largest step that
+divides the publish period (so every period is whole steps) and keeps two margins, on
+the linearised driveline's own eigenvalues:
+  - stability: at most STABILITY_MARGIN (0.8) of the method's stability limit;
+  - accuracy: every decaying mode's amplification per step within AMPLIFICATION_TOLERANCE
+    (0.1) of its exact decay, |R(h lambda) - exp(h lambda)|: the per-period steps of the
+    clamp load excite the stiff overdamped modes, which reach the torques through the
+    friction's slope, so they must decay about as they should, not merely stay bounded.
+On the paper's driveline with dop853 at 1 kHz that is 1/6 ms: 0.76 of the 220 us limit,
+amplification error 0.044 on the -2.9e4 1/s mode, and a disc-speed error of 1.2e-10
+rad/s against solve_ivp (benchmarks/study_step_limit.py); 200 us (0.91 of the limit) errs
+by 0.34 on that mode and by 1.5e-7 rad/s. A driveline without stiff modes gets the period
+itself (the two-inertia rig: 1 ms); rk4 on the paper's driveline 1/17 ms.
 """
+import cmath
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -48,10 +64,15 @@ def amplification(tab, z):
 
 
 def _horner(coefficients, z):
+    return abs(_polynomial(coefficients, z))
+
+
+def _polynomial(coefficients, z):
+    """R(z) by Horner's rule."""
     value = 0j
     for c in reversed(coefficients):
         value = value * z + c
-    return abs(value)
+    return value
 
 
 def region_radius(coefficients):
@@ -120,3 +141,43 @@ def stable_step_limit(tab, lambdas, h_max=1.0):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if _stable(coefficients, radius, mid, decaying) else (lo, mid)
     return lo
+
+
+#: the model's step stays within this share of the method's stability limit [-]
+STABILITY_MARGIN = 0.8
+#: and every decaying mode's amplification per step within this of exp(h lambda) [-]
+AMPLIFICATION_TOLERANCE = 0.1
+#: the finest division of the period model_step tries
+MAX_STEPS_PER_PERIOD = 100_000
+
+
+class ModelStep(NamedTuple):
+    """The step chosen from the model and what it keeps (module doc)."""
+
+    step_s: float                  # [s], period_s / steps_per_period
+    steps_per_period: int
+    stability_limit_s: float       # the method's largest stable step on this driveline [s]
+    amplification_error: float     # max |R(h lambda) - exp(h lambda)| over decaying modes [-]
+
+
+def amplification_error(tab, h, lambdas):
+    """max over the decaying modes of |R(h lambda) - exp(h lambda)| [-] (0 without any)."""
+    coefficients = stability_polynomial(tab)
+    errors = [abs(_polynomial(coefficients, h * lam) - cmath.exp(h * lam)) for lam in _decaying(lambdas)]
+    return max(errors, default=0.0)
+
+
+def model_step(tab, lambdas, period_s):
+    """The largest step period_s / n (n = 1, 2, ...) within STABILITY_MARGIN of the
+    method's stability limit whose amplification_error is at most AMPLIFICATION_TOLERANCE
+    (module doc), as a ModelStep; ValueError if no n up to MAX_STEPS_PER_PERIOD does."""
+    limit = stable_step_limit(tab, lambdas)
+    n = max(1, math.ceil(period_s / (STABILITY_MARGIN * limit)))
+    while n <= MAX_STEPS_PER_PERIOD:
+        h = period_s / n
+        error = amplification_error(tab, h, lambdas)
+        if h <= STABILITY_MARGIN * limit and error <= AMPLIFICATION_TOLERANCE:
+            return ModelStep(h, n, limit, error)
+        n += 1
+    raise ValueError(f'no step of at least {period_s / MAX_STEPS_PER_PERIOD:g} s keeps the margins '
+                     f'on this driveline (stability limit {limit:g} s): give step_s')

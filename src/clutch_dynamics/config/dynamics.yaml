@@ -31,6 +31,6 @@ dynamics_node:
     # max_brake_torque_Nm: 8000.0    # Largest service brake torque at the wheels [N m]; larger ClampLoad.brake_torque is clamped to it; default from parameters_file
     # vehicle_mass_kg: 2500.0    # Vehicle mass m_v [kg] (Eq. 26); default from parameters_file
     # grade_rad: 0.0    # Road grade delta [rad] (Eq. 27); default from parameters_file
-    # step_s: 0.0001    # Inner integration step [s], at most the period (rk4 is stable below about 96 us, dop853 below about 220 us); default from parameters_file
+    # step_s: 0.0    # Inner integration step [s], at most the period; 0 = the model's step: the largest step that divides the period within 0.8 of the method's stability limit with every decaying mode's amplification within 0.1 of its exact decay, from the eigenvalues of the linearised driveline (clutch_dynamics.stability.model_step; printed at start); default from parameters_file; the shipped file: 0, the model's step, 1/6 ms = 0.000166667 s for the paper's driveline with dop853 at 1 kHz
     # damping_model: printed    # 'printed' (Table A3 c) or 'proportional' (c = beta k, Eqs. 21-23); default from parameters_file
     # integration_method: dop853    # 'dop853' (8th order, fixed step) or 'rk4' (the paper's, Section 5); default from parameters_file

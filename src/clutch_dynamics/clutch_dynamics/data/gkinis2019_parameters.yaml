@@ -82,8 +82,12 @@ damping:
   mode [-]: 1
 
 integrator:
-  # dop853: 8th-order Runge-Kutta at a fixed 100 us step, 55x real time and more accurate
-  # (1e-10 rad/s) than the paper's RK4 (Section 5) at 10 us (1e-9 rad/s, 17x real time);
-  # rk4 stays available (method: rk4, step 1.0e-5). README, "Performance".
+  # dop853: 8th-order Runge-Kutta at a fixed step, more accurate (1e-10 rad/s) than the
+  # paper's RK4 (Section 5) at 10 us (1e-9 rad/s); rk4 stays available (method: rk4).
+  # step model: the largest step that divides the publish period inside the method's
+  # stability limit (x 0.8) with every decaying mode's amplification within 0.1 of its
+  # exact decay, from the eigenvalues of this driveline (clutch_dynamics.stability.
+  # model_step): 1/6 ms for dop853 at 1 kHz (220 us is its limit here), 1/17 ms for rk4.
+  # A number [s] fixes the step instead. README, "Integration".
   method: dop853
-  step [s]: 1.0e-4                    # inner step
+  step [s]: model                     # inner step
