@@ -1,23 +1,27 @@
-"""Benchmark of sweeps (issue 11): points per second in this process (no Dask) and on a
-local Dask cluster of 1 and 2 workers, and the parallel efficiency from 1 to 2 workers
-(rate with 2 / (2 x rate with 1)).
+"""Benchmark of sweeps (issues 11 and 25): `sweep run` timed as the command a user types.
 
-A point is the paper's engagement (engagement_new, 1.0 s simulated: the dynamics and the
+A point is the paper's engagement (engagement_new, 1.0 s simulated: the dynamics, the
 thermal network every 1 ms period, the lining temperature fed back every 10 ms) at one
-(engagement time, lining state) pair, run the way `sweep run` runs it:
-sweep_run.run_points into a results directory (a parquet part per point). The clusters are
-started and warmed up (every worker has run a point, so numba's cache is loaded) before
-the clock starts: the figures are the steady throughput, and the cluster start-up is
-printed apart, and so is what a point costs the sweep process (the client and, for a
-LocalCluster, the scheduler: CPU time per point) next to the time a point takes on its
-worker (the rows' wall_time_s): on two cores the sweep process and the two workers share
-them.
+(engagement time, lining state) pair. For each way of running, `sweep run` is timed whole
+(wall clock of the process: Python's start, imports, the cluster, the points, the merge of
+the rows) on a small and a large grid of the same points; the line through the two gives
+  - the rate at the margin [points/s]: (large - small) / (wall large - wall small), and
+  - the start-up [s]: what the command costs besides its points (the wall time at zero
+    points on that line: cluster start, imports, first loads, merge and shutdown).
+Ways of running: the default local cluster of 1 and 2 workers (`--workers N`: started and
+closed by the command), the long-lived cluster of `sweep cluster start` (2 workers,
+started once before, not counted), and in the sweep process (`--serial`). Also the wall
+time of a --points sweep (default 1000) on the local cluster, start-up included, and the
+parallel efficiency 1 -> 2 workers (rate with 2 / (2 x rate with 1)). Each measurement is
+repeated --repeat times, the ways interleaved, and printed as a range: the machine is
+shared, so single figures move.
 
-    source scripts/env.sh && python benchmarks/bench_sweep.py [--points 80] [--repeat 3] [--points-per-task 4]
+    source scripts/env.sh && python benchmarks/bench_sweep.py [--small 16] [--large 160] [--points 1000] [--repeat 2]
 """
 import argparse
-import logging
-import resource
+import shutil
+import subprocess
+import sys
 import tempfile
 import textwrap
 import time
@@ -25,16 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
-from clutch_bringup import sweep_run
-from clutch_bringup.sweep import load_sweep
-from clutch_bringup.sweep_run import run_points
-from clutch_bringup.sweep_store import SweepStore, read_rows
+SWEEP = [sys.executable, '-m', 'clutch_bringup.sweep_cli']
 
 
-def bench_sweep(directory, points, name):
-    """A grid of about `points` points of the paper's engagement (1 s simulated each)."""
+def sweep_file(directory, points):
+    """A grid of `points` points (a multiple of 8) of the paper's engagement, 1 s each."""
     times = [round(float(t), 4) for t in np.linspace(0.3, 0.8, max(1, points // 8))]
-    path = Path(directory) / f'{name}.yaml'
+    path = Path(directory) / f'bench{points}.yaml'
     path.write_text(textwrap.dedent(f'''
         sweep:
           scenario: engagement_new
@@ -44,73 +45,74 @@ def bench_sweep(directory, points, name):
             engagement_time_s: {times}
           outputs: [final_lockup_s, judder_index_rad_s2, peak_disc_temperature_C]
     '''))
-    return load_sweep(path)
+    return path
 
 
-def cpu_s():
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return usage.ru_utime + usage.ru_stime
-
-
-def timed_run(sweep, directory, **where):
-    """(points/s, CPU [ms] of this process per point, mean wall_time_s of a point [ms])."""
-    store = SweepStore(Path(directory) / sweep.name, sweep)
-    store.open(resume=False)
-    start, cpu = time.perf_counter(), cpu_s()
-    ran = run_points(sweep, store, progress=False, **where)
-    wall, cpu = time.perf_counter() - start, cpu_s() - cpu
-    point_ms = 1e3 * float(np.mean(read_rows(store.directory)['wall_time_s'].to_numpy()))
-    return ran / wall, 1e3 * cpu / ran, point_ms
-
-
-def cluster_rate(workers, points, directory, label):
-    from distributed import Client, LocalCluster
+def timed_sweep(path, directory, *where):
+    """Wall time [s] of one `sweep run` (its rows checked: every point ran without error)."""
+    out = Path(directory) / 'out'
+    shutil.rmtree(out, ignore_errors=True)
     start = time.perf_counter()
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
-        warm = bench_sweep(directory, 8 * workers, f'warm-{label}')
-        timed_run(warm, directory, scheduler=cluster.scheduler_address)
-        started = time.perf_counter() - start
-        measured = timed_run(bench_sweep(directory, points, label), directory, scheduler=cluster.scheduler_address)
-        assert len(client.nthreads()) == workers
-    return measured, started
+    done = subprocess.run([*SWEEP, 'run', str(path), '-o', str(out), '--no-progress', '--no-maps',
+                           '--csv', *where], capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if done.returncode != 0 or '0 failed' not in done.stderr:
+        raise RuntimeError(f'sweep run failed ({done.returncode}): {done.stderr[-2000:]}')
+    return wall
+
+
+def line(small, large, wall_small, wall_large):
+    """(rate at the margin [points/s], start-up [s]) of two walls."""
+    rate = (large - small) / (wall_large - wall_small)
+    return rate, wall_small - small / rate
+
+
+def span(values, fmt='{:.1f}'):
+    return f'{fmt.format(min(values))}-{fmt.format(max(values))}'
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--points', type=int, default=80, help='points per measurement (default 80)')
-    parser.add_argument('--repeat', type=int, default=3, help='measurements of each (default 3)')
-    parser.add_argument('--points-per-task', type=int, default=sweep_run.POINTS_PER_TASK,
-                        help=f'most points in one Dask task (default {sweep_run.POINTS_PER_TASK}, as `sweep run`)')
+    parser.add_argument('--small', type=int, default=16, help='points of the small grid (default 16)')
+    parser.add_argument('--large', type=int, default=160, help='points of the large grid (default 160)')
+    parser.add_argument('--points', type=int, default=1000, help='points of the long sweep (default 1000; 0: none)')
+    parser.add_argument('--repeat', type=int, default=2, help='measurements of each (default 2)')
     args = parser.parse_args()
-    sweep_run.POINTS_PER_TASK = args.points_per_task
-    results = {'serial': [], 1: [], 2: []}
+    ways = {'local cluster, 1 worker': ('--workers', '1'), 'local cluster, 2 workers': ('--workers', '2'),
+            'long-lived cluster, 2 workers': (), 'this process (--serial)': ('--serial',)}
+    results = {name: [] for name in ways}
+    long_walls = []
     with tempfile.TemporaryDirectory(prefix='bench_sweep-') as directory:
-        timed_run(bench_sweep(directory, 8, 'warm-serial'), directory, serial=True)
+        small, large = sweep_file(directory, args.small), sweep_file(directory, args.large)
+        subprocess.run([*SWEEP, 'cluster', 'stop'], capture_output=True)
         for run in range(args.repeat):
-            rate, _, point_ms = timed_run(bench_sweep(directory, args.points, f'serial-{run}'),
-                                          directory, serial=True)
-            results['serial'].append(rate)
-            print(f'run {run + 1}: serial: {rate:.1f} points/s ({point_ms:.0f} ms a point)', flush=True)
-            for workers in (1, 2):
-                (rate, cpu_ms, point_ms), started = cluster_rate(workers, args.points, directory,
-                                                                 f'dask{workers}-{run}')
-                results[workers].append(rate)
-                print(f'run {run + 1}: {workers} worker(s): {rate:.1f} points/s ({point_ms:.0f} ms a point on '
-                      f'its worker; sweep process {cpu_ms:.1f} ms CPU a point; cluster start + warm-up '
-                      f'{started:.1f} s)', flush=True)
-            print(f'run {run + 1}: parallel efficiency 1 -> 2 workers: {results[2][-1] / (2 * results[1][-1]):.0%}',
-                  flush=True)
-
-    def span(values, fmt='{:.1f}'):
-        return f'{fmt.format(min(values))}-{fmt.format(max(values))}'
-    efficiency = [two / (2 * one) for one, two in zip(results[1], results[2])]
-    print(f'\n{args.points} points of the paper engagement (1.0 s simulated each), {args.repeat} runs, '
-          f'at most {args.points_per_task} points per Dask task:')
-    print(f'  this process, no Dask : {span(results["serial"])} points/s')
-    print(f'  local cluster, 1 worker : {span(results[1])} points/s')
-    print(f'  local cluster, 2 workers: {span(results[2])} points/s')
-    print(f'  parallel efficiency 1 -> 2 workers: {span([100 * e for e in efficiency], "{:.0f}")} %')
+            for name, where in ways.items():
+                if not where:
+                    subprocess.run([*SWEEP, 'cluster', 'start', '--workers', '2'], check=True,
+                                   capture_output=True)
+                try:
+                    walls = [timed_sweep(path, directory, *where) for path in (small, large)]
+                finally:
+                    if not where:
+                        subprocess.run([*SWEEP, 'cluster', 'stop'], check=True, capture_output=True)
+                rate, startup = line(args.small, args.large, *walls)
+                results[name].append((rate, startup))
+                print(f'run {run + 1}: {name}: {rate:.0f} points/s at the margin, start-up {startup:.2f} s '
+                      f'({args.small} points {walls[0]:.2f} s, {args.large} points {walls[1]:.2f} s)', flush=True)
+            if args.points:
+                long_walls.append(timed_sweep(sweep_file(directory, args.points), directory, '--workers', '2'))
+                print(f'run {run + 1}: {args.points} points, local cluster of 2 workers: {long_walls[-1]:.1f} s '
+                      'wall, start-up included', flush=True)
+    print(f'\nthe paper engagement (1.0 s simulated a point), `sweep run` timed whole, {args.repeat} runs:')
+    for name, values in results.items():
+        print(f'  {name:30s}: {span([r for r, _ in values], "{:.0f}")} points/s at the margin, '
+              f'start-up {span([s for _, s in values], "{:.2f}")} s')
+    one, two = results['local cluster, 1 worker'], results['local cluster, 2 workers']
+    efficiency = [b[0] / (2 * a[0]) for a, b in zip(one, two)]
+    print(f'  parallel efficiency 1 -> 2 workers (local cluster, at the margin): '
+          f'{span([100 * e for e in efficiency], "{:.0f}")} %')
+    if long_walls:
+        print(f'  {args.points} points on the local cluster of 2 workers: {span(long_walls)} s wall, start-up included')
 
 
 if __name__ == '__main__':

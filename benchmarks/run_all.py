@@ -33,7 +33,7 @@ QUICK = (
     ('study_coupling_period', ['--periods-ms', '1', '10', '--duration', '0.5'], 120),
     ('study_step_limit', [], 90),
     ('study_exponential_collocation', [], 120),
-    ('bench_sweep', ['--points', '16', '--repeat', '1'], 180),
+    ('bench_sweep', ['--small', '8', '--large', '32', '--points', '0', '--repeat', '1'], 180),
     ('bench_dds_floor', ['--count', '1000'], 120),
     ('bench_profile_player', ['--seconds', '3'], 60),
     ('bench_recorder', ['--duration-s', '3'], 90),

@@ -41,15 +41,17 @@ colcon --log-base "$top/log" build --base-paths msg_defs src --symlink-install "
   || { tail -40 "$top/log/colcon-build.txt"; say "colcon build failed (full log: log/colcon-build.txt)"; exit 1; }
 say "workspace built: install/"
 
-# numba compiles the driveline kernel on first use and caches it on disk (the generic
-# kernel beside its source, the step generated for the paper's driveline in
-# ~/.cache/clutch_hil); do it here once, so that the first node start does not wait
-say "compiling the driveline kernel for the paper's driveline (about a minute the first time)"
+# numba compiles the driveline kernel, the thermal network's step and the coupled loop on
+# first use and caches them on disk (the generic kernel beside its source, the step and
+# the coupled loop generated for the paper's driveline in ~/.cache/clutch_hil); do it here
+# once, so that the first node start or sweep worker does not wait
+say "compiling the driveline kernel and the coupled loop for the paper's driveline (about a minute the first time)"
 # shellcheck disable=SC1091
 source "$top/scripts/env.sh"
-python -c 'from clutch_dynamics.simulator import DrivelineSimulator as S
+python -c 'from clutch_bringup.coupled import simulate
+from clutch_dynamics.simulator import DrivelineSimulator as S
 for generated in (False, True):
-    S.from_config(generated_step=generated).run([1e-3], [500.0], [20.0])'
+    simulate([500.0] * 20, coupling_periods=10, simulator=S.from_config(generated_step=generated))'
 
 # Foxglove's JavaScript MCAP / ROS 2 readers for tests/test_bag_interop_foxglove.py (tests
 # only: without npm the main job still runs, and that test says what is missing)

@@ -126,7 +126,7 @@ def test_a_task_the_cluster_fails_costs_only_the_point_that_failed_it(monkeypatc
     monkeypatch.setattr(sweep_run, 'run_point', run_point)
     monkeypatch.setattr(sweep_run, '_client', in_process_cluster)
     rows = []
-    sweep_run._run_on_dask([sweep_point.PointTask(i, {'x': float(i)}, {}, None, ('y',)) for i in range(20)],
+    sweep_run._run_on_dask([sweep_run.PointTask(i, {'x': float(i)}, {}, None, ('y',)) for i in range(20)],
                            rows.append, None, 2)
     assert sorted(r['point'] for r in rows) == list(range(20))
     assert [r['point'] for r in rows if r['error']] == [3]
@@ -230,3 +230,40 @@ def test_a_results_directory_of_another_sweep_is_refused(tmp_path):
     with pytest.raises(StoreError, match='add --resume'):
         SweepStore(tmp_path / 'out', first).open(resume=False)
     assert SweepStore(tmp_path / 'out', first).open(resume=True) == {1}
+
+
+def test_the_long_lived_cluster_is_used_by_sweep_run_until_it_is_stopped(tmp_path):
+    """`sweep cluster start` leaves a scheduler and warm workers running in the background,
+    `sweep run` (no --scheduler / --workers / --serial) takes the serial rows from it to the
+    last bit, `sweep cluster stop` ends every process of it and the next run starts a
+    cluster of its own."""
+    env = {**os.environ, 'XDG_RUNTIME_DIR': str(tmp_path / 'runtime')}
+    sweep_exe = [executable('clutch_bringup', 'sweep')]
+
+    def sweep_cmd(*args):
+        return subprocess.run([*sweep_exe, *args], env=env, capture_output=True, text=True, timeout=300)
+    path = sweep_file(tmp_path, '''
+        fixed: {duration_s: 0.3}
+        axes:
+          lining_state: [0.0, 1.0]
+          engagement_time_s: [0.3, 0.5]
+        outputs: [final_lockup_s, judder_index_rad_s2, peak_disc_temperature_C]
+    ''')
+    started = sweep_cmd('cluster', 'start', '--workers', '1')
+    assert started.returncode == 0, started.stderr
+    state = (tmp_path / 'runtime' / 'clutch_hil' / 'sweep-cluster.json')
+    pid = __import__('json').loads(state.read_text())['pid']
+    try:
+        assert sweep_cmd('cluster', 'start').returncode == 1          # one at a time
+        used = sweep_cmd('run', str(path), '-o', str(tmp_path / 'on_cluster'), '--no-progress')
+        assert used.returncode == 0 and 'on the sweep cluster of 1 workers' in used.stderr, used.stderr
+    finally:
+        stopped = sweep_cmd('cluster', 'stop')
+    assert stopped.returncode == 0 and 'stopped' in stopped.stdout
+    assert not state.exists()
+    with pytest.raises(ProcessLookupError):
+        os.killpg(pid, 0)                                   # the server's session is gone
+    sweep = load_sweep(path)
+    serial, _ = run_sweep(sweep, SweepStore(tmp_path / 'serial', sweep), serial=True, progress=False)
+    assert bits(pq.read_table(tmp_path / 'on_cluster' / 'results.parquet')) == bits(serial)
+    assert 'sweep cluster: none was running' in sweep_cmd('cluster', 'stop').stdout

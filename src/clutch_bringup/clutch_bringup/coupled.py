@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from clutch_bringup import coupled_loop
+from clutch_bringup.profile_periods import (profile_driver_inputs, profile_loads,  # noqa: F401
+                                            profile_times_s)
 from clutch_common.cdr import TEMPERATURE_FIELDS
 from clutch_dynamics import kernel
 from clutch_dynamics.input_guard import ClampLoadGuard, GuardSettings
@@ -232,21 +234,3 @@ def _run_python(sim, net, settings, guard, stamps, commanded, demands, brakes, d
                                  row[omega + i_disc])
                 out[:] = thermal_row(th)
                 coupling.offer_temperature(inputs.t_end_ns, th.disc_temperature)
-
-
-def profile_times_s(periods, period_ns=1_000_000):
-    """Profile times [s] of the period starts, as the profile player plays them from t = 0
-    (profile time = stamp_ns / 1e9)."""
-    return np.arange(periods, dtype=np.int64) * int(period_ns) / 1e9
-
-
-def profile_loads(profile, periods, period_ns=1_000_000):
-    """Clamp loads [N] of a clutch_driver_input Profile at the period starts."""
-    return profile.clamp_load_at(profile_times_s(periods, period_ns))
-
-
-def profile_driver_inputs(profile, periods, period_ns=1_000_000):
-    """{engine_torque_demands_Nm, brake_torques_Nm} of a Profile at the period starts
-    (keyword arguments of simulate)."""
-    demands, brakes = profile.driver_inputs_at(profile_times_s(periods, period_ns))
-    return {'engine_torque_demands_Nm': demands, 'brake_torques_Nm': brakes}

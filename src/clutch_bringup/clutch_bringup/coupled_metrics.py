@@ -8,9 +8,8 @@ residual from it: the numbers of ``inspect report`` on that bag, exactly.
 """
 import numpy as np
 
-from clutch_bringup.coupled import THERMAL_FIELDS
+from clutch_common.cdr import TEMPERATURE_FIELDS as THERMAL_FIELDS    # coupled.THERMAL_FIELDS
 from clutch_dynamics import engagement_metrics as engagement
-from clutch_dynamics import kernel
 
 NS_PER_S = 1_000_000_000
 
@@ -35,6 +34,7 @@ def stamp_seconds(stamp_ns):
 
 def series(result):
     """The engagement.Series that the bag of this CoupledResult would give."""
+    from clutch_dynamics import kernel     # numba: only to run, not to name the outputs
     out = engagement.Series()
     sim, rows = result.simulator, result.dynamics
     names = list(sim.names)

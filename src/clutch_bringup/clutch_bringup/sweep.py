@@ -39,7 +39,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import qmc
 
 from clutch_bringup import scenario as scn
 from clutch_bringup import sweep_axes
@@ -146,6 +145,7 @@ class Sweep:
         if self.sampling == 'random':
             unit = np.random.default_rng(self.seed).random((self.points, len(self.axes)))
         else:
+            from scipy.stats import qmc      # only here: scipy.stats takes half a second to import
             unit = qmc.LatinHypercube(d=len(self.axes), rng=self.seed).random(self.points)
         return [{axis.name: _sample(axis, u) for axis, u in zip(self.axes, row)} for row in unit]
 

@@ -26,7 +26,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from clutch_bringup import coupled
+from clutch_bringup import profile_periods
 from clutch_bringup import scenario as scn
 from clutch_driver_input.profiles import ProfileError, load_profile
 from clutch_dynamics.friction import LiningError, load_lining
@@ -251,7 +251,7 @@ def driver_inputs(config):
     """The point's engine torque demands and brake torques (coupled.simulate keywords), on
     the played profile's time scale."""
     s = config.scenario
-    return coupled.profile_driver_inputs(played_profile(config), s.periods, s.period_ns)
+    return profile_periods.profile_driver_inputs(played_profile(config), s.periods, s.period_ns)
 
 
 def clamp_loads(config):
@@ -260,7 +260,7 @@ def clamp_loads(config):
     scenario.clamp_loads of the scenario."""
     s = config.scenario
     _, peak_N = peak_of(profile_of(s))
-    loads = coupled.profile_loads(played_profile(config), s.periods, s.period_ns)
+    loads = profile_periods.profile_loads(played_profile(config), s.periods, s.period_ns)
     if config.clamp_load_peak_N is not None:
         if not peak_N > 0.0:
             raise AxisError(CLAMP_LOAD_PEAK, f'profile {s.profile} never applies a clamp load')

@@ -2,6 +2,7 @@
 
   sweep run SWEEP.yaml [-o DIR] [--resume] [--scheduler tcp://HOST:PORT | --workers N | --serial]
   sweep map DIR [--x AXIS --y AXIS] [--fix AXIS=VALUE] [--aggregate max] [--limit OUTPUT=MAX]
+  sweep cluster start [--workers N] | stop
 
 `run` checks the whole sweep file first (one line naming the file, the axis and the
 problem, exit 2, before any point runs), then runs every point through
@@ -11,6 +12,9 @@ merges them into DIR/results.parquet (and results.csv with --csv), and draws the
 of the file's `map:` block into DIR/maps. A killed or interrupted sweep continues with
 the same command and --resume, running only the points it has no row of.
 `map` draws the maps of a results directory over any two axes.
+`cluster start` keeps a local cluster running in the background (its workers with the
+compiled kernels loaded) that every `run` without --scheduler, --workers or --serial
+uses, so a sweep starts in about a second; `cluster stop` ends it.
 Exit codes: 0 done (failed points are rows with their error), 1 cluster unreachable,
 2 bad input, 130 interrupted (the rows so far are kept and merged).
 """
@@ -24,10 +28,10 @@ from pathlib import Path
 
 import yaml
 
-from clutch_bringup import sweep_run
+from clutch_bringup import sweep_cluster, sweep_run
 from clutch_bringup.coupled_metrics import OUTPUTS
 from clutch_bringup.sweep import AGGREGATES, MapSpec, SweepError, load_sweep, shipped_sweeps
-from clutch_bringup.sweep_maps import MapInputError, maps_of_results
+from clutch_bringup.sweep_region import MapInputError
 from clutch_bringup.sweep_store import StoreError, SweepStore, read_manifest
 
 SWEEP_FILE_HELP = """sweep file (YAML):
@@ -129,6 +133,9 @@ def _where(args):
         return 'in this process'
     if args.scheduler:
         return f'on the Dask cluster at {args.scheduler}'
+    state = sweep_cluster.running() if args.workers is None else None
+    if state is not None:
+        return f"on the sweep cluster of {state['workers']} workers at {state['address']}"
     return f'on a local Dask cluster of {args.workers or sweep_run.available_cores()} workers'
 
 
@@ -155,6 +162,7 @@ def run_main(*, args):
     print(f'sweep {sweep.name}: {table.num_rows} rows ({ran} run now in {elapsed:.1f} s{rate}; '
           f'{failed} failed: see the error column) -> {store.results}', file=sys.stderr)
     if args.maps and sweep.map is not None:
+        from clutch_bringup.sweep_maps import maps_of_results     # matplotlib: only to draw
         _print_region(*maps_of_results(directory, sweep.map))
     return 0
 
@@ -167,14 +175,32 @@ def map_main(*, args):
     problem = spec.problem(manifest['axes'], manifest['outputs'])
     if problem:
         raise SweepError(args.directory, problem[0], problem[1])
+    from clutch_bringup.sweep_maps import maps_of_results
     _print_region(*maps_of_results(args.directory, spec, args.output))
     return 0
+
+
+def cluster_main(*, args):
+    if args.action == 'start':
+        state = sweep_cluster.start(args.workers or sweep_run.available_cores())
+        print(f"sweep cluster: {state['workers']} workers at {state['address']} (pid {state['pid']}); "
+              '`sweep run` uses it until `sweep cluster stop`')
+        return 0
+    state = sweep_cluster.stop()
+    print('sweep cluster: stopped' if state else 'sweep cluster: none was running')
+    return 0
+
+
+def add_cluster_arguments(parser):
+    parser.add_argument('action', choices=('start', 'stop'))
+    parser.add_argument('--workers', type=_workers, metavar='N',
+                        help='start: worker processes (default: the cores available)')
 
 
 def build_parser():
     parser = argparse.ArgumentParser(prog='sweep', description=__doc__, epilog=SWEEP_FILE_HELP,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    verbs = parser.add_subparsers(dest='verb', required=True, metavar='{run,map}')
+    verbs = parser.add_subparsers(dest='verb', required=True, metavar='{run,map,cluster}')
     run = verbs.add_parser('run', help='run a sweep file', description=__doc__, epilog=SWEEP_FILE_HELP,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     add_run_arguments(run)
@@ -185,6 +211,11 @@ def build_parser():
                                         'and the operating region inside the limits (--limit).')
     add_map_arguments(draw)
     draw.set_defaults(main=map_main)
+    cluster = verbs.add_parser('cluster', help='start or stop the long-lived local cluster',
+                               description=sweep_cluster.__doc__,
+                               formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_cluster_arguments(cluster)
+    cluster.set_defaults(main=cluster_main)
     return parser
 
 
@@ -196,7 +227,7 @@ def main(argv=None):
     except (SweepError, StoreError, MapInputError) as error:
         print(f'sweep: error: {error}', file=sys.stderr)
         return 2
-    except sweep_run.ClusterError as error:
+    except (sweep_run.ClusterError, sweep_cluster.ClusterStateError) as error:
         print(f'sweep: error: {error}', file=sys.stderr)
         return 1
 

@@ -20,7 +20,7 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from clutch_bringup.sweep_region import map_data, region_lines  # noqa: E402
+from clutch_bringup.sweep_region import MapInputError, map_data, region_lines  # noqa: E402
 from clutch_bringup.sweep_store import read_manifest, read_rows  # noqa: E402
 
 REGION_COLOUR = '#ff00ff'
@@ -128,10 +128,6 @@ def draw_maps(data, spec, out_dir):
         plt.close(fig)
         paths.append(path)
     return paths
-
-
-class MapInputError(ValueError):
-    """Rows that cannot be mapped as asked (message for the user)."""
 
 
 def maps_of_results(directory, spec, out_dir=None):

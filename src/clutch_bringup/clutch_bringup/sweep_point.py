@@ -15,13 +15,11 @@ error text and no outputs; it never raises.
 import threading
 import time
 from collections import OrderedDict
-from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
 from clutch_bringup import coupled, coupled_metrics, sweep_axes
-from clutch_bringup import scenario as scn
 from clutch_dynamics.simulator import DrivelineSimulator
 from clutch_thermal.network import ThermalNetwork
 from clutch_thermal.parameters import load_parameters
@@ -31,17 +29,6 @@ SIMULATORS_PER_THREAD = 16
 _local = threading.local()
 
 
-@dataclass(frozen=True)
-class PointTask:
-    """What a worker needs for one point (pickled to it)."""
-
-    index: int              # the point's number in the sweep
-    values: dict            # {axis: value}: the row's inputs
-    fixed: dict             # {name: value} the sweep sets for every point
-    base: scn.Scenario      # the sweep's base scenario
-    outputs: tuple          # coupled_metrics.OUTPUTS names the row carries
-
-
 def _frozen(mapping):
     return tuple(sorted(mapping.items()))
 
@@ -49,13 +36,14 @@ def _frozen(mapping):
 def simulator_for(arguments):
     """The worker thread's DrivelineSimulator for these coupled.simulate arguments, at t = 0."""
     key = (arguments['topology'], arguments['dynamics_parameters'], arguments['lining'],
-           _frozen(arguments['dynamics_overrides']))
+           arguments['period_ns'], _frozen(arguments['dynamics_overrides']))
     cache = _local.__dict__.setdefault('simulators', OrderedDict())
     simulator = cache.pop(key, None)
     if simulator is None:
         simulator = DrivelineSimulator.from_config(
             topology=arguments['topology'], parameters=arguments['dynamics_parameters'],
-            lining=arguments['lining'], **arguments['dynamics_overrides'])
+            lining=arguments['lining'], period_s=arguments['period_ns'] / 1e9,
+            **arguments['dynamics_overrides'])
     else:
         simulator.restart(0.0)
     cache[key] = simulator
@@ -91,6 +79,13 @@ def run(config):
         raise FloatingPointError(f'divergence: the driveline state is not finite from '
                                  f't = {result.t[np.argmin(finite)]:g} s')
     return result
+
+
+def warm_up():
+    """Import and load what a point runs (the compiled kernels from numba's disk cache,
+    scipy.signal for the judder index) with a few periods of the paper's engagement and
+    their report, so the first point does not wait for them."""
+    coupled_metrics.report(coupled.simulate(np.full(40, 500.0), coupling_periods=10))
 
 
 def run_point(task):

@@ -36,6 +36,10 @@ class MapData:
         return inside
 
 
+class MapInputError(ValueError):
+    """Rows that cannot be mapped as asked (message for the user)."""
+
+
 def _floats(column):
     return np.array([np.nan if v is None else float(v) for v in column])
 

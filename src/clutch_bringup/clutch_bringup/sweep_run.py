@@ -2,8 +2,11 @@
 as it arrives.
 
 Where the points run:
-- default: a LocalCluster started here (worker processes, one thread each, no dashboard),
-  as many workers as this process may use cores (or ``workers``); closed at the end;
+- default: the long-lived local cluster of `sweep cluster start` while it runs
+  (clutch_bringup.sweep_cluster), else a LocalCluster started here (worker processes, one
+  thread each, no dashboard, the kernels preloaded: clutch_bringup.sweep_worker), as many
+  workers as this process may use cores (or ``workers``: always a cluster of its own);
+  closed at the end;
 - ``scheduler='tcp://HOST:PORT'``: an existing Dask cluster, used as it is (its workers
   must have clutch-hil installed and see the same files: shipped data always, user
   profiles and parameter files at the same paths);
@@ -23,16 +26,30 @@ import itertools
 import logging
 import os
 import sys
+from dataclasses import dataclass
 
 from tqdm import tqdm
 
-from clutch_bringup.sweep_point import PointTask, run_point
+from clutch_bringup import scenario as scn
+from clutch_bringup import sweep_cluster
 
 #: tasks in flight per worker thread
 WINDOW = 4
 #: most points in one Dask task (a point of the paper engagement takes 70-100 ms on a worker
 #: here; the sweep process spends about 2-3 ms of CPU on an empty task)
-POINTS_PER_TASK = 4
+POINTS_PER_TASK = 8
+
+
+@dataclass(frozen=True)
+class PointTask:
+    """What a worker needs for one point (pickled to it)."""
+
+    index: int              # the point's number in the sweep
+    values: dict            # {axis: value}: the row's inputs
+    fixed: dict             # {name: value} the sweep sets for every point
+    base: scn.Scenario      # the sweep's base scenario
+    outputs: tuple          # coupled_metrics.OUTPUTS names the row carries
+
 
 
 class ClusterError(RuntimeError):
@@ -58,10 +75,15 @@ def _client(scheduler, workers):
             return Client(scheduler, timeout='10s'), None
         except (OSError, TimeoutError) as error:
             raise ClusterError(f'cannot reach the Dask scheduler at {scheduler}: {error}') from None
+    if workers is None:
+        state = sweep_cluster.running()
+        if state is not None:
+            return Client(state['address'], timeout='10s'), None
     # its logs stay quiet (a worker's heartbeat racing the shutdown logs a traceback); a
     # task the cluster fails is handled by _run_on_dask
     cluster = LocalCluster(n_workers=workers or available_cores(), threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.CRITICAL)
+                           dashboard_address=None, silence_logs=logging.CRITICAL,
+                           preload=sweep_cluster.WORKER_PRELOAD)
     return Client(cluster), cluster
 
 
@@ -69,6 +91,13 @@ def _failed_row(task, error):
     """The row of a point whose task the cluster failed."""
     return {'point': task.index, **task.values, **dict.fromkeys(task.outputs),
             'error': f'{type(error).__name__}: {error}', 'wall_time_s': None}
+
+
+def run_point(task):
+    """The row of one point (sweep_point.run_point, which loads the models: it is imported
+    where the points run, so the sweep process itself loads none with a cluster)."""
+    from clutch_bringup.sweep_point import run_point as run_one
+    return run_one(task)
 
 
 def run_points_task(point_tasks):

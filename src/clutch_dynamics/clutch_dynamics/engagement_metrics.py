@@ -24,6 +24,7 @@ Memory: a few float64 per message (about 100 bytes per period).
 """
 from array import array
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -101,8 +102,8 @@ def judder_index(t, acceleration, t_end, window_s=JUDDER_WINDOW_S, band_hz=JUDDE
         return None
     # scipy.signal is imported here, not with the module: it takes about 1 s, which every
     # `inspect` verb that computes no judder index (info, csv, recover) would pay
-    from scipy.signal import butter, sosfiltfilt
-    sos = butter(4, band_hz, btype='bandpass', fs=1.0 / dt, output='sos')
+    from scipy.signal import sosfiltfilt
+    sos = _band_pass(tuple(band_hz), 1.0 / dt)
     if len(t) <= 3 * 2 * len(sos) + 1:
         return None
     filtered = sosfiltfilt(sos, acceleration)
@@ -110,6 +111,15 @@ def judder_index(t, acceleration, t_end, window_s=JUDDER_WINDOW_S, band_hz=JUDDE
     if np.count_nonzero(window) < 2:
         return None
     return float(np.sqrt(np.mean(filtered[window] ** 2)))
+
+
+@lru_cache(maxsize=16)
+def _band_pass(band_hz, sample_rate_hz):
+    """The 4th-order Butterworth band-pass of judder_index as second-order sections (designed
+    once per band and rate: the design costs more than the filtering of a sweep point)."""
+    from scipy.signal import butter
+    sos = butter(4, band_hz, btype='bandpass', fs=sample_rate_hz, output='sos')
+    return sos
 
 
 def _last(column):

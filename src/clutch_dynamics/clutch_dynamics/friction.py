@@ -21,8 +21,8 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from clutch_common import yaml_cache
 from clutch_common.lining_state import (LINING_STATE_PREFIX, LiningStateError,
                                         between_new_and_worn, lining_state, lining_state_name)
 
@@ -87,8 +87,8 @@ class LiningTable:
 
 def _table1_rows():
     """{lining: {'temperature [degC]', 'intercept [-]', 'slope [s/m]': ndarray}} of Table 1."""
-    data = yaml.safe_load(resources.files(__package__).joinpath(
-        'data/gkinis2019_linings.yaml').read_text())['linings']
+    data = yaml_cache.load_file(str(resources.files(__package__).joinpath(
+        'data/gkinis2019_linings.yaml')))['linings']
     return {name: {key: np.array(values, dtype=float) for key, values in row.items()}
             for name, row in data.items()}
 

@@ -8,8 +8,9 @@ dop853: the 8th-order, 12-stage Dormand-Prince method, its coefficients taken fr
         interval (h lambda >= -6.39, RK4: -2.785; tests) lets it step up to 220 us past
         RK4's 96 us limit set by the overdamped mode of about -2.9e4 1/s.
 """
+from functools import lru_cache
+
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients
 
 RK4 = (np.array([[0.0, 0.0, 0.0, 0.0],
                  [0.5, 0.0, 0.0, 0.0],
@@ -17,16 +18,24 @@ RK4 = (np.array([[0.0, 0.0, 0.0, 0.0],
                  [0.0, 0.0, 1.0, 0.0]]),
        np.array([1.0, 2.0, 2.0, 1.0]) / 6.0)
 
-_S = dop853_coefficients.N_STAGES
-DOP853 = (np.array(dop853_coefficients.A[:_S, :_S]), np.array(dop853_coefficients.B))
 
-METHODS = {'rk4': RK4, 'dop853': DOP853}
+@lru_cache(maxsize=1)
+def _dop853():
+    # scipy.integrate is imported here, when a simulator is built: it takes most of a
+    # second, which a process that only names the methods (a sweep's client) need not pay
+    from scipy.integrate._ivp import dop853_coefficients
+    stages = dop853_coefficients.N_STAGES
+    return (np.array(dop853_coefficients.A[:stages, :stages]), np.array(dop853_coefficients.B))
+
+
+METHODS = {'rk4': lambda: RK4, 'dop853': _dop853}
 
 
 def tableau(name):
     """(a, b) of a method: a shape (s, s) strictly lower triangular, b shape (s,)."""
     try:
-        return METHODS[name]
+        make = METHODS[name]
     except KeyError:
         raise ValueError(f'unknown integration method {name!r}: expected one of '
                          f'{", ".join(METHODS)}') from None
+    return make()

@@ -18,6 +18,8 @@ from typing import Optional
 
 import yaml
 
+from clutch_common import yaml_cache
+
 from clutch_common.lining_state import (LiningStateError, between_new_and_worn, lining_state,
                                         lining_state_name)
 
@@ -151,7 +153,7 @@ def load_parameters(path=None, lining='new', **overrides):
     """
     path = Path(path) if path else DEFAULT_PARAMETERS
     try:
-        data = yaml.safe_load(path.read_text(encoding='utf-8'))
+        data = yaml_cache.load_file(path)
         name, lin = _lining_properties(path, data['linings'], lining)
         steel, geo = data['steel'], data['geometry']
         ass, cond = data['assumptions'], data['conditions']
