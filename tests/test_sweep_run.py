@@ -127,7 +127,7 @@ def test_a_task_the_cluster_fails_costs_only_the_point_that_failed_it(monkeypatc
     monkeypatch.setattr(sweep_run, '_client', in_process_cluster)
     rows = []
     sweep_run._run_on_dask([sweep_run.PointTask(i, {'x': float(i)}, {}, None, ('y',)) for i in range(20)],
-                           rows.append, None, 2)
+                           rows.extend, None, 2)
     assert sorted(r['point'] for r in rows) == list(range(20))
     assert [r['point'] for r in rows if r['error']] == [3]
     assert rows[[r['point'] for r in rows].index(3)]['error'] == 'RuntimeError: worker lost'
@@ -175,7 +175,7 @@ def test_a_sigkilled_sweep_resumes_without_losing_or_redoing_a_written_row(tmp_p
         except ProcessLookupError:
             pass
         log.close()
-    before = {int(p.stem.split('-')[1]): pq.read_table(p).to_pylist()[0] for p in parts.glob('point-*.parquet')}
+    before = {row['point']: row for p in parts.glob('point-*.parquet') for row in pq.read_table(p).to_pylist()}
     assert 5 <= len(before) < 60 and not (out / 'results.parquet').exists(), (tmp_path / 'killed.log').read_text()
     (parts / '.point-0000059.parquet.12345.tmp').write_bytes(b'PAR1 half a file')   # as a kill mid-write leaves
 
@@ -224,7 +224,7 @@ def test_a_results_directory_of_another_sweep_is_refused(tmp_path):
     store = SweepStore(tmp_path / 'out', first)
     store.open(resume=False)
     assert SweepStore(tmp_path / 'out', first).open(resume=False) == set()     # no row yet: taken over
-    store.write({'point': 1, 'lining_state': 1.0, 'error': 'ValueError: for the test', 'wall_time_s': 0.0})
+    store.write([{'point': 1, 'lining_state': 1.0, 'error': 'ValueError: for the test', 'wall_time_s': 0.0}])
     with pytest.raises(StoreError, match='holds another sweep'):
         SweepStore(tmp_path / 'out', other).open(resume=True)
     with pytest.raises(StoreError, match='add --resume'):

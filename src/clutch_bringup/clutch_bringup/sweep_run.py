@@ -17,8 +17,8 @@ Points are independent; a Dask task (pure=False) runs a few of them one after th
 so the client's and the scheduler's cost per task, paid in this process on the cores the
 workers need, is spread over several points. At most WINDOW tasks per worker thread are in
 flight, so a large sweep does not queue all its points on the scheduler at once. Only this
-process writes results (sweep_store), the rows of a task as soon as it is done: a killed
-sweep loses no written row (the points of a task still running are run again on resume).
+process writes results (sweep_store), the rows of a task as one part as soon as it is done:
+a killed sweep loses no written row (the points of a task still running are run again on resume).
 When the cluster itself fails a task (a worker killed, say), its points are run again one
 task each, and only a point whose own task fails becomes a row with that error.
 """
@@ -138,8 +138,7 @@ def _run_on_dask(pending, deliver, scheduler, workers):
                         submit([task])
                     continue
                 rows = [_failed_row(chunk[0], error)]
-            for row in rows:
-                deliver(row)
+            deliver(rows)
             next_chunk = next(pending, None)
             if next_chunk is not None:
                 submit(next_chunk)
@@ -157,13 +156,13 @@ def run_points(sweep, store, *, scheduler=None, workers=None, serial=False, prog
     bar = tqdm(total=total, initial=len(done), unit='point', desc=sweep.name, file=sys.stderr,
                disable=not progress, dynamic_ncols=True, smoothing=0.1)
 
-    def deliver(row):
-        store.write(row)
-        bar.update()
+    def deliver(rows):
+        store.write(rows)
+        bar.update(len(rows))
     try:
         if serial:
             for task in todo:
-                deliver(run_point(task))
+                deliver([run_point(task)])
         elif todo:
             _run_on_dask(todo, deliver, scheduler, workers)
     finally:

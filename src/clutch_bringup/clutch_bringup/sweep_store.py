@@ -6,7 +6,8 @@ Layout of DIR::
     sweep.json          what the rows belong to: the sweep file, its fingerprint, sampling,
                         axes, outputs and map (what `sweep map` needs without the file)
     sweep.yaml          a copy of the sweep file as run
-    parts/point-<n>.parquet   one finished point (one row), written whole or not at all
+    parts/point-<n>.parquet   the rows of finished points (a Dask task's, from point n on;
+                        one in --serial), written whole or not at all
     results.parquet     every row in point order (written when the run ends or is stopped)
     results.csv         the same as CSV (--csv)
 
@@ -145,15 +146,18 @@ class SweepStore:
 
     def done(self):
         """Point numbers with a row on disk."""
-        done = {int(PART.fullmatch(p.name).group(1)) for p in _part_paths(self.directory)}
-        if self.results.exists():
-            done.update(pq.read_table(self.results, columns=['point'])['point'].to_pylist())
+        done = set()
+        for path in [*_part_paths(self.directory), self.results]:
+            if path.exists():
+                done.update(pq.read_table(path, columns=['point'])['point'].to_pylist())
         return done
 
-    def write(self, row):
-        """One finished point's row, durably (module doc)."""
-        table = pa.Table.from_pylist([row], schema=self.schema)
-        _write_atomically(table, self.parts / f"point-{row['point']:07d}.parquet", pq.write_table)
+    def write(self, rows):
+        """Finished points' rows (a list: one task's), durably, as one part (module doc): a
+        part per task, not per row, costs the sweep process 1.7 ms of CPU (two fsyncs and
+        a parquet file) per task instead of per point."""
+        table = pa.Table.from_pylist(rows, schema=self.schema)
+        _write_atomically(table, self.parts / f"point-{rows[0]['point']:07d}.parquet", pq.write_table)
 
     def consolidate(self, csv=False):
         """Merge the parts into results.parquet (and write results.csv); returns the Table."""
