@@ -10,8 +10,8 @@ the rows) on a small and a large grid of the same points; the line through the t
     points on that line: cluster start, imports, first loads, merge and shutdown).
 Ways of running: the default local cluster of 1 and 2 workers (`--workers N`: started and
 closed by the command), the long-lived cluster of `sweep cluster start` (2 workers,
-started once before, not counted), and in the sweep process (`--serial`). Also the wall
-time of a --points sweep (default 1000) on the local cluster, start-up included, and the
+started just before, not counted), and in the sweep process (`--serial`). Also the wall
+time of a --points sweep (default 1000) on both clusters, start-up included, and the
 parallel efficiency 1 -> 2 workers (rate with 2 / (2 x rate with 1)). Each measurement is
 repeated --repeat times, the ways interleaved, and printed as a range: the machine is
 shared, so single figures move.
@@ -81,7 +81,7 @@ def main():
     ways = {'local cluster, 1 worker': ('--workers', '1'), 'local cluster, 2 workers': ('--workers', '2'),
             'long-lived cluster, 2 workers': (), 'this process (--serial)': ('--serial',)}
     results = {name: [] for name in ways}
-    long_walls = []
+    long_walls, long_lived_walls = [], []
     with tempfile.TemporaryDirectory(prefix='bench_sweep-') as directory:
         small, large = sweep_file(directory, args.small), sweep_file(directory, args.large)
         subprocess.run([*SWEEP, 'cluster', 'stop'], capture_output=True)
@@ -100,9 +100,15 @@ def main():
                 print(f'run {run + 1}: {name}: {rate:.0f} points/s at the margin, start-up {startup:.2f} s '
                       f'({args.small} points {walls[0]:.2f} s, {args.large} points {walls[1]:.2f} s)', flush=True)
             if args.points:
-                long_walls.append(timed_sweep(sweep_file(directory, args.points), directory, '--workers', '2'))
-                print(f'run {run + 1}: {args.points} points, local cluster of 2 workers: {long_walls[-1]:.1f} s '
-                      'wall, start-up included', flush=True)
+                many = sweep_file(directory, args.points)
+                long_walls.append(timed_sweep(many, directory, '--workers', '2'))
+                subprocess.run([*SWEEP, 'cluster', 'start', '--workers', '2'], check=True, capture_output=True)
+                try:
+                    long_lived_walls.append(timed_sweep(many, directory))
+                finally:
+                    subprocess.run([*SWEEP, 'cluster', 'stop'], check=True, capture_output=True)
+                print(f'run {run + 1}: {args.points} points, 2 workers: {long_walls[-1]:.1f} s wall on the local '
+                      f'cluster, {long_lived_walls[-1]:.1f} s on the long-lived one, start-up included', flush=True)
     print(f'\nthe paper engagement (1.0 s simulated a point), `sweep run` timed whole, {args.repeat} runs:')
     for name, values in results.items():
         print(f'  {name:30s}: {span([r for r, _ in values], "{:.0f}")} points/s at the margin, '
@@ -112,7 +118,8 @@ def main():
     print(f'  parallel efficiency 1 -> 2 workers (local cluster, at the margin): '
           f'{span([100 * e for e in efficiency], "{:.0f}")} %')
     if long_walls:
-        print(f'  {args.points} points on the local cluster of 2 workers: {span(long_walls)} s wall, start-up included')
+        print(f'  {args.points} points, 2 workers, start-up included: {span(long_walls)} s wall on the local '
+              f'cluster, {span(long_lived_walls)} s on the long-lived one')
 
 
 if __name__ == '__main__':
