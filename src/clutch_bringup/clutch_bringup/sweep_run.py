@@ -35,8 +35,9 @@ from clutch_bringup import sweep_cluster
 
 #: tasks in flight per worker thread
 WINDOW = 4
-#: most points in one Dask task (a point of the paper engagement takes 70-100 ms on a worker
-#: here; the sweep process spends about 2-3 ms of CPU on an empty task)
+#: most points in one Dask task (a point of the paper engagement takes about 16 ms on a
+#: worker here; the sweep process spends about 2-3 ms of CPU on an empty task and 1.7 ms
+#: writing a task's rows)
 POINTS_PER_TASK = 8
 
 
