@@ -79,7 +79,10 @@ def _client(scheduler, workers):
     if workers is None:
         state = sweep_cluster.running()
         if state is not None:
-            return Client(state['address'], timeout='10s'), None
+            try:
+                return Client(state['address'], timeout='10s'), None
+            except (OSError, TimeoutError):     # its server's pid taken by another process
+                pass
     # its logs stay quiet (a worker's heartbeat racing the shutdown logs a traceback); a
     # task the cluster fails is handled by _run_on_dask
     cluster = LocalCluster(n_workers=workers or available_cores(), threads_per_worker=1, processes=True,
