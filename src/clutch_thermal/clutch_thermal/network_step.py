@@ -47,7 +47,8 @@ C_FLYWHEEL_D, C_FLYWHEEL_D2, C_PP_INNER_D, C_PP_INNER_D2, C_PP_OUTER_D, C_PP_OUT
 # exposed areas [m^2]: disc rims, flywheel engine face, uncovered clutch-side face and rim,
 # pressure plate face and rims
 C_A_DISC_INNER_RIM, C_A_DISC_OUTER_RIM, C_A_FLYWHEEL_ENGINE_FACE = 30, 31, 32
-C_A_FLYWHEEL_UNCOVERED_FACE, C_A_FLYWHEEL_RIM, C_A_PP_FACE, C_A_PP_INNER_RIM, C_A_PP_OUTER_RIM = 33, 34, 35, 36, 37
+C_A_FLYWHEEL_UNCOVERED_FACE, C_A_FLYWHEEL_RIM = 33, 34
+C_A_PP_FACE, C_A_PP_INNER_RIM, C_A_PP_OUTER_RIM = 35, 36, 37
 N_COEFFICIENTS = 38
 
 # return codes of advance (ThermalNetwork turns them into its ValueError messages)
