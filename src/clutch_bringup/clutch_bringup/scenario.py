@@ -424,14 +424,14 @@ def _profile(s):
 
 def clamp_loads(s):
     """The clamp loads [N] the profile player commands at each period start."""
-    from clutch_bringup.coupled import profile_loads
+    from clutch_bringup.profile_periods import profile_loads
     return profile_loads(_profile(s), s.periods, s.period_ns)
 
 
 def driver_inputs(s):
     """{engine_torque_demands_Nm, brake_torques_Nm} the profile player commands with them
     (keyword arguments of coupled.simulate)."""
-    from clutch_bringup.coupled import profile_driver_inputs
+    from clutch_bringup.profile_periods import profile_driver_inputs
     return profile_driver_inputs(_profile(s), s.periods, s.period_ns)
 
 
