@@ -13,6 +13,7 @@ it. A state file whose server is gone is stale and ignored.
 import argparse
 import json
 import logging
+import multiprocessing
 import os
 import signal
 import subprocess
@@ -21,7 +22,7 @@ import threading
 import time
 from pathlib import Path
 
-#: modules every worker of the sweeps' clusters preloads
+#: modules every spawned worker of the sweeps' local clusters preloads
 WORKER_PRELOAD = ['clutch_bringup.sweep_worker']
 START_TIMEOUT_S = 120.0
 
@@ -100,15 +101,33 @@ def stop(timeout_s=30.0):
     return state
 
 
+def local_cluster(workers):
+    """A LocalCluster of `workers` single-threaded worker processes (no dashboard, quiet logs:
+    a worker's heartbeat racing the shutdown logs a traceback) with the sweep code and the
+    compiled kernels loaded. Where fork exists this process loads them (sweep_point.warm_up)
+    and the workers are forked from it, so they start with everything loaded: about 0.5 s for
+    two, and closing takes 0.05 s, where spawned workers took about 3 s of CPU each to import
+    and load (on the cores the sweep needs) and closing 0.7 s. Elsewhere spawned workers
+    preload them (WORKER_PRELOAD)."""
+    import dask
+    from distributed import LocalCluster
+    options = dict(n_workers=workers, threads_per_worker=1, processes=True,
+                   dashboard_address=None, silence_logs=logging.CRITICAL)
+    if 'fork' not in multiprocessing.get_all_start_methods():
+        return LocalCluster(**options, preload=WORKER_PRELOAD)
+    from clutch_bringup.sweep_point import warm_up
+    warm_up()
+    # for the nannies' restarts too, so not only while the cluster is made
+    dask.config.set({'distributed.worker.multiprocessing-method': 'fork'})
+    return LocalCluster(**options)
+
+
 def serve(workers, path):
     """The server: a LocalCluster until SIGTERM / SIGINT, its state in path meanwhile."""
-    from distributed import LocalCluster
     stopped = threading.Event()
     for number in (signal.SIGTERM, signal.SIGINT):
         signal.signal(number, lambda *_: stopped.set())
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.CRITICAL,
-                      preload=WORKER_PRELOAD) as cluster:
+    with local_cluster(workers) as cluster:
         tmp = path.with_suffix(f'.{os.getpid()}.tmp')
         tmp.write_text(json.dumps({'address': cluster.scheduler_address, 'pid': os.getpid(),
                                    'workers': workers}))

@@ -4,9 +4,9 @@ as it arrives.
 Where the points run:
 - default: the long-lived local cluster of `sweep cluster start` while it runs
   (clutch_bringup.sweep_cluster), else a LocalCluster started here (worker processes, one
-  thread each, no dashboard, the kernels preloaded: clutch_bringup.sweep_worker), as many
-  workers as this process may use cores (or ``workers``: always a cluster of its own);
-  closed at the end;
+  thread each, no dashboard, forked from this process once it has loaded the kernels:
+  sweep_cluster.local_cluster), as many workers as this process may use cores (or
+  ``workers``: always a cluster of its own); closed at the end;
 - ``scheduler='tcp://HOST:PORT'``: an existing Dask cluster, used as it is (its workers
   must have clutch-hil installed and see the same files: shipped data always, user
   profiles and parameter files at the same paths);
@@ -23,7 +23,6 @@ When the cluster itself fails a task (a worker killed, say), its points are run 
 task each, and only a point whose own task fails becomes a row with that error.
 """
 import itertools
-import logging
 import os
 import sys
 from dataclasses import dataclass
@@ -70,7 +69,7 @@ def available_cores():
 
 def _client(scheduler, workers):
     """(distributed.Client, LocalCluster or None)."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
     if scheduler:
         try:
             return Client(scheduler, timeout='10s'), None
@@ -83,11 +82,8 @@ def _client(scheduler, workers):
                 return Client(state['address'], timeout='10s'), None
             except (OSError, TimeoutError):     # its server's pid taken by another process
                 pass
-    # its logs stay quiet (a worker's heartbeat racing the shutdown logs a traceback); a
-    # task the cluster fails is handled by _run_on_dask
-    cluster = LocalCluster(n_workers=workers or available_cores(), threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.CRITICAL,
-                           preload=sweep_cluster.WORKER_PRELOAD)
+    # a task the cluster fails is handled by _run_on_dask
+    cluster = sweep_cluster.local_cluster(workers or available_cores())
     return Client(cluster), cluster
 
 

@@ -8,7 +8,9 @@ dop853: the 8th-order, 12-stage Dormand-Prince method, its coefficients taken fr
         interval (h lambda >= -6.39, RK4: -2.785; tests) lets it step up to 220 us past
         RK4's 96 us limit set by the overdamped mode of about -2.9e4 1/s.
 """
+import importlib.util
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
@@ -21,11 +23,25 @@ RK4 = (np.array([[0.0, 0.0, 0.0, 0.0],
 
 @lru_cache(maxsize=1)
 def _dop853():
-    # scipy.integrate is imported here, when a simulator is built: it takes most of a
-    # second, which a process that only names the methods (a sweep's client) need not pay
-    from scipy.integrate._ivp import dop853_coefficients
-    stages = dop853_coefficients.N_STAGES
-    return (np.array(dop853_coefficients.A[:stages, :stages]), np.array(dop853_coefficients.B))
+    coefficients = _dop853_coefficients()
+    stages = coefficients.N_STAGES
+    return (np.array(coefficients.A[:stages, :stages]), np.array(coefficients.B))
+
+
+def _dop853_coefficients():
+    """scipy.integrate._ivp.dop853_coefficients (pure data over numpy), read from its file
+    without running the scipy.integrate package, whose import takes most of a second of
+    every simulator's start (a node's, a sweep worker's); imported as usual if the file
+    is not where this scipy keeps it."""
+    spec = importlib.util.find_spec('scipy')
+    path = Path(spec.origin).parent / 'integrate' / '_ivp' / 'dop853_coefficients.py'
+    if not path.is_file():
+        from scipy.integrate._ivp import dop853_coefficients
+        return dop853_coefficients
+    module_spec = importlib.util.spec_from_file_location('_clutch_dop853_coefficients', path)
+    module = importlib.util.module_from_spec(module_spec)
+    module_spec.loader.exec_module(module)
+    return module
 
 
 METHODS = {'rk4': lambda: RK4, 'dop853': _dop853}
