@@ -7,7 +7,9 @@ thermal network every 1 ms period, the lining temperature fed back every 10 ms) 
 the rows) on a small and a large grid of the same points; the line through the two gives
   - the rate at the margin [points/s]: (large - small) / (wall large - wall small), and
   - the start-up [s]: what the command costs besides its points (the wall time at zero
-    points on that line: cluster start, imports, first loads, merge and shutdown).
+    points on that line: cluster start, imports, first loads, merge and shutdown);
+and the rate at the margin again between the large grid and the long sweep (--points),
+which spans more points and so moves less with the machine.
 Ways of running: the default local cluster of 1 and 2 workers (`--workers N`: started and
 closed by the command), the long-lived cluster of `sweep cluster start` (2 workers,
 started just before, not counted), and in the sweep process (`--serial`). Also the wall
@@ -82,6 +84,8 @@ def main():
             'long-lived cluster, 2 workers': (), 'this process (--serial)': ('--serial',)}
     results = {name: [] for name in ways}
     long_walls, long_lived_walls = [], []
+    large_walls = {name: [] for name in ways}            # the large grid's wall of each run
+    margin = {'local cluster, 2 workers': [], 'long-lived cluster, 2 workers': []}
     with tempfile.TemporaryDirectory(prefix='bench_sweep-') as directory:
         small, large = sweep_file(directory, args.small), sweep_file(directory, args.large)
         subprocess.run([*SWEEP, 'cluster', 'stop'], capture_output=True)
@@ -95,6 +99,7 @@ def main():
                 finally:
                     if not where:
                         subprocess.run([*SWEEP, 'cluster', 'stop'], check=True, capture_output=True)
+                large_walls[name].append(walls[1])
                 rate, startup = line(args.small, args.large, *walls)
                 results[name].append((rate, startup))
                 print(f'run {run + 1}: {name}: {rate:.0f} points/s at the margin, start-up {startup:.2f} s '
@@ -107,8 +112,13 @@ def main():
                     long_lived_walls.append(timed_sweep(many, directory))
                 finally:
                     subprocess.run([*SWEEP, 'cluster', 'stop'], check=True, capture_output=True)
+                for name, walls in (('local cluster, 2 workers', long_walls),
+                                    ('long-lived cluster, 2 workers', long_lived_walls)):
+                    margin[name].append((args.points - args.large) / (walls[-1] - large_walls[name][-1]))
                 print(f'run {run + 1}: {args.points} points, 2 workers: {long_walls[-1]:.1f} s wall on the local '
-                      f'cluster, {long_lived_walls[-1]:.1f} s on the long-lived one, start-up included', flush=True)
+                      f'cluster, {long_lived_walls[-1]:.1f} s on the long-lived one, start-up included; at the '
+                      f"margin {args.large} -> {args.points} points: {margin['local cluster, 2 workers'][-1]:.0f} "
+                      f"and {margin['long-lived cluster, 2 workers'][-1]:.0f} points/s", flush=True)
     print(f'\nthe paper engagement (1.0 s simulated a point), `sweep run` timed whole, {args.repeat} runs:')
     for name, values in results.items():
         print(f'  {name:30s}: {span([r for r, _ in values], "{:.0f}")} points/s at the margin, '
@@ -120,6 +130,9 @@ def main():
     if long_walls:
         print(f'  {args.points} points, 2 workers, start-up included: {span(long_walls)} s wall on the local '
               f'cluster, {span(long_lived_walls)} s on the long-lived one')
+        for name, rates in margin.items():
+            print(f'  {name:30s}: {span(rates, "{:.0f}")} points/s at the margin from {args.large} to '
+                  f'{args.points} points')
 
 
 if __name__ == '__main__':
