@@ -2,8 +2,11 @@
 as it arrives.
 
 Where the points run:
-- default: a LocalCluster started here (worker processes, one thread each, no dashboard),
-  as many workers as this process may use cores (or ``workers``); closed at the end;
+- default: the long-lived local cluster of `sweep cluster start` while it runs
+  (clutch_bringup.sweep_cluster), else a LocalCluster started here (worker processes, one
+  thread each, no dashboard, forked from this process once it has loaded the kernels:
+  sweep_cluster.local_cluster), as many workers as this process may use cores (or
+  ``workers``: always a cluster of its own); closed at the end;
 - ``scheduler='tcp://HOST:PORT'``: an existing Dask cluster, used as it is (its workers
   must have clutch-hil installed and see the same files: shipped data always, user
   profiles and parameter files at the same paths);
@@ -14,25 +17,39 @@ Points are independent; a Dask task (pure=False) runs a few of them one after th
 so the client's and the scheduler's cost per task, paid in this process on the cores the
 workers need, is spread over several points. At most WINDOW tasks per worker thread are in
 flight, so a large sweep does not queue all its points on the scheduler at once. Only this
-process writes results (sweep_store), the rows of a task as soon as it is done: a killed
-sweep loses no written row (the points of a task still running are run again on resume).
+process writes results (sweep_store), the rows of a task as one part as soon as it is done:
+a killed sweep loses no written row (the points of a task still running are run again on resume).
 When the cluster itself fails a task (a worker killed, say), its points are run again one
 task each, and only a point whose own task fails becomes a row with that error.
 """
 import itertools
-import logging
 import os
 import sys
+from dataclasses import dataclass
 
 from tqdm import tqdm
 
-from clutch_bringup.sweep_point import PointTask, run_point
+from clutch_bringup import scenario as scn
+from clutch_bringup import sweep_cluster
 
 #: tasks in flight per worker thread
 WINDOW = 4
-#: most points in one Dask task (a point of the paper engagement takes 70-100 ms on a worker
-#: here; the sweep process spends about 2-3 ms of CPU on an empty task)
-POINTS_PER_TASK = 4
+#: most points in one Dask task (a point of the paper engagement takes about 16 ms on a
+#: worker here; the sweep process spends about 2-3 ms of CPU on an empty task and 1.7 ms
+#: writing a task's rows)
+POINTS_PER_TASK = 8
+
+
+@dataclass(frozen=True)
+class PointTask:
+    """What a worker needs for one point (pickled to it)."""
+
+    index: int              # the point's number in the sweep
+    values: dict            # {axis: value}: the row's inputs
+    fixed: dict             # {name: value} the sweep sets for every point
+    base: scn.Scenario      # the sweep's base scenario
+    outputs: tuple          # coupled_metrics.OUTPUTS names the row carries
+
 
 
 class ClusterError(RuntimeError):
@@ -52,16 +69,21 @@ def available_cores():
 
 def _client(scheduler, workers):
     """(distributed.Client, LocalCluster or None)."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
     if scheduler:
         try:
             return Client(scheduler, timeout='10s'), None
         except (OSError, TimeoutError) as error:
             raise ClusterError(f'cannot reach the Dask scheduler at {scheduler}: {error}') from None
-    # its logs stay quiet (a worker's heartbeat racing the shutdown logs a traceback); a
-    # task the cluster fails is handled by _run_on_dask
-    cluster = LocalCluster(n_workers=workers or available_cores(), threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.CRITICAL)
+    if workers is None:
+        state = sweep_cluster.running()
+        if state is not None:
+            try:
+                return Client(state['address'], timeout='10s'), None
+            except (OSError, TimeoutError):     # its server's pid taken by another process
+                pass
+    # a task the cluster fails is handled by _run_on_dask
+    cluster = sweep_cluster.local_cluster(workers or available_cores())
     return Client(cluster), cluster
 
 
@@ -69,6 +91,13 @@ def _failed_row(task, error):
     """The row of a point whose task the cluster failed."""
     return {'point': task.index, **task.values, **dict.fromkeys(task.outputs),
             'error': f'{type(error).__name__}: {error}', 'wall_time_s': None}
+
+
+def run_point(task):
+    """The row of one point (sweep_point.run_point, which loads the models: it is imported
+    where the points run, so the sweep process itself loads none with a cluster)."""
+    from clutch_bringup.sweep_point import run_point as run_one
+    return run_one(task)
 
 
 def run_points_task(point_tasks):
@@ -109,8 +138,7 @@ def _run_on_dask(pending, deliver, scheduler, workers):
                         submit([task])
                     continue
                 rows = [_failed_row(chunk[0], error)]
-            for row in rows:
-                deliver(row)
+            deliver(rows)
             next_chunk = next(pending, None)
             if next_chunk is not None:
                 submit(next_chunk)
@@ -128,13 +156,13 @@ def run_points(sweep, store, *, scheduler=None, workers=None, serial=False, prog
     bar = tqdm(total=total, initial=len(done), unit='point', desc=sweep.name, file=sys.stderr,
                disable=not progress, dynamic_ncols=True, smoothing=0.1)
 
-    def deliver(row):
-        store.write(row)
-        bar.update()
+    def deliver(rows):
+        store.write(rows)
+        bar.update(len(rows))
     try:
         if serial:
             for task in todo:
-                deliver(run_point(task))
+                deliver([run_point(task)])
         elif todo:
             _run_on_dask(todo, deliver, scheduler, workers)
     finally:
