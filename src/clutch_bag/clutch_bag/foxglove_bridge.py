@@ -133,7 +133,7 @@ class FoxgloveBridge(SuiteNode):
         """Subscribe to the ROS topics clients want, and drop those nobody wants any more."""
         wanted = self.client_subscriptions.wanted()
         for channel_id in [c for c in self.forwarding if c not in wanted]:
-            self.destroy_subscription(self.forwarding.pop(channel_id))
+            self.destroy_suite_subscription(self.forwarding.pop(channel_id))
             self.get_logger().info(f'{self.channels[channel_id][0].topic}: no client; not forwarding')
         for channel_id, count in wanted.items():
             if channel_id in self.forwarding or channel_id not in self.channels:
@@ -145,8 +145,8 @@ class FoxgloveBridge(SuiteNode):
 
             qos = qos_ros.subscription_profile([p.qos_profile for p in new.publishers],
                                                self.queue_depth)
-            self.forwarding[channel_id] = self.create_subscription(
-                new.msg_type, new.topic, forward, qos, raw=True)
+            self.forwarding[channel_id] = self.create_suite_subscription(
+                new.msg_type, new.topic, forward, qos)
             self.get_logger().info(f'{new.topic}: forwarding to {count} client(s)')
 
     def finish(self, reason):
