@@ -1,13 +1,15 @@
 """Soak: the realtime suite (dynamics_node at 1 kHz, thermal_node, profile_player, recorder)
 for --minutes of wall (= simulated) time, through run_suite.
 
-    run_suite engagement_realtime --profile gkinis2019_fig8_consecutive --duration <soak>
+    run_suite <engagement_realtime, recorder max_bag_duration_s: --split-s>
+              --profile gkinis2019_fig8_consecutive --duration <soak>
               --composed (default) | --separate
 
-(the Fig. 8 profile is 80 s of 20 engagements; after it its last value holds). While it
-runs, the RSS (/proc/<pid>/status VmRSS) and CPU of the node processes (those whose command
-line names the run's params file, <bag>.run/params.yaml: one composed_suite, or a process
-per node) are sampled every --sample-s seconds. At the end it prints:
+(the Fig. 8 profile is 80 s of 20 engagements; after it its last value holds; the bag is
+split every --split-s seconds, as a shift-long session records). While it runs, the RSS
+(/proc/<pid>/status VmRSS) and CPU of the node processes (those whose command line names
+the run's params file, <bag>.run/params.yaml: one composed_suite, or a process per node)
+are sampled every --sample-s seconds. At the end it prints:
 
   - per topic (clamp_load, driveline_state, clutch_contact, clutch_temperatures): published
     (the publishing node's last /diagnostics counter in the bag: periods + 1 for the
@@ -18,13 +20,15 @@ per node) are sampled every --sample-s seconds. At the end it prints:
   - the recorder's accounting line (received, written, lost: write failures, missing from
     the period grid, middleware);
   - RSS of each node process at the start (first sample after the dynamics node's t = 0)
-    and at the end (last sample), and its CPU share;
+    and at the end (last sample), its slope after the first minute (least squares over
+    the samples, MiB/min: flat memory is <= 0.1) and its CPU share;
   - the share of periods on time: the dynamics node's own (its /diagnostics in the bag:
     1 - late periods / periods, lateness of its 1 s windows) and at the recorder
-    (driveline_state log time minus stamp, both the system clock, <= 1 period).
+    (driveline_state log time minus stamp, both the system clock, <= 1 period), in all
+    and minute by minute.
 
 Run:  source scripts/env.sh
-      python benchmarks/soak.py [--minutes 10] [--separate] [--keep DIR]
+      python benchmarks/soak.py [--minutes 10] [--separate] [--split-s 300] [--keep DIR]
 """
 import argparse
 import re
@@ -32,6 +36,8 @@ import shutil
 import tempfile
 import time
 from pathlib import Path
+
+import yaml
 
 from bench_common import (BenchError, Children, NodeTiming, cpu_seconds, entry, executable,
                           lateness_figures, processes_naming, ros_environment, rss_kib)
@@ -45,11 +51,16 @@ T0_LINE = 'realtime: t = 0'
 MISSING = re.compile(r'missing from the period grid (\d+)(?: \(([^)]*)\))?')
 
 
+SCENARIO = 'engagement_realtime'
+SETTLE_S = 60.0                # the RSS slope is fitted after the first minute
+
+
 class Sampler:
-    """RSS and CPU samples of the run's node processes: the first after t = 0 and the last."""
+    """RSS and CPU samples of the run's node processes after t = 0: the first, the last
+    and every RSS sample (for the slope)."""
 
     def __init__(self):
-        self.first, self.last, self.names = {}, {}, {}
+        self.first, self.last, self.names, self.rss = {}, {}, {}, {}
 
     def sample(self, params_file, running):
         for pid, name in processes_naming(str(params_file)).items():
@@ -61,11 +72,35 @@ class Sampler:
             if running:
                 self.first.setdefault(pid, record)
                 self.last[pid] = record
+                self.rss.setdefault(pid, []).append(record[:2])
+
+    def rss_slope_MiB_min(self, pid):
+        """Least-squares RSS slope [MiB/min] over the samples after the first minute (nan
+        with fewer than three)."""
+        import numpy as np
+        t0 = self.first[pid][0]
+        samples = [(t, rss) for t, rss in self.rss[pid] if t - t0 >= SETTLE_S]
+        if len(samples) < 3:
+            return float('nan')
+        t, rss = np.array(samples, dtype=float).T
+        return float(np.polyfit(t / 60.0, rss / 1024.0, 1)[0])
 
     def rows(self):
         for pid, (t0, rss0, cpu0) in self.first.items():
             t1, rss1, cpu1 = self.last[pid]
-            yield self.names[pid], pid, rss0, rss1, (cpu1 - cpu0) / (t1 - t0) if t1 > t0 else float('nan')
+            yield (self.names[pid], pid, rss0, rss1, self.rss_slope_MiB_min(pid),
+                   (cpu1 - cpu0) / (t1 - t0) if t1 > t0 else float('nan'))
+
+
+def scenario_file(args, out_dir):
+    """The shipped realtime scenario with the recorder splitting its bag every --split-s."""
+    from ament_index_python.packages import get_package_share_directory
+    shipped = Path(get_package_share_directory('clutch_bringup')) / 'config' / f'{SCENARIO}.yaml'
+    document = yaml.safe_load(shipped.read_text())
+    document['scenario'].setdefault('recorder', {})['max_bag_duration_s'] = float(args.split_s)
+    path = out_dir / f'{NAME}-scenario.yaml'
+    path.write_text(yaml.safe_dump(document, sort_keys=False))
+    return path
 
 
 def run(args, out_dir, children):
@@ -73,7 +108,7 @@ def run(args, out_dir, children):
     seconds = args.minutes * 60.0
     run_dir = out_dir / f'{NAME}.run'
     params_file = run_dir / 'params.yaml'
-    command = [executable('clutch_bringup', 'run_suite'), 'engagement_realtime', '--profile', PROFILE,
+    command = [executable('clutch_bringup', 'run_suite'), scenario_file(args, out_dir), '--profile', PROFILE,
                '--duration', f'{seconds:g}', '--name', NAME, '--output-dir', out_dir,
                '--separate' if args.separate else '--composed']
     suite = children.start('run_suite', command, stop_timeout_s=120.0)
@@ -111,7 +146,7 @@ def read_bag(bag):
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.serialization import deserialize_message
 
-    counts, diagnostics, lateness = dict.fromkeys(TOPICS, 0), {}, []
+    counts, diagnostics, lateness = dict.fromkeys(TOPICS, 0), {}, []   # lateness: (stamp, late) [ns]
     try:
         for raw in BagReader(bag, progress=False).messages(set(TOPICS) | {'/diagnostics'}):
             topic = raw.channel.topic
@@ -124,7 +159,8 @@ def read_bag(bag):
                 continue
             counts[topic] += 1
             if topic == '/driveline_state':
-                lateness.append(raw.log_time_ns - cdr.CdrReader(raw.data).header_stamp_ns())
+                stamp_ns = cdr.CdrReader(raw.data).header_stamp_ns()
+                lateness.append((stamp_ns, raw.log_time_ns - stamp_ns))
     except BagError as error:
         raise BenchError(f'the bag of the run: {error}') from None
     return counts, diagnostics, lateness
@@ -171,20 +207,41 @@ def report(args, out_dir, sampler):
     print('  (published: the last /diagnostics counter of the publishing node in the bag; '
           'unaccounted < 0: its last message came after its last diagnostics)')
     print(f'recorder: {line or "(no accounting line in its log)"}')
+    print(f'bag: {bag_files(bag)} file(s), split every {args.split_s:g} s' if args.split_s
+          else f'bag: {bag_files(bag)} file(s), not split')
     print(f'\n{"process":16s} {"pid":>7s} {"RSS start [MiB]":>16s} {"RSS end [MiB]":>14s} '
-          f'{"change":>8s} {"CPU [% core]":>13s}')
-    for name, pid, rss0, rss1, cpu in sampler.rows():
+          f'{"change":>8s} {"slope [MiB/min]":>16s} {"CPU [% core]":>13s}')
+    for name, pid, rss0, rss1, slope, cpu in sampler.rows():
         print(f'{name:16s} {pid:7d} {rss0 / 1024:16.1f} {rss1 / 1024:14.1f} '
-              f'{(rss1 - rss0) / 1024:+8.1f} {100 * cpu:13.1f}')
-    print(f'  (sampled every {args.sample_s:g} s; start = the first sample after t = 0)')
+              f'{(rss1 - rss0) / 1024:+8.1f} {slope:+16.3f} {100 * cpu:13.1f}')
+    print(f'  (sampled every {args.sample_s:g} s; start = the first sample after t = 0; the slope '
+          f'is fitted after the first {SETTLE_S:g} s)')
     timing = NodeTiming.of(diagnostics.get('clutch_dynamics', []))
     print('\ndynamics_node (its /diagnostics in the bag):')
     for text in timing.lines():
         print(f'  {text}')
-    on_time, p50, p99, worst = lateness_figures(lateness[1:], PERIOD_NS)   # [0]: state at t = 0
+    late = lateness[1:]                                   # [0]: the state at t = 0
+    on_time, p50, p99, worst = lateness_figures([ns for _, ns in late], PERIOD_NS)
     print(f'at the recorder (driveline_state log time - stamp): {len(lateness)} samples; on time '
           f'(<= 1 period late) {100 * on_time:.3f} %; lateness p50 {p50:.3f} ms, p99 {p99:.3f} ms, '
           f'max {worst:.3f} ms')
+    if late:
+        print('  minute by minute, on time [%]: ' + ', '.join(
+            f'{100 * share:.2f}' for share in on_time_per_minute(late)))
+
+
+def on_time_per_minute(late):
+    """On-time share of each minute of stamps (from the first) of (stamp, lateness) [ns]."""
+    first, minutes = late[0][0], {}
+    for stamp_ns, late_ns in late:
+        counts = minutes.setdefault((stamp_ns - first) // (60 * 1_000_000_000), [0, 0])
+        counts[0] += late_ns <= PERIOD_NS
+        counts[1] += 1
+    return [on / n for _, (on, n) in sorted(minutes.items())]
+
+
+def bag_files(bag):
+    return len(list(Path(bag).glob('*.mcap')))
 
 
 def main():
@@ -194,13 +251,16 @@ def main():
                         help='wall (= simulated) minutes of the soak (default 10)')
     parser.add_argument('--separate', action='store_true',
                         help='every node its own process (default: composed in one)')
+    parser.add_argument('--split-s', type=float, default=300.0,
+                        help='the recorder splits the bag every this many seconds (its '
+                             'max_bag_duration_s; default 300, 0 = one file)')
     parser.add_argument('--sample-s', type=float, default=5.0,
                         help='RSS / CPU sampling period [s] (default 5)')
     parser.add_argument('--keep', metavar='DIR',
                         help='write the bag and logs below DIR (kept) instead of a temporary directory')
     args = parser.parse_args()
-    if args.minutes <= 0 or args.sample_s <= 0:
-        parser.error('--minutes and --sample-s must be > 0')
+    if args.minutes <= 0 or args.sample_s <= 0 or args.split_s < 0:
+        parser.error('--minutes and --sample-s must be > 0, --split-s >= 0')
     ros_environment()
     out_dir = Path(args.keep or tempfile.mkdtemp(prefix='clutch-soak-')).absolute()
     out_dir.mkdir(parents=True, exist_ok=True)
