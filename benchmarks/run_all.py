@@ -32,7 +32,6 @@ QUICK = (
     ('bench_thermal', ['--engagements', '3'], 60),
     ('study_coupling_period', ['--periods-ms', '1', '10', '--duration', '0.5'], 120),
     ('study_step_limit', [], 90),
-    ('study_exponential_collocation', [], 120),
     ('bench_sweep', ['--small', '8', '--large', '32', '--points', '0', '--repeat', '1'], 180),
     ('bench_dds_floor', ['--count', '1000'], 120),
     ('bench_profile_player', ['--seconds', '3'], 60),
