@@ -102,3 +102,16 @@ def test_an_integer_outside_a_float_parameters_range_exits_2_naming_the_range(pa
     assert done.returncode == 2 and 'Traceback' not in done.stderr, done.stderr
     errors = [line for line in done.stderr.splitlines() if 'error' in line]
     assert len(errors) == 1 and 'out of range' in errors[0], done.stderr
+
+
+def test_the_docs_parameter_reference_is_the_nodes_tables():
+    import runpy
+    from pathlib import Path
+    docs = Path(__file__).resolve().parents[1] / 'docs'
+    generated = runpy.run_path(str(docs / 'make_parameter_reference.py'))['reference']()
+    assert (docs / 'parameters.md').read_text() == generated, (
+        'docs/parameters.md differs from the nodes\' parameter tables; regenerate it: '
+        'python docs/make_parameter_reference.py')
+    for name in ('dynamics_node', 'thermal_node', 'profile_player', 'recorder', 'player',
+                 'foxglove_bridge'):
+        assert f'\n## {name}\n' in generated

@@ -131,6 +131,18 @@ class ParameterTable:
                          f'      {p.description}')
         return '\n'.join(lines)
 
+    def markdown(self):
+        """The parameter reference of the docs: a Markdown table of every parameter."""
+        rows = ['| parameter | default | range | at run time | meaning |', '|---|---|---|---|---|']
+        for p in self:
+            limits = (f'{p.low:g} .. {p.high:g}' if p.low is not None
+                      else ' \\| '.join(f'`{c}`' for c in p.choices) if p.choices else '')
+            default = p.default_text or f'`{p.default!r}`'
+            text = p.description.replace('|', '\\|')
+            rows.append(f"| `{p.name}` | {default} | {limits} | {'' if p.read_only else 'settable'} "
+                        f'| {text} |')
+        return '\n'.join(rows) + '\n'
+
     def example_yaml(self, node_name, header, defaults=None):
         """An example --params-file for node_name with every parameter at its default, the
         description as a comment."""
