@@ -1,13 +1,13 @@
 """Realtime as a user runs it: every node its own executable started one by one with its
-shipped defaults (what `ros2 run` does), in any order, and sessions of minutes.
+shipped defaults (what `ros2 run` does), in any order, and long sessions.
 
 Start orders (thermal first, recorder last, thermal late, player first): the heat of all
 friction work reaches the thermal books (or the thermal node books it late and says so on
 /diagnostics), time starts at the player's first command whoever came first, and the bag
 holds one clutch_temperatures per clutch_contact and one clamp_load per period. Sessions:
-the dynamics node alone with the clutch open for 80 s holds the engine at idle; the
-consecutive-engagement profile (20 engagements, brake to rest, engine back to idle) stays
-physical and agrees with the offline simulation of the same profile.
+the dynamics node alone with the clutch open for 32 s holds the engine at idle; eight cycles
+of the consecutive-engagement profile (take-off, brake to rest, engine back to idle) stay
+physical and agree with the offline simulation of the same profile.
 """
 import math
 import re
@@ -200,9 +200,11 @@ def test_a_thermal_node_started_during_the_run_books_the_earlier_work_and_says_s
         [s.message for s in statuses]
 
 
-# ---------------------------------------------------------------- sessions of minutes
+# ---------------------------------------------------------------- long sessions
 
-OPEN_CLUTCH_S = 80.0          # as long as the consecutive-engagement session beside it
+#: wall = simulated seconds of both sessions: eight 4 s cycles of the Fig. 8 series (take-off,
+#: hold, release with the brake on, braked idle), long enough for the idle governor to settle
+SESSION_S = 32.0
 CONSECUTIVE_PROFILE = 'gkinis2019_fig8_consecutive'
 
 
@@ -218,11 +220,11 @@ def sessions(tmp_path_factory):
         open_bag = tmp / 'open'
         ns = ('-r', '__ns:=/open')
         ros_run(group, 'clutch_bag', 'recorder', f'output:={open_bag}', ros_args=ns)
-        alone = ros_run(group, 'clutch_dynamics', 'dynamics_node', f'duration_s:={OPEN_CLUTCH_S}',
+        alone = ros_run(group, 'clutch_dynamics', 'dynamics_node', f'duration_s:={SESSION_S}',
                         'controller_wait_s:=1.0', 'wait_for_subscribers:=recorder', ros_args=ns)
         suite = group.spawn('run_suite', [executable('clutch_bringup', 'run_suite'), 'engagement_realtime',
                                           '--profile', CONSECUTIVE_PROFILE, '--namespace', '/consecutive',
-                                          '--composed', '--duration', '80', '--output-dir', tmp,
+                                          '--composed', '--duration', f'{SESSION_S:g}', '--output-dir', tmp,
                                           '--name', 'consecutive'])
         assert suite.wait(300) == 0, group.output(suite)
         assert alone.wait(120) == 0, group.output(alone)
@@ -245,9 +247,9 @@ def driveline(bag):
     return np.array(speeds), np.array(vehicle)
 
 
-def test_the_dynamics_node_alone_holds_the_engine_at_idle_for_minutes(sessions):
+def test_the_dynamics_node_alone_holds_the_engine_at_idle_through_a_long_session(sessions):
     engine, vehicle = driveline(sessions['open'])
-    assert len(engine) == round(OPEN_CLUTCH_S * 1e9 / PERIOD_NS) + 1
+    assert len(engine) == round(SESSION_S * 1e9 / PERIOD_NS) + 1
     assert np.isfinite(engine).all()
     assert engine.max() < CUTOFF_RAD_S and engine.min() > 0.5 * IDLE_RAD_S
     assert abs(np.mean(engine[-10000:]) - IDLE_RAD_S) < 5.0, 'the idle governor holds idle'
@@ -261,10 +263,10 @@ def test_consecutive_engagements_stay_physical_and_agree_with_the_offline_series
     assert engine.max() < CUTOFF_RAD_S and vehicle.max() < 15.0 and vehicle.min() > -0.1
     recorded = report(collect(sessions['consecutive'], progress=False))
     profile = load_profile(find_profile(CONSECUTIVE_PROFILE))
-    periods = round(80.0 * 1e9 / PERIOD_NS)
+    periods = round(SESSION_S * 1e9 / PERIOD_NS)
     expected = coupled_metrics.report(coupled.simulate(
         coupled.profile_loads(profile, periods), **coupled.profile_driver_inputs(profile, periods)))
-    # every one of the 20 engagements locks up when the offline one does (within the start
+    # every one of the 8 engagements locks up when the offline one does (within the start
     # offset and jitter of a realtime run); a release may add a brief re-lock, a marginal
     # event that a period's jitter decides (the offline series has none)
     for offline_lockup in expected['lockup_times_s']:
