@@ -72,7 +72,11 @@ def observer():
 
 
 def start_player(processes, *parameters):
+    """The player with parameters; on_end:=hold unless they say otherwise (the tests that
+    look at a profile's middle may run past its end)."""
     args = ['--ros-args']
+    if not any(parameter.startswith('on_end:=') for parameter in parameters):
+        parameters += ('on_end:=hold',)
     for parameter in parameters:
         args += ['-p', parameter]
     return processes.start('clutch_driver_input', 'profile_player', *args)
@@ -229,3 +233,33 @@ def test_bad_profile_at_startup_is_one_error_line_and_a_nonzero_exit(processes, 
     assert player.wait(20) == 2
     assert processes.output(player).strip().splitlines() == \
         [f'profile_player: error: {bad}:3: pedal position 1.5 is outside [0, 1] (0 = released, 1 = fully depressed)']
+
+
+def test_a_player_started_by_hand_exits_0_once_its_profile_and_the_release_are_out(processes, observer):
+    """on_end exit (the default): the command at the profile's end, the on_shutdown release
+    one period later, then exit 0 (before: it went on publishing the last value for good)."""
+    player = start_player(processes, 'on_end:=exit', 'wait_for_subscriber:=player_observer')
+    observer.wait_for_player()
+    observer.wait(lambda: player.poll() is not None, timeout=20.0)
+    assert player.returncode == 0, processes.output(player)
+    observer.spin_for(0.3)
+    profile = load_profile(shipped('gkinis2019_fig2'))
+    stamps = observer.stamps_ns()
+    assert stamps == [stamps[0] + k * PERIOD_NS for k in range(len(stamps))], 'every grid stamp'
+    periods = round(profile.duration * 1e9 / PERIOD_NS)
+    assert len(stamps) == periods + 2, 'profile time 0 .. duration, then the release'
+    assert_follows(observer.messages[:-1], profile, origin_ns=stamps[0])
+    release = observer.messages[-1]
+    assert (release.clamp_load, release.pedal_position) == (0.0, 1.0)
+    assert 'profile ended: published final clamp_load 0 N' in processes.output(player)
+
+
+def test_on_end_hold_keeps_publishing_the_last_value(processes, observer):
+    player = start_player(processes, 'on_end:=hold', 'profile:=hurried_takeoff',
+                          'wait_for_subscriber:=player_observer')
+    observer.wait_for_player()
+    profile = load_profile(shipped('hurried_takeoff'))
+    observer.wait(lambda: len(observer.messages) > round(profile.duration * 1e3) + 300)
+    assert player.poll() is None
+    assert observer.messages[-1].clamp_load == profile.clamp_load(profile.duration)
+    assert processes.interrupt(player) == 0

@@ -55,7 +55,9 @@ def thermal(processes):
 
 
 def player(processes):
-    return ros_run(processes, 'clutch_driver_input', 'profile_player', f'profile:={PROFILE}')
+    # the session outlasts the profile (1 s): its last value holds, as run_suite has it
+    return ros_run(processes, 'clutch_driver_input', 'profile_player', f'profile:={PROFILE}',
+                   'on_end:=hold')
 
 
 def recorder(processes, bag):

@@ -57,7 +57,8 @@ def start_source(processes, host, bag, env, recorder_include='', **player):
             executable('clutch_bag', 'recorder'), '--ros-args', '-r', '__node:=recorder_a',
             '-p', f'output:={bag}', '-p', 'discovery_period_s:=0.1', *only), env=env)
     gate = 'dynamics_node,recorder' + (',recorder_a' if recorder else '')
-    args = ['--ros-args', '-p', f'wait_for_subscriber:={gate}']
+    # on_end hold: host B's dynamics node ends the run, as in run_suite
+    args = ['--ros-args', '-p', f'wait_for_subscriber:={gate}', '-p', 'on_end:=hold']
     for key, value in player.items():
         args += ['-p', f'{key}:={value}']
     player = processes.spawn('profile_player', host.argv(

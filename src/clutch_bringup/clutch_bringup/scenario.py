@@ -381,7 +381,9 @@ def profile_player_parameters(s):
             'source_id': s.controller_source_id or 'profile_player',
             # the recorder too: a command sent before its subscription matched is lost to
             # the bag (a separate recorder discovered the player's topic late: 330 missing)
-            'wait_for_subscriber': 'dynamics_node,recorder'}
+            'wait_for_subscriber': 'dynamics_node,recorder',
+            # the dynamics node ends the run at duration_s; until then the last value holds
+            'on_end': 'hold'}
 
 
 def recorder_parameters(s, bag_dir):

@@ -21,7 +21,11 @@ message and then nothing. Setting the `profile` parameter loads another profile 
 file is rejected with the loader's message) and plays it from its t = 0 at the next period.
 A profile may also be a recorded bag: its clamp_load commands replayed on the grid.
 On Ctrl-C / SIGTERM the last message is the on_shutdown one (release: 0 N, pedal 1;
-hold: the last value again), then the node exits 0.
+hold: the last value again), then the node exits 0. When the profile has ended (the first
+command at or after its last sample's time is out) on_end decides: 'exit' publishes the
+on_shutdown message at the next grid stamp and exits 0; 'hold' goes on publishing the
+profile's last value until stopped (run_suite and the launch file: the dynamics node ends
+the run at duration_s).
 """
 import sys
 import time
@@ -45,6 +49,7 @@ from clutch_driver_input.profiles import ProfileError, find_profile, load_profil
 
 TIME_MODES = ('realtime', 'lockstep')
 ON_SHUTDOWN = ('release', 'hold')
+ON_END = ('exit', 'hold')
 LOOKAHEAD_RETRY_S = 0.01     # lockstep: how often a blocked look-ahead is retried [s]
 START_POLL_S = 0.02          # realtime: how often the start condition is looked at [s]
 DIAGNOSTICS_PERIOD_S = 1.0   # /diagnostics on the steady clock [s]
@@ -67,6 +72,9 @@ PARAMETERS = ParameterTable(
     Parameter('source_id', 'profile_player', 'ClampLoad.source_id of every message', read_only=False),
     Parameter('on_shutdown', 'release', "last message on stop / Ctrl-C / SIGTERM: 'release' (0 N, "
               "pedal 1) or 'hold' (the last value again)", choices=ON_SHUTDOWN, read_only=False),
+    Parameter('on_end', 'exit', "when the profile has ended: 'exit' (publish the on_shutdown "
+              "message at the next period, then exit 0) or 'hold' (keep publishing its last value "
+              'until stopped)', choices=ON_END, read_only=False),
     Parameter('autostart', True, 'start playing at once (otherwise wait for ~/start)'),
     Parameter('wait_for_subscriber', 'dynamics_node', "the first command waits until these "
               "nodes (comma-separated; names in this node's namespace, or /fully/qualified) "
@@ -85,6 +93,7 @@ class ProfilePlayer(SuiteNode):
         p = PARAMETERS.declare(self)
         self._time_mode = p['time_mode']
         self._on_shutdown = p['on_shutdown']
+        self._on_end = p['on_end']
         self._source_id = p['source_id']
         self._period_ns = round(p['period_s'] * NS_PER_S)
         self._lookahead_ns = p['lookahead_periods'] * self._period_ns
@@ -140,6 +149,11 @@ class ProfilePlayer(SuiteNode):
         profile = self._profile
         self._publish(stamp_ns, profile.clamp_load(t_s), profile.pedal_position(t_s),
                       *profile.driver_inputs(t_s))
+        if (self._on_end == 'exit' and t_s >= profile.duration
+                and self._playhead.state is PlayerState.PLAYING):
+            self.publish_final('profile ended')
+            self._playhead.stop()
+            self.end()
 
     def _publish(self, stamp_ns, clamp_load_N, pedal_position, engine_torque_demand_Nm=None,
                  brake_torque_Nm=0.0):
@@ -228,7 +242,8 @@ class ProfilePlayer(SuiteNode):
                 or self._playhead.state is PlayerState.STOPPED):
             return
         stamp_ns = self._next_grid_stamp_ns()
-        while stamp_ns <= self._clock_ns + self._lookahead_ns:
+        while (stamp_ns <= self._clock_ns + self._lookahead_ns
+               and self._playhead.state is not PlayerState.STOPPED):
             self._next_stamp_ns, self._resync_to_clock = stamp_ns + self._period_ns, False
             self._publish_at(stamp_ns)
             stamp_ns += self._period_ns
@@ -319,6 +334,8 @@ class ProfilePlayer(SuiteNode):
                 self.get_logger().info(f"loaded '{parameter.value}' ({self._profile.duration:.3f} s)")
             elif parameter.name == 'on_shutdown':
                 self._on_shutdown = parameter.value
+            elif parameter.name == 'on_end':
+                self._on_end = parameter.value
             elif parameter.name == 'source_id':
                 self._source_id = parameter.value
         self._validated_profiles.clear()

@@ -8,6 +8,7 @@ profile_player:
     lookahead_periods: 50    # lockstep: commands published ahead of /clock [periods] (>= the dynamics node's thermal coupling period in periods, <= the QoS depth 1000)
     source_id: profile_player    # ClampLoad.source_id of every message
     on_shutdown: release    # last message on stop / Ctrl-C / SIGTERM: 'release' (0 N, pedal 1) or 'hold' (the last value again)
+    on_end: exit    # when the profile has ended: 'exit' (publish the on_shutdown message at the next period, then exit 0) or 'hold' (keep publishing its last value until stopped)
     autostart: true    # start playing at once (otherwise wait for ~/start)
     wait_for_subscriber: dynamics_node    # the first command waits until these nodes (comma-separated; names in this node's namespace, or /fully/qualified) subscribe to clamp_load and every known subscriber has matched; '' = no node
     start_settle_s: 0.3    # after those subscribers have matched, wait this long [s] before the first command (the subscriber's side of a DDS match lags)
