@@ -154,6 +154,24 @@ def test_launch_file_parses_and_uses_the_runners_mapping():
     assert {'load_scenario', 'node_parameters'} <= calls
     assert any(isinstance(n, ast.FunctionDef) and n.name == 'generate_launch_description'
                for n in ast.walk(tree))
+    # one naming rule: the launch file names its bag with run_suite's run_names, no other
+    names = {node.id for node in ast.walk(tree) if isinstance(node, ast.Name)}
+    assert 'run_names' in names and 'run_label' not in calls and 'datetime' not in names
+
+
+def test_run_suite_and_launch_name_a_bag_by_the_values_of_the_overrides(tmp_path):
+    """The README's rule: engagement_new-worn-realtime-<stamp> (was lining_worn-time_mode_realtime)."""
+    from datetime import datetime
+    from clutch_bringup.suite import run_names
+    now = datetime(2026, 12, 22, 4, 0, 0)
+    s = scn.load_scenario('engagement_new', lining='worn', time_mode='realtime')
+    bag_dir, run_dir = run_names(s, now=now)
+    assert bag_dir.name == 'engagement_new-worn-realtime-20261222-040000'
+    assert run_dir.name == bag_dir.name + '.run'
+    s = scn.load_scenario('engagement_new', namespace='/rig1', profile='hurried_takeoff')
+    assert run_names(s, now=now)[0].name == 'engagement_new-hurried_takeoff-rig1-20261222-040000'
+    assert run_names(scn.load_scenario('engagement_new'), now=now)[0].name == \
+        'engagement_new-20261222-040000'
 
 
 @pytest.mark.skipif(importlib.util.find_spec('launch') is None or

@@ -465,11 +465,14 @@ def ros_arguments(s):
 
 
 def run_label(s):
-    """The run's name: the scenario's, and every override that changes what it runs (so a
-    worn-lining run of engagement_new is not named engagement_new)."""
+    """The run's name, the one rule of run_suite and the launch file: the scenario's name,
+    then the value of every override that changes what it runs, in LABEL_KEYS order (a
+    file by its name, a namespace without its slashes), so that `run_suite engagement_new
+    --lining worn --time-mode realtime` and `lining:=worn time_mode:=realtime` both record
+    engagement_new-worn-realtime-<stamp>."""
     parts = [s.name]
     for key in LABEL_KEYS:
         if key in s.overrides:
             value = str(getattr(s, key)).strip('/')
-            parts.append(f'{key}_{Path(value).name or value}')
+            parts.append(value.replace('/', '_') if key == 'namespace' else Path(value).name or value)
     return '-'.join(parts)

@@ -9,16 +9,15 @@
 
 Reads the scenario with clutch_bringup.scenario and gives every node exactly the
 parameters, namespace and remappings run_suite gives it (scenario.node_parameters,
-scenario.ros_arguments), and names the bag like run_suite (the scenario and every
-override: engagement_new-lining_worn-<stamp>). All nodes start at once, as run_suite
-starts them: the dynamics node holds t = 0 until the recorder and the thermal node have
+scenario.ros_arguments), and names the bag by run_suite's rule (suite.run_names: the
+scenario and the value of every override, engagement_new-worn-realtime-<stamp> for
+lining:=worn time_mode:=realtime). All nodes start at once, as run_suite starts them: the
+dynamics node holds t = 0 until the recorder and the thermal node have
 subscribed (wait_for_subscribers), the profile player until the dynamics node has, so the
 bag is complete whatever the start order. composed:=true runs them in one composed_suite
 process. The launch ends when the dynamics node (or the composed process) exits at
 duration_s.
 """
-from datetime import datetime
-
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
 from launch.event_handlers import OnProcessExit
@@ -38,9 +37,8 @@ def nodes_for(context):
         value = LaunchConfiguration(key).perform(context)
         overrides[key] = {'true': True, 'false': False}.get(value.lower()) if value else None
     s = scn.load_scenario(LaunchConfiguration('scenario').perform(context), **overrides)
-    name = LaunchConfiguration('name').perform(context) or \
-        f"{scn.run_label(s)}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
-    bag_dir, run_dir = run_names(s, name)
+    # run_suite's naming rule (suite.run_names): <scenario>-<override values>-<stamp>
+    bag_dir, run_dir = run_names(s, LaunchConfiguration('name').perform(context) or None)
     params_file = str(write_run_files(s, bag_dir, run_dir))     # node-name keyed, as run_suite
     nodes = scn.node_parameters(s, bag_dir)
     common = dict(namespace=s.namespace or None, parameters=[params_file], output='screen',
