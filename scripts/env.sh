@@ -1,6 +1,7 @@
 # Source me: puts the .venv (ROS 2 Jazzy from PyPI) and the built workspace on the
 # environment, with DDS kept on this machine unless the caller chose otherwise.
-#   source scripts/env.sh            # venv + install/
+#   source scripts/env.sh            # venv + install/ (run_suite, inspect, sweep... on PATH)
+#   source /path/to/clutch-hil/scripts/env.sh   # the same from any directory
 #   source scripts/env.sh --no-install  # venv only (for building)
 _clutch_top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # the activate and colcon scripts read unset variables: never under `set -u`
@@ -16,6 +17,9 @@ mkdir -p "$_clutch_top/log"
 if [[ "${1:-}" != "--no-install" && -f "$_clutch_top/install/setup.bash" ]]; then
   # shellcheck disable=SC1091
   source "$_clutch_top/install/setup.bash"
+  # the PyPI path's stand-ins for `ros2 launch` / `ros2 bag` (run_suite, sweep, resimulate,
+  # inspect, ...) by name, from any directory, as the README writes them
+  export PATH="$_clutch_top/install/clutch_bringup/lib/clutch_bringup:$_clutch_top/install/clutch_bag/lib/clutch_bag:$PATH"
 fi
 if [[ -n "$_clutch_nounset" ]]; then set -u; fi
 unset _clutch_top _clutch_nounset

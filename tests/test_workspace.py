@@ -30,3 +30,20 @@ def test_every_promised_executable_resolves_like_ros2_run():
         path = os.path.join(get_package_prefix(package), 'lib', package, name)
         assert os.path.isfile(path), f'ros2 run {package} {name}: {path} missing'
         assert os.access(path, os.X_OK), f'ros2 run {package} {name}: {path} not executable'
+
+
+def test_the_pypi_tools_run_by_name_from_any_directory(tmp_path):
+    """`source scripts/env.sh` (by its absolute path, from elsewhere) and run_suite / inspect
+    work as the README writes them, in a directory that is not the repository: a short
+    lockstep run records its bag below that directory."""
+    import subprocess
+    env = {key: value for key, value in os.environ.items()
+           if key in ('HOME', 'ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION')}
+    env['PATH'] = '/usr/bin:/bin'
+    script = (f'source {REPO}/scripts/env.sh && cd {tmp_path} && '
+              'run_suite short_test --name here && inspect info bags/here')
+    done = subprocess.run(['bash', '-c', script], env=env, cwd=tmp_path, capture_output=True,
+                          text=True, timeout=240)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert (tmp_path / 'bags' / 'here' / 'metadata.yaml').is_file()
+    assert 'Topic: /clutch_contact' in done.stdout
