@@ -44,3 +44,13 @@ def test_header_first_definitions():
     assert has_header_first('Header header  # stamp\n')
     assert not has_header_first('builtin_interfaces/Time clock\n')
     assert not has_header_first('')
+    # constants are no fields: ClutchContact's states come before its header
+    assert has_header_first('uint8 STATE_OPEN=0\nuint8 STATE_LOCKED=2  # locked\nstd_msgs/Header header\n')
+    assert not has_header_first('string NAME="a=b"\nfloat64 x\n')
+
+
+def test_every_suite_topic_with_a_header_is_on_the_grid_count():
+    """The four periodic topics of the suite, from their installed definitions."""
+    from clutch_bag import schemas
+    for type_name in ('ClampLoad', 'ClutchContact', 'ClutchTemperatures', 'DrivelineState'):
+        assert has_header_first(schemas.full_definition(f'clutch_msgs/msg/{type_name}')), type_name

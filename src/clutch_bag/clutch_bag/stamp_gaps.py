@@ -23,10 +23,12 @@ _STAMP = struct.Struct('<iI')       # std_msgs/Header.stamp right after the CDR 
 
 
 def has_header_first(definition):
-    """True when a message definition's first field is a std_msgs/Header."""
+    """True when a message definition's first field is a std_msgs/Header. Constants
+    (``uint8 STATE_OPEN=0``) are no fields and take no bytes: ClutchContact declares its
+    states before its header (they hid its whole grid from the recorder's count)."""
     for line in definition.splitlines():
         line = line.split('#', 1)[0].strip()
-        if line:
+        if line and '=' not in line:
             return line.split()[0] in ('std_msgs/Header', 'Header')
     return False
 
