@@ -4,9 +4,16 @@ Asked for by default in realtime mode, the way ros2_control's controller manager
 its loop (DEFAULT_PRIORITY, the dynamics node's realtime_priority; 0 switches it off), and
 never a requirement: without the permission (CAP_SYS_NICE / RLIMIT_RTPRIO, CAP_IPC_LOCK /
 RLIMIT_MEMLOCK) the node says so in one WARN line and runs with the normal scheduler. The
-priority is applied to every thread the process has (the DDS threads included: they carry
-the samples the node waits for) and is inherited by threads created later. Memory locking
-(mlockall MCL_CURRENT | MCL_FUTURE) keeps page faults out of the periods.
+priority is the node's own thread's (the spin loop that computes and publishes every
+period; a publish hands the sample to the shared-memory transport in that thread), and is
+inherited by threads it creates later; the middleware's threads, made with the node's
+participant, keep the normal scheduler. They used to get SCHED_FIFO too: on two busy cores
+their resends to readers that had fallen behind (a recorder or thermal node starved for a
+moment, a `ros2 topic echo`) then took the CPU those very readers needed, and a thermal
+node stopped for 2.5 s never caught up again: 1700-3900 of 8001 contacts never reached it
+before the run ended (measured twice; with the node's thread alone at FIFO, or none, it
+got all 8001 and the dynamics node kept real time). Memory locking (mlockall MCL_CURRENT |
+MCL_FUTURE) keeps page faults out of the periods.
 """
 import ctypes
 import ctypes.util
@@ -17,22 +24,13 @@ MAX_PRIORITY = 98          # leave 99 to the kernel's own watchdogs
 DEFAULT_PRIORITY = 50      # ros2_control's controller manager default (thread_priority)
 
 
-def process_thread_ids():
-    """Thread ids of this process (Linux /proc)."""
-    try:
-        return [int(tid) for tid in os.listdir('/proc/self/task')]
-    except OSError:
-        return [0]
-
-
 def set_fifo_priority(priority):
-    """SCHED_FIFO at priority (1..MAX_PRIORITY) for every thread; returns '' or the reason
-    it could not be done (one line)."""
+    """SCHED_FIFO at priority (1..MAX_PRIORITY) for the calling thread (module doc); returns
+    '' or the reason it could not be done (one line)."""
     if not 1 <= priority <= MAX_PRIORITY:
         return f'realtime_priority must be within 1..{MAX_PRIORITY}, got {priority}'
     try:
-        for tid in process_thread_ids():
-            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except PermissionError:
         return ('SCHED_FIFO refused by the OS (needs root, CAP_SYS_NICE or an RLIMIT_RTPRIO '
                 f'of at least {priority}, e.g. limits.conf rtprio); running with the normal scheduler')

@@ -41,7 +41,7 @@ from std_srvs.srv import Trigger
 from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
-from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS
+from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS, SUITE_WRITER_QOS
 from clutch_common.stamps import NS_PER_S, split_ns
 from clutch_driver_input.interval_stats import IntervalStats
 from clutch_driver_input.playhead import Playhead, PlayerState
@@ -121,7 +121,7 @@ class ProfilePlayer(SuiteNode):
             # before the clamp_load publisher: the dynamics node publishes /clock = 0 as soon as it
             # sees that publisher, and this subscription must already be there to receive it
             self.create_suite_subscription(ClockMsg, '/clock', self.clock_callback, SUITE_QOS)
-        self._clamp_load_publisher = self.create_suite_publisher(ClampLoad, 'clamp_load', SUITE_QOS)
+        self._clamp_load_publisher = self.create_suite_publisher(ClampLoad, 'clamp_load', SUITE_WRITER_QOS)
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                             DIAGNOSTICS_QOS)
         for name, callback in (('start', self.start_callback), ('stop', self.stop_callback),

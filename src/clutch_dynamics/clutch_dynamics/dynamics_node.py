@@ -42,7 +42,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from clutch_common import cdr, realtime
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
-from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS
+from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS, SUITE_WRITER_QOS
 from clutch_common.stamps import NS_PER_S, period_ns_of, split_ns
 from clutch_dynamics import kernel
 from clutch_dynamics.dynamics_messages import SampleWriters
@@ -59,7 +59,8 @@ TIME_MODES = ('realtime', 'lockstep')
 CLOCK_REPEAT_S = 0.5        # lockstep: repeat /clock this often [s, wall] while clamp_load is missing
 #                             (a player that missed /clock 0, whose subscription matched late, or
 #                             a restarted one picks the run up)
-FLUSH_S = 2                 # at the end: wait at most this long for acknowledgements [s]
+FLUSH_S = 10                # at the end: wait at most this long for acknowledgements [s] (a reader
+#                             that fell behind catches up from the 10 s the publishers keep)
 #: stamps this far from the system clock are not a clock problem of a few ms [ns]
 FOREIGN_CLOCK_NS = 1000 * NS_PER_S
 #: physics overrides exposed as parameters (DrivelineParameters fields); their defaults are
@@ -133,7 +134,8 @@ PARAMETERS = ParameterTable(
               'clamp_load of accepted_source_id, whose stamp is t = 0; then start with the clutch '
               'open (WARN); 0 = start at once', 0.0, 3600.0),
     Parameter('realtime_priority', realtime.DEFAULT_PRIORITY, 'realtime: SCHED_FIFO priority '
-              'of the whole process (1..98) and locked memory, where the process may have them '
+              "(1..98) of the node's thread (not the middleware's) and locked memory, where the "
+              'process may have them '
               '(else one WARN and the normal scheduler); 0 = the normal scheduler', 0, 98),
     Parameter('accepted_source_id', 'profile_player', "the only ClampLoad.source_id taken; '' = "
               'any; change at run time to hand control over', read_only=False),
@@ -242,9 +244,9 @@ class DynamicsNode(SuiteNode):
         self.last_clock = b''         # the /clock message published last (CDR), for repeats
         self.thermal_was_lost = False            # lockstep: to log the re-coupling once
 
-        self.state_publisher = self.create_suite_publisher(DrivelineState, 'driveline_state', SUITE_QOS)
-        self.contact_publisher = self.create_suite_publisher(ClutchContact, 'clutch_contact', SUITE_QOS)
-        self.clock_publisher = (self.create_suite_publisher(ClockMsg, '/clock', SUITE_QOS)
+        self.state_publisher = self.create_suite_publisher(DrivelineState, 'driveline_state', SUITE_WRITER_QOS)
+        self.contact_publisher = self.create_suite_publisher(ClutchContact, 'clutch_contact', SUITE_WRITER_QOS)
+        self.clock_publisher = (self.create_suite_publisher(ClockMsg, '/clock', SUITE_WRITER_QOS)
                                 if self.time_mode == 'lockstep' else None)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                            DIAGNOSTICS_QOS)

@@ -18,7 +18,7 @@ dynamics_node:
     start_settle_s: 0.5    # once they have matched, wait this long more [s, wall]: the subscriber's side of a DDS match lags the publisher's, and what is sent meanwhile is lost to it
     wait_for_subscribers: ''    # comma-separated node names (e.g. recorder) that must subscribe to the outputs before t = 0, in both modes (bounded by start_wait_s / peer_timeout_s); '' = none
     controller_wait_s: 10.0    # realtime: wait at most this long [s, wall] for the first clamp_load of accepted_source_id, whose stamp is t = 0; then start with the clutch open (WARN); 0 = start at once
-    realtime_priority: 50    # realtime: SCHED_FIFO priority of the whole process (1..98) and locked memory, where the process may have them (else one WARN and the normal scheduler); 0 = the normal scheduler
+    realtime_priority: 50    # realtime: SCHED_FIFO priority (1..98) of the node's thread (not the middleware's) and locked memory, where the process may have them (else one WARN and the normal scheduler); 0 = the normal scheduler
     accepted_source_id: profile_player    # the only ClampLoad.source_id taken; '' = any; change at run time to hand control over
     stale_timeout_s: 1.0    # reject clamp_load stamped more than this before the current time [s]
     future_tolerance_s: 1.0    # reject clamp_load stamped more than this after the current time [s] (>= the player's look-ahead)

@@ -15,7 +15,8 @@ before this node, the friction work it already did is booked as heat in the firs
 after, with a WARN, and shows on /diagnostics ('heat booked late [J]'). Stamps not after
 the last one are dropped and counted. A silence of clutch_contact longer than
 input_timeout_s is a WARN on /diagnostics (temperatures are held: a dynamics that stopped,
-or lockstep waiting for its input).
+or lockstep waiting for its input). Contacts missing from the period grid are counted
+('missed contacts') and a WARN line (throttled) names them: they get no temperatures.
 """
 import sys
 import time
@@ -26,7 +27,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
-from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS
+from clutch_common.qos import DIAGNOSTICS_QOS, STREAM_READER_QOS, SUITE_WRITER_QOS
 from clutch_common.stamps import NS_PER_S, split_ns
 from clutch_thermal.contact_books import ContactBooks
 from clutch_thermal.network import ThermalNetwork
@@ -85,11 +86,11 @@ class ThermalNode(SuiteNode):
         self.last_problem = ''
 
         self.temperatures_publisher = self.create_suite_publisher(
-            ClutchTemperatures, 'clutch_temperatures', SUITE_QOS)
+            ClutchTemperatures, 'clutch_temperatures', SUITE_WRITER_QOS)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                            DIAGNOSTICS_QOS)
         self.contact_subscription = self.create_suite_subscription(
-            ClutchContact, 'clutch_contact', self.clutch_contact_callback, SUITE_QOS)
+            ClutchContact, 'clutch_contact', self.clutch_contact_callback, STREAM_READER_QOS)
         self.create_housekeeping(1.0, self.diagnostics_timer_callback)
         self.get_logger().info(
             f'thermal network ready: lining {self.lining!r}, lining heat share '
@@ -130,7 +131,12 @@ class ThermalNode(SuiteNode):
             self.report_rejection(stamp, f'stamp is not after the last contact '
                                          f'{books.last_stamp_ns / NS_PER_S!r} s; dropped')
             return
-        self.counts['missed'] += max(round((stamp - books.last_stamp_ns) / self.period_ns) - 1, 0)
+        missed = max(round((stamp - books.last_stamp_ns) / self.period_ns) - 1, 0)
+        if missed:
+            self.counts['missed'] += missed
+            self.warn_throttled(f'{missed} clutch_contact missing before the one stamped '
+                                f'{stamp / NS_PER_S!r} s ({self.counts["missed"]} in all; no '
+                                'clutch_temperatures for them, their friction work is booked by it)')
         books.last_stamp_ns = stamp
         if not problem:
             books.accept(values[WORK], values[FLYWHEEL], values[DISC])
