@@ -33,7 +33,9 @@ The process ends when any node is done (the dynamics node at duration_s) or on a
 """
 import argparse
 import gc
+import os
 import sys
+import threading
 import time
 import traceback
 import weakref
@@ -60,6 +62,7 @@ COALESCE_NS = 100_000       # deadlines this close after the earliest share its 
 GC_YOUNG_PERIOD_NS = 100_000_000  # collect the young generations this often [ns]
 GC_FULL_PERIOD_NS = 10_000_000_000   # and everything (what the run made) this often [ns]
 DRAIN_S = 0.3               # after the producers finished: their last messages reach the recorder [s]
+EXIT_GRACE_S = 5.0          # then destroying the nodes and rclpy may take this long, no longer [s]
 NS_PER_S = 1_000_000_000
 
 
@@ -395,7 +398,19 @@ def run_nodes(node_classes, args=None, *, prog, description, epilog=''):
         code, reason = EXIT_FAILED, 'failure'
     finally:
         code = max(code, finish_nodes(executor, nodes, reason or stop.reason or 'failure', prog))
+        # what had to be done is done (the bag finalized): tearing DDS down must not keep
+        # the process alive (a participant whose deletion waits on a peer)
+        watchdog = threading.Timer(EXIT_GRACE_S, _exit_now, (prog, code))
+        watchdog.daemon = True
+        watchdog.start()
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
+        watchdog.cancel()
     return code
+
+
+def _exit_now(prog, code):
+    print(f'{prog}: the middleware did not shut down within {EXIT_GRACE_S:g} s after the '
+          'nodes finished; exiting anyway', file=sys.stderr, flush=True)
+    os._exit(code)
