@@ -383,3 +383,52 @@ def test_a_starved_recorder_counts_every_message_that_never_reached_it(node, pro
     # rmw_fastrtps's count is not taken (its MESSAGE_LOST event can deadlock: recorder)
     middleware = 'n/a' if rclpy.get_rmw_implementation_identifier() in MESSAGE_LOST_DEADLOCKS else missing
     assert f'middleware {middleware})' in output and f'lost {missing} ' in output
+
+
+def test_a_namespaced_recorder_keeps_its_own_rigs_statuses_and_log_lines(node, processes, tmp_path):
+    """Issue 24: rig /rigA's recorder recorded /rigB's statuses, log lines and parameter
+    events too. By default it keeps the messages that name a /rigA node (and statuses that
+    name no node: it cannot tell whose), counts the others; shared_topics:=all keeps all."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from rcl_interfaces.msg import Log
+    from clutch_bag.bag_reader import BagReader, MessageDecoder
+    own, everything = tmp_path / 'own', tmp_path / 'all'
+    recorders = [processes.start('clutch_bag', 'recorder', '--ros-args', '-r', f'__ns:=/rigA',
+                                 '-r', f'__node:={name}', '-p', f'output:={bag}',
+                                 '-p', 'discovery_period_s:=0.1', *extra)
+                 for name, bag, extra in (('rec_own', own, ()),
+                                          ('rec_all', everything, ('-p', 'shared_topics:=all')))]
+    diagnostics = node.create_publisher(DiagnosticArray, '/diagnostics', QOS)
+    from rclpy.qos import DurabilityPolicy
+    rosout = node.create_publisher(Log, '/rosout', QoSProfile(      # as rcl's rosout publishers
+        depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    wait_for(lambda: diagnostics.get_subscription_count() >= 2 and rosout.get_subscription_count() >= 2,
+             timeout_s=60.0, what='both recorders on /diagnostics and /rosout')
+    time.sleep(1.0)
+    names = ('/rigA/dynamics_node: driveline', '/rigB/dynamics_node: driveline', 'my_ecu: link')
+    for name in names:
+        diagnostics.publish(DiagnosticArray(status=[DiagnosticStatus(name=name)]))
+    for logger in ('rigA.thermal_node', 'rigB.thermal_node', 'rigA.sub.player'):
+        rosout.publish(Log(name=logger, msg='hello'))
+    outputs = [stop(processes, recorder) for recorder in recorders]
+    decoder = MessageDecoder()
+
+    def recorded(bag):
+        seen = {'/diagnostics': [], '/rosout': []}
+        for raw in BagReader(bag, progress=False).messages(set(seen)):
+            msg = decoder.decode(raw)
+            seen[raw.channel.topic].append(msg.status[0].name if raw.channel.topic == '/diagnostics'
+                                           else msg.name)
+        published = set(names) | {'rigA.thermal_node', 'rigB.thermal_node', 'rigA.sub.player'}
+        return {topic: [n for n in found if n in published] for topic, found in seen.items()}
+
+    assert recorded(own) == {'/diagnostics': ['/rigA/dynamics_node: driveline', 'my_ecu: link'],
+                             '/rosout': ['rigA.thermal_node', 'rigA.sub.player']}, outputs[0]
+    assert '/diagnostics 1, /rosout 1' in outputs[0] and 'of other rigs not recorded' in outputs[0]
+    assert ' lost 0 ' in outputs[0], outputs[0]
+    assert recorded(everything) == {'/diagnostics': list(names),
+                                    '/rosout': ['rigA.thermal_node', 'rigB.thermal_node', 'rigA.sub.player']}
+    inspect = subprocess.run([str(executable('clutch_bag', 'inspect')), 'info', '--no-progress', str(own)],
+                             capture_output=True, text=True, timeout=60)
+    assert '  /rigA/dynamics_node (/diagnostics)' in inspect.stdout, inspect.stdout
+    assert '  /rigA/thermal_node (/rosout)' in inspect.stdout and 'rigB' not in inspect.stdout

@@ -62,6 +62,29 @@ def test_each_rig_records_its_own_suite_and_equals_the_offline_simulation(two_ri
         assert '/clock' not in names
 
 
+def test_each_rigs_bag_holds_its_own_statuses_log_lines_and_parameter_events(two_rigs):
+    """Issue 24: rig1's bag held /rig2/dynamics_node's statuses on /diagnostics, and rig2's
+    log lines and parameter events. Each bag now names its own rig's nodes only, and
+    `inspect info` lists them."""
+    from clutch_bag import rig_nodes
+    from clutch_bag.bag_reader import MessageDecoder
+    decoder = MessageDecoder()
+    for rig, (_, bag) in two_rigs.items():
+        named = {}
+        for raw in BagReader(bag, progress=False).messages(set(rig_nodes.SHARED_TOPICS)):
+            for node in rig_nodes.message_nodes(raw.channel.topic, decoder.decode(raw)):
+                named.setdefault(raw.channel.topic, set()).add(node)
+        assert set(named) == set(rig_nodes.SHARED_TOPICS), (rig, named)
+        assert all(node.startswith(f'/{rig}/') for nodes in named.values() for node in nodes), (rig, named)
+        assert {f'/{rig}/dynamics_node', f'/{rig}/thermal_node', f'/{rig}/recorder'} <= named['/diagnostics']
+        info = inspect('info', '--no-progress', bag)
+        assert info.returncode == 0, info.stderr
+        listed = info.stdout.split('Nodes (named on')[1]
+        assert f'  /{rig}/dynamics_node (/diagnostics, /parameter_events, /rosout)' in listed, info.stdout
+        other = 'rig2' if rig == 'rig1' else 'rig1'
+        assert f'/{other}/' not in listed
+
+
 def test_inspect_reports_each_rig_and_refuses_a_bag_of_both(two_rigs, tmp_path):
     for rig, (_, bag) in two_rigs.items():
         done = inspect('report', '--no-progress', '--json', bag)

@@ -3,7 +3,8 @@ metadata.yaml and on damaged bags). No rclpy here."""
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 
-from clutch_bag.bag_reader import BagReader
+from clutch_bag import rig_nodes
+from clutch_bag.bag_reader import BagReader, DecodeError, MessageDecoder
 
 
 @dataclass
@@ -30,6 +31,8 @@ class BagSummary:
     storage: str
     topics: dict = field(default_factory=dict)   # channel id -> TopicSummary
     skipped: str = ''
+    #: nodes named by the shared topics' messages (rig_nodes): fully qualified name -> topics
+    nodes: dict = field(default_factory=dict)
 
     @property
     def count(self):
@@ -47,7 +50,15 @@ class BagSummary:
 def summarize(bag, progress=True):
     reader = BagReader(bag, progress=progress)
     summary = BagSummary(str(bag), reader.report.files, reader.size_bytes, 'mcap')
+    decoder = MessageDecoder()
     for raw in reader.messages():
+        if rig_nodes.SHARED_TOPICS.get(raw.channel.topic) == raw.channel.type_name:
+            try:
+                for node in rig_nodes.message_nodes(raw.channel.topic, decoder.decode(raw)):
+                    if node:
+                        summary.nodes.setdefault(node, set()).add(raw.channel.topic)
+            except DecodeError:
+                pass
         topic = summary.topics.get(raw.channel.id)
         if topic is None:
             topic = summary.topics[raw.channel.id] = TopicSummary(
@@ -91,4 +102,7 @@ def format_summary(s):
         rate = f'{t.rate_hz:.1f} Hz' if t.rate_hz else 'n/a'
         lines.append(f'  Topic: {t.topic} | Type: {t.type_name} | Count: {t.count} | '
                      f'Rate: {rate} | Serialization Format: {t.serialization_format}')
+    if s.nodes:
+        lines.append('Nodes (named on /diagnostics, /rosout, /parameter_events):')
+        lines += [f'  {node} ({", ".join(sorted(topics))})' for node, topics in sorted(s.nodes.items())]
     return '\n'.join(lines)

@@ -29,6 +29,13 @@ Subscriptions keep every sample the middleware delivers (history keep-all unless
 queue_depth is set), so a recorder starved for a moment loses nothing that reached its
 process.
 
+Another rig's messages (shared_topics own, the default in a namespace): /diagnostics,
+/rosout and /parameter_events carry every node of the domain; a namespaced recorder
+records only the messages that name a node of its namespace (clutch_bag.rig_nodes) and
+counts the others (``other_rigs``, per topic at exit); shared_topics all records them all.
+At Ctrl-C / SIGTERM a recorder alone in its process first takes what the middleware still
+holds for it (until nothing came for DRAIN_QUIET_S, DRAIN_MAX_S at most), then closes.
+
 Run: ``install/clutch_bag/lib/clutch_bag/recorder --ros-args -p output:=bags/run1``
 """
 import sys
@@ -41,7 +48,9 @@ from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
 
-from clutch_bag import qos_ros, qos_yaml, schemas
+from rclpy.serialization import deserialize_message
+
+from clutch_bag import qos_ros, qos_yaml, rig_nodes, schemas
 from clutch_bag.graph_topics import NewTopics, TopicFilter, compile_regex, own_topics_regex
 from clutch_bag.stamp_gaps import StampGrid, has_header_first
 from clutch_bag.bag_writer import COMPRESSIONS, BagWriteError, BagWriter
@@ -50,6 +59,8 @@ from clutch_common.parameters import Parameter, ParameterTable, StartupError
 from clutch_common.qos import DIAGNOSTICS_QOS
 
 WRITE_PERIOD_S = 0.005      # received messages are written this often [s] (housekeeping)
+DRAIN_QUIET_S = 0.3         # at the end: the backlog is taken until nothing came for this long [s]
+DRAIN_MAX_S = 3.0           # and for this long at most [s]
 #: middlewares whose MESSAGE_LOST event can deadlock the process (module doc)
 MESSAGE_LOST_DEADLOCKS = ('rmw_fastrtps_cpp', 'rmw_fastrtps_dynamic_cpp')
 PARAMETERS = ParameterTable(
@@ -60,6 +71,10 @@ PARAMETERS = ParameterTable(
               '/parameter_events (in the root namespace: every topic)', read_only=False),
     Parameter('exclude_regex', '', 'do not record topics in which this regex is found (empty: none)',
               read_only=False),
+    Parameter('shared_topics', 'own', "in a namespace: 'own' keeps of /diagnostics, /rosout and "
+              "/parameter_events only the statuses, log lines and parameter events of this "
+              "namespace's nodes (another rig's are not recorded, and counted); 'all' records "
+              'every message of them', choices=('own', 'all')),
     Parameter('discovery_period_s', 0.5, 'period of the graph polling for new topics [s]', 0.05, 60.0),
     Parameter('queue_depth', 0, 'subscription history depth per topic [messages]; 0 = keep all '
               '(bounded by the middleware resource limits): a starved moment drops nothing', 0, 100000),
@@ -108,10 +123,16 @@ class Recorder(SuiteNode):
         except (ValueError, BagWriteError) as error:
             raise StartupError(str(error)) from None
         self.closed = False
+        self.drained = 0            # messages taken after the stop (drain_backlog)
         self.received = {}          # topic -> messages delivered to the callback
         self.dds_lost = {}          # topic -> samples the middleware reported lost
         self.counts_dds_lost = rclpy.get_rmw_implementation_identifier() not in MESSAGE_LOST_DEADLOCKS
         self.grids = {}             # channel id -> (topic, StampGrid) of header-stamped topics
+        #: a namespaced recorder keeps its own rig's messages of the shared topics (rig_nodes)
+        namespace = self.get_namespace().rstrip('/')
+        self.own_rig = namespace if namespace and p['shared_topics'] == 'own' else None
+        self.shared = {}            # channel id -> (topic, message class) filtered by rig
+        self.other_rigs = {}        # topic -> messages of other rigs' nodes not recorded
         self.subscriptions_by_topic = {}
         self.pending = []           # (channel id, CDR bytes, log time [ns]) not written yet
         self.written_at_last_flush = 0
@@ -163,6 +184,9 @@ class Recorder(SuiteNode):
         self.dds_lost[topic] = 0
         if has_header_first(definition):
             self.grids[channel_id] = (topic, StampGrid())
+        if self.own_rig and rig_nodes.SHARED_TOPICS.get(topic) == type_name:
+            self.shared[channel_id] = (topic, msg_type)
+            self.other_rigs[topic] = 0
 
         def topic_callback(data):
             self.received[topic] += 1
@@ -184,11 +208,23 @@ class Recorder(SuiteNode):
         MCAP chunk that fills up is finished here, and a file that reaches a split limit
         closed, not inside a subscription callback)."""
         pending, self.pending = self.pending, []
-        grids = self.grids
+        grids, shared = self.grids, self.shared
         for channel_id, data, log_time_ns in pending:
+            if channel_id in shared and not self.own_rig_message(*shared[channel_id], data):
+                continue
             self.writer.write(channel_id, data, log_time_ns)
             if channel_id in grids:
                 grids[channel_id][1].add(data)
+
+    def own_rig_message(self, topic, msg_type, data):
+        """Whether a message of a shared topic belongs to this recorder's rig (counted if not)."""
+        try:
+            keep = rig_nodes.belongs_to(topic, deserialize_message(data, msg_type), self.own_rig)
+        except Exception:          # undecodable: recorded as it came, not judged
+            return True
+        if not keep:
+            self.other_rigs[topic] += 1
+        return keep
 
     def flush_timer_callback(self):
         self.write_pending()
@@ -199,8 +235,10 @@ class Recorder(SuiteNode):
     def accounting(self):
         received = sum(self.received.values())
         written = self.writer.message_count
+        other_rigs = sum(self.other_rigs.values())
         return {'received': received, 'written': written,
-                'write_failed': received - written - len(self.pending),
+                'write_failed': received - written - len(self.pending) - other_rigs,
+                'other_rigs': other_rigs,
                 'missing': sum(grid.missing for _, grid in self.grids.values()),
                 'dds_lost': sum(self.dds_lost.values()) if self.counts_dds_lost else 'n/a'}
 
@@ -219,7 +257,7 @@ class Recorder(SuiteNode):
         lost = self.lost(counts)
         status = DiagnosticStatus(
             level=DiagnosticStatus.WARN if lost else DiagnosticStatus.OK,
-            name=f'{self.get_name()}: bag recording', hardware_id=str(self.writer.bag_dir),
+            name=f'{self.get_fully_qualified_name()}: bag recording', hardware_id=str(self.writer.bag_dir),
             message=f'{lost} messages lost' if lost else 'recording, no loss')
         status.values = [KeyValue(key=k, value=str(v)) for k, v in counts.items()]
         status.values += [KeyValue(key='topics', value=str(len(self.subscriptions_by_topic))),
@@ -230,7 +268,40 @@ class Recorder(SuiteNode):
         self.diagnostics_publisher.publish(array)
 
     def finish(self, reason):
+        self.drain_backlog()
         self.close_bag()
+
+    def drain_backlog(self):
+        """Before the bag closes: take what the middleware still holds for this recorder (a
+        recorder at normal priority beside a SCHED_FIFO dynamics node, or one a CLI tool
+        slowed down, can be seconds behind; its backlog used to be dropped at Ctrl-C, and
+        the tail it never wrote was counted nowhere), until nothing has come for
+        DRAIN_QUIET_S, DRAIN_MAX_S at most, so that a Ctrl-C still finalizes the bag
+        within seconds whatever keeps publishing."""
+        executor = self.executor
+        # alone in its process only: a composed suite's recorder gets the others' last
+        # messages in-process (node_main.finish_nodes), and spinning here would run them on
+        if executor is None or self.closed or len(executor.get_nodes()) != 1:
+            return
+        start = time.monotonic()
+        quiet_since, before = start, self.total_received()
+        at_stop = before
+        while time.monotonic() - start < DRAIN_MAX_S:
+            try:
+                executor.spin_once(timeout_sec=0.02)
+            except Exception:       # the bag matters more than one late callback
+                break
+            now, received = time.monotonic(), self.total_received()
+            if received != before:
+                quiet_since, before = now, received
+                if len(self.pending) > 1000:
+                    self.write_pending()
+            elif now - quiet_since >= DRAIN_QUIET_S:
+                break
+        self.drained = self.total_received() - at_stop
+
+    def total_received(self):
+        return sum(self.received.values())
 
     def close_bag(self):
         """Finalize the bag and report the accounting; returns True when nothing was lost."""
@@ -242,12 +313,15 @@ class Recorder(SuiteNode):
         counts = self.accounting()
         lost = self.lost(counts)
         missing = ', '.join(f'{topic} {n}' for topic, n in self.missing_by_topic().items())
+        other = ', '.join(f'{topic} {n}' for topic, n in self.other_rigs.items() if n)
         files = f' in {self.writer.file_count} files' if self.writer.file_count > 1 else ''
         summary = (f'bag {self.writer.bag_dir}: {counts["written"]} messages on '
                    f'{len(self.subscriptions_by_topic)} topics{files}; received {counts["received"]},'
                    f' written {counts["written"]}, lost {lost} (write failures '
                    f'{counts["write_failed"]}, missing from the period grid {counts["missing"]}'
-                   f'{f" ({missing})" if missing else ""}, middleware {counts["dds_lost"]})')
+                   f'{f" ({missing})" if missing else ""}, middleware {counts["dds_lost"]})'
+                   f'{f"; {self.drained} taken after the stop" if self.drained else ""}'
+                   f'{f"; {other} of other rigs not recorded" if other else ""}')
         print(summary, file=sys.stderr, flush=True)
         return lost == 0
 

@@ -4,6 +4,7 @@ recorder:
     output: ''    # bag directory to create (must not exist); empty = bags/rosbag2_<timestamp> relative to the working directory
     include_regex: ''    # record topics whose full name fully matches this regex; empty = the topics of this node's namespace and below, and /diagnostics, /rosout, /parameter_events (in the root namespace: every topic)
     exclude_regex: ''    # do not record topics in which this regex is found (empty: none)
+    shared_topics: own    # in a namespace: 'own' keeps of /diagnostics, /rosout and /parameter_events only the statuses, log lines and parameter events of this namespace's nodes (another rig's are not recorded, and counted); 'all' records every message of them
     discovery_period_s: 0.5    # period of the graph polling for new topics [s]
     queue_depth: 0    # subscription history depth per topic [messages]; 0 = keep all (bounded by the middleware resource limits): a starved moment drops nothing
     chunk_size_bytes: 16384    # MCAP chunk size [bytes]: a full chunk is written to disk (finishing one costs about 0.1 ms per 16 KiB); it bounds what a hard kill loses
