@@ -277,3 +277,106 @@ def test_consecutive_engagements_stay_physical_and_agree_with_the_offline_series
     assert recorded['friction_work_J'] == pytest.approx(expected['friction_work_J'], rel=0.02)
     assert recorded['peak_disc_temperature_C'] == pytest.approx(expected['peak_disc_temperature_C'], abs=1.0)
     assert math.isfinite(recorded['energy_balance_residual_J'])
+
+
+# ------------------------------------------------- a recorder and a thermal node starved
+
+#: an rclpy subscriber in a process of its own, as `ros2 topic hz` is: reliable keep-last 10
+#: here (hz subscribes best effort, echo reliable), the default executor, Python per message
+CLI_LIKE_SUBSCRIBER = '''
+import sys, rclpy
+from rclpy.qos import QoSProfile
+from clutch_msgs.msg import DrivelineState
+rclpy.init()
+node = rclpy.create_node(sys.argv[1])
+node.create_subscription(DrivelineState, 'driveline_state', lambda data: None, QoSProfile(depth=10), raw=True)
+try:
+    rclpy.spin(node)
+except KeyboardInterrupt:
+    pass
+'''
+STARVED_PERIOD_NS = 4_000_000       # 250 Hz: four times less CPU than the suite's 1 kHz
+STARVED_RUN_S = 14.0
+STOPPED_S = 5.0                     # 1250 periods: more than a history of 1000, less than 10 000
+
+
+class CatchUpWatch(TestNode):
+    """The thermal node's and the recorder's counts, from their /diagnostics (the recorder's
+    for the report of a failure)."""
+
+    def __init__(self):
+        from diagnostic_msgs.msg import DiagnosticArray
+        super().__init__('catch_up_watch')
+        self.thermal, self.recorder = {}, []
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self.callback, 100)
+
+    def callback(self, array):
+        for status in array.status:
+            if status.hardware_id == 'clutch_thermal':
+                self.thermal = values(status)
+            elif status.name.endswith('bag recording'):
+                received = values(status)['received']
+                if not self.recorder or self.recorder[-1][1] != received:
+                    self.recorder.append((time.monotonic(), received))
+
+    def caught_up(self, contacts):
+        """The thermal node answered every contact (the recorder takes its own backlog at
+        Ctrl-C; the player goes on publishing until then)."""
+        return self.thermal.get('published temperatures') == str(contacts)
+
+
+def grid_gaps(messages, topic, period_ns):
+    """Stamps missing from a topic's period grid between its first and last message."""
+    stamps = np.array([stamp_ns(m.header) for m in messages[topic]])
+    steps = np.diff(stamps)
+    assert np.all(steps % period_ns == 0) and np.all(steps > 0), topic
+    return int(np.sum(steps // period_ns - 1))
+
+
+def test_a_recorder_and_a_thermal_node_starved_for_seconds_lose_no_period(processes, tmp_path):
+    """Issue 24: nodes started one by one (ros2 run), a CLI-like rclpy subscriber on
+    driveline_state, and the recorder and then the thermal node stopped (SIGSTOP) for 5 s
+    each, longer than the publishers' history of 1000 periods: the recorder lost the
+    periods of each output it was behind by (and counted none of clutch_contact), the
+    thermal node lost contacts and answered them with no temperatures. The publishers now
+    keep 10 000, the thermal node reads as deep, the recorder takes its backlog before it
+    closes: the bag holds every period of every output from t = 0 to the end, the
+    recorder reports no loss, the thermal node no missed contact. 250 Hz, so that a
+    machine shared with other work keeps up with the catch-up."""
+    import os
+    import signal
+    import sys
+    bag = tmp_path / 'bag'
+    period = f'{STARVED_PERIOD_NS / 1e9!r}'
+    rec = recorder(processes, bag)
+    therm = ros_run(processes, 'clutch_thermal', 'thermal_node', f'period_s:={period}')
+    processes.spawn('cli_subscriber', [sys.executable, '-c', CLI_LIKE_SUBSCRIBER, 'cli_subscriber'])
+    dyn = dynamics(processes, 'wait_for_subscribers:=recorder,thermal_node',
+                   f'publish_rate_hz:={1e9 / STARVED_PERIOD_NS!r}', 'thermal_coupling_period_s:=0.0',
+                   duration_s=STARVED_RUN_S)
+    play = ros_run(processes, 'clutch_driver_input', 'profile_player', f'profile:={PROFILE}',
+                   'on_end:=hold', f'period_s:={period}')
+    processes.wait_for_output(dyn, 'realtime: t = 0', timeout_s=60.0)
+    for proc in (rec, therm):
+        time.sleep(1.0)
+        os.killpg(proc.pid, signal.SIGSTOP)
+        time.sleep(STOPPED_S)
+        os.killpg(proc.pid, signal.SIGCONT)
+    periods = round(STARVED_RUN_S * 1e9 / STARVED_PERIOD_NS)
+    watch = CatchUpWatch()
+    try:
+        assert dyn.wait(120) == 0, processes.output(dyn)
+        assert watch.spin_until(lambda: watch.caught_up(periods + 1), 60.0), (watch.thermal, watch.recorder)
+    finally:
+        watch.close()
+    end_session(processes, [play, therm, rec], dyn)
+    output = processes.output(rec)
+    summary = next(line for line in output.splitlines() if ' lost ' in line)
+    messages, statuses = read_bag(bag)
+    gaps = {topic: grid_gaps(messages, topic, STARVED_PERIOD_NS) for topic in
+            ('/driveline_state', '/clutch_contact', '/clutch_temperatures', '/clamp_load')}
+    assert gaps == dict.fromkeys(gaps, 0), (gaps, summary)
+    assert ' lost 0 ' in summary, summary
+    assert len(messages['/clutch_contact']) == len(messages['/clutch_temperatures']) == periods + 1
+    assert values(statuses[-1])['missed contacts'] == '0', values(statuses[-1])
+    assert 'clutch_contact missing' not in processes.output(therm)
