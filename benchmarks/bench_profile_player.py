@@ -32,7 +32,8 @@ def main():
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     exe = Path(get_package_prefix('clutch_driver_input')) / 'lib' / 'clutch_driver_input' / 'profile_player'
     player = subprocess.Popen([str(exe), '--ros-args', '-p', f'period_s:={1.0 / args.rate_hz}',
-                               '-p', 'profile:=gkinis2019_fig8_consecutive', '-p', "wait_for_subscriber:=''"],
+                               '-p', 'profile:=gkinis2019_fig8_consecutive', '-p', "wait_for_subscriber:=''",
+                               '-p', 'on_end:=hold'],   # --seconds may outlast the profile
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     rclpy.init()
     node = rclpy.create_node('bench_profile_player')
