@@ -193,7 +193,7 @@ def test_a_cut_link_ramps_to_the_safe_load_counts_the_silence_and_the_controller
     assert int(diagnostics['clamp_load silences']) >= 1
     assert float(diagnostics['longest clamp_load silence [s]']) >= 0.9 * CUT_S
     # the controller is in charge again (the link's return delivers what the writer kept:
-    # the last 1000 commands; those older than stale_timeout_s are rejected, and the rest
+    # the last 10 000 commands; those older than stale_timeout_s are rejected, and the rest
     # apply in order): soon, and in the last second on its newest commands
     back_s = th.back_in_charge_s(run['contacts_b'], run['sent'], restored)
     assert back_s is not None and back_s < REALTIME_S - CUT_AT_S - CUT_S - 1.0
@@ -207,19 +207,22 @@ def test_a_cut_link_ramps_to_the_safe_load_counts_the_silence_and_the_controller
     assert 0 <= min(lag_ms) and max(lag_ms) <= 50, 'not the controller\'s commands'
 
 
-def test_host_b_records_everything_that_reached_it_and_names_the_gap(realtime_run):
+def test_host_b_records_every_command_the_cut_link_delayed(realtime_run):
+    """The player's writer keeps 10 000 commands (10 s), more than the cut's 2 s: at the
+    link's return host B gets every command sent while it was down, late and with its own
+    stamp, and its recorder loses none (with a history of 1000 it counted the gap missing)."""
     run = realtime_run
     log = run['recorder_log']
     summary = re.search(r'written (\d+), lost (\d+) \(write failures (\d+), missing from the '
                         r'period grid (\d+)(?: \(([^)]*)\))?', log)
     assert summary, log
     written, lost, write_failures, missing, where = summary.groups()
-    assert int(write_failures) == 0
-    assert int(missing) > 0 and where == f'/clamp_load {missing}', log
-    # the gap is where the link was down: no command of host A arrived stamped inside it
+    assert (int(write_failures), int(missing), int(lost)) == (0, 0, 0), log
+    log_times = np.array([log_time for log_time, _ in run['commands_b']])
     stamps = np.array([command.stamp_ns for _, command in run['commands_b']])
-    inside = (stamps > run['cut'] + 0.1e9) & (stamps < run['restored'] - 1.1e9)
-    assert not inside.any() and (stamps > run['restored']).any()
+    inside = (stamps > run['cut'] + 0.1e9) & (stamps < run['restored'] - 0.1e9)
+    assert inside.any() and log_times[inside].min() >= run['restored'] - 0.1e9
+    assert (stamps > run['restored']).any()
 
 
 def test_hosts_outside_the_rig_see_no_topic_and_cannot_command_the_clutch(realtime_run):
