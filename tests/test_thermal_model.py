@@ -1,9 +1,11 @@
-"""Pure thermal network (clutch_thermal.network): energy balance, closed forms, partition, inputs."""
+"""Pure thermal network (clutch_thermal.network): energy balance, closed forms, partition, inputs;
+and the thermal node's contact books (clutch_thermal.contact_books): sessions of the dynamics."""
 import math
 
 import numpy as np
 import pytest
 
+from clutch_thermal.contact_books import ADVANCE, DROPPED, HELD, ContactBooks
 from clutch_thermal.network import ThermalNetwork, effusivity, lining_heat_share
 from clutch_thermal.parameters import ThermalParameterError, load_parameters
 
@@ -205,3 +207,59 @@ def test_the_compiled_step_is_the_same_arithmetic_as_its_source_run_by_cpython()
                            env={**os.environ, 'NUMBA_DISABLE_JIT': jit}, check=True).stdout
             for jit in ('0', '1')]
     assert len(runs[0]) > 1000 and runs[0] == runs[1]
+
+
+# ---- the thermal node's contact books (clutch_thermal.contact_books): sessions of the dynamics
+PERIOD_NS = 1_000_000
+
+
+def book(books, stamps_and_work, power=100.0):
+    """Offer (stamp [periods], friction work [J]) contacts; their Bookings."""
+    return [books.offer(k * PERIOD_NS, work, power, 100.0, 40.0) for k, work in stamps_and_work]
+
+
+def test_a_restarted_realtime_dynamics_session_is_followed_with_the_heat_kept():
+    """Realtime: the new session's stamps go on (the system clock), its friction work starts
+    again from 0. The contact that breaks the session is answered with no heat, the next
+    one confirms the new session, and from then on the network's work is the old session's
+    plus the new one's: nothing lost, nothing twice."""
+    books = ContactBooks(PERIOD_NS)
+    old = book(books, [(0, 0.0), (1, 10.0), (2, 2821.6)])
+    # the dynamics restarts: 3 s later on the wall clock, friction work from 0
+    new = book(books, [(3000, 0.0), (3001, 0.5), (3002, 1.5)])
+    assert [b.answer for b in old + new] == [HELD] + [ADVANCE] * 5
+    assert [b.work_J for b in new] == [2821.6, 2821.6 + 0.5, 2821.6 + 1.5]
+    assert [b.time_s for b in new] == [3.0, 3.001, 3.002]      # the clock went on: the clutch cooled
+    assert not any(b.rejected for b in new)
+    assert new[1].new_session and 'friction_work decreased from 2821.6 J to 0.0 J' in new[1].new_session
+    assert books.sessions == 2 and books.offset_J == 2821.6
+
+
+def test_a_restarted_lockstep_dynamics_session_is_followed_and_network_time_goes_on():
+    """Lockstep: simulated time restarts at 0 too. The t = 0 contact is answered with the
+    temperatures held (the restarted dynamics waits for that answer), and network time goes
+    on from where it was."""
+    books = ContactBooks(PERIOD_NS)
+    book(books, [(0, 0.0), (1, 1.0), (2500, 300.0)])
+    new = book(books, [(0, 0.0), (1, 0.25), (2, 0.5)])
+    assert [b.answer for b in new] == [HELD, ADVANCE, ADVANCE]
+    assert [b.time_s for b in new[1:]] == [2.501, 2.502]
+    assert [b.work_J for b in new[1:]] == [300.25, 300.5]
+    assert [b.missed for b in new] == [0, 0, 0]
+    assert 'network time goes on' in new[1].new_session
+
+
+def test_a_stray_contact_is_rejected_and_the_session_goes_on():
+    """One contact that breaks the session, followed by the session itself: it was a stray,
+    rejected when the next contact shows it; its work is never booked."""
+    books = ContactBooks(PERIOD_NS)
+    bookings = book(books, [(0, 0.0), (1, 5.0), (2, 0.0), (3, 6.0), (1, 6.0), (4, 7.0), (4, 9.0)])
+    assert [b.answer for b in bookings] == [HELD, ADVANCE, ADVANCE, ADVANCE, HELD, ADVANCE, DROPPED]
+    assert [b.work_J for b in bookings if b.answer == ADVANCE] == [5.0, 5.0, 6.0, 7.0]
+    rejected = [problem for b in bookings for _, problem in b.rejected]
+    assert rejected == ['friction_work decreased from 5.0 J to 0.0 J, and the next contact continued '
+                        'the session before it',
+                        'stamp 0.001 s is before the last contact 0.003 s, and the next contact '
+                        'continued the session before it',
+                        'the same stamp as the last contact; dropped']
+    assert books.sessions == 1 and books.offset_J == 0.0

@@ -90,27 +90,75 @@ def test_bad_contacts_are_rejected_with_a_diagnostic_and_their_work_booked_by_th
     node = processes.start('clutch_thermal', 'thermal_node')
     bench.connect()
     nan = float('nan')
+    # (4, 0.05) breaks the session (less work): answered with the temperatures held, and
+    # rejected when the next contact of its own does not continue it; (4, 0.4) repeats a
+    # stamp (dropped); (3, 0.4) goes back (answered held, rejected when (6, 0.6) continues
+    # the session)
     sequence = [(0, 0.0, 100.0), (1, 0.1, 100.0), (2, nan, 100.0), (3, 0.3, -5.0),
                 (4, 0.05, 100.0), (4, 0.4, 100.0), (3, 0.4, 100.0), (5, 0.5, nan), (6, 0.6, 100.0)]
     for k, work, power in sequence:
         bench.publish(k * PERIOD_NS, work, power)
     bench.publish(7 * PERIOD_NS, 0.7, 100.0, flywheel=math.inf)
-    # stamps 0..7 are answered once each (the two repeated stamps are dropped)
-    assert bench.spin_until(lambda: len(bench.temperatures) >= 8, 20.0), processes.output(node)
+    assert bench.spin_until(lambda: len(bench.temperatures) >= 9, 20.0), processes.output(node)
 
     def counts():
         return [{kv.key: kv.value for kv in s.values} for s in bench.diagnostics]
     assert bench.spin_until(lambda: any(c['rejected contacts'] == '7' for c in counts()), 5.0)
-    assert [stamp_ns(m) for m in bench.temperatures] == [k * PERIOD_NS for k in range(8)]
+    assert [stamp_ns(m) // PERIOD_NS for m in bench.temperatures] == [0, 1, 2, 3, 4, 3, 5, 6, 7]
     for msg in bench.temperatures:
         assert all(math.isfinite(getattr(msg, f)) for f in FIELDS)
     # a rejected contact books no heat; the next good one books all the work it missed
     heat = [m.heat_generated for m in bench.temperatures]
-    assert heat == pytest.approx([0.0, 0.1, 0.1, 0.1, 0.1, 0.1, 0.6, 0.6])
+    assert heat == pytest.approx([0.0, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.6, 0.6])
     assert any(s.level == DiagnosticStatus.WARN and 'rejected' in s.message for s in bench.diagnostics)
-    assert [c['out_of_order contacts'] for c in counts()][-1] == '2'
+    assert [c['out_of_order contacts'] for c in counts()][-1] == '1'
+    assert [c['dynamics sessions'] for c in counts()][-1] == '1'
     assert 'rejected' in counts()[-1]['last problem']
     assert processes.interrupt(node) == 0
+
+
+@pytest.mark.parametrize('time_mode', ['realtime', 'lockstep'])
+def test_a_restarted_dynamics_session_is_followed_the_clutch_keeps_its_heat(processes, bench, time_mode):
+    """The dynamics restarts: its friction work starts again from 0 (lockstep: its stamps too;
+    realtime: they go on, the system clock). The thermal node follows the new session from
+    its second contact: the clutch keeps its heat, the new work is booked on top, once, and
+    it says so (WARN, /diagnostics); every contact is answered, none is rejected."""
+    node = processes.start('clutch_thermal', 'thermal_node')
+    bench.connect()
+    t0 = 5 * 1_000_000_000
+    first = [(t0 + k * PERIOD_NS, 8.0 * k) for k in range(200)]          # 1592 J
+    restart = t0 + (200 if time_mode == 'lockstep' else 3200) * PERIOD_NS
+    second_t0 = t0 if time_mode == 'lockstep' else restart
+    second = [(second_t0 + k * PERIOD_NS, 3.0 * k) for k in range(100)]
+    for stamp, work in first + second:
+        bench.publish(stamp, work, 8000.0)
+    assert bench.spin_until(lambda: len(bench.temperatures) >= 300, 20.0), processes.output(node)
+    # the pure network: the second session's work on top of the first's, network time going
+    # on (lockstep: from where it was; realtime: after the 3 s the dynamics was away)
+    network = ThermalNetwork.from_config()
+    expected = [network.sample()]
+    for stamp, work in first[1:]:
+        expected.append(network.advance((stamp - t0) / 1e9, work, 100.0, 40.0))
+    held = network.sample() if time_mode == 'lockstep' else network.advance(
+        (restart - t0) / 1e9, first[-1][1], 100.0, 40.0)
+    expected.append(held)                                # the contact that breaks the session
+    went_on = 0.199 if time_mode == 'lockstep' else (restart - t0) / 1e9
+    for k, (stamp, work) in enumerate(second[1:], start=1):
+        expected.append(network.advance(went_on + k * 1e-3, first[-1][1] + work, 100.0, 40.0))
+    assert [stamp_ns(m) for m in bench.temperatures] == [stamp for stamp, _ in first + second]
+    for got, want in zip(bench.temperatures, expected):
+        assert [getattr(got, f) for f in FIELDS] == pytest.approx([getattr(want, f) for f in FIELDS],
+                                                                   rel=1e-12, abs=1e-12)
+    assert bench.temperatures[-1].heat_generated == pytest.approx(1592.0 + 297.0)
+
+    def values():
+        return {kv.key: kv.value for kv in bench.diagnostics[-1].values} if bench.diagnostics else {}
+    assert bench.spin_until(lambda: values().get('dynamics sessions') == '2', 5.0)
+    assert values()['rejected contacts'] == '0' and values()['out_of_order contacts'] == '0'
+    assert any(s.level == DiagnosticStatus.WARN and 'a new session of the dynamics followed' in s.message
+               for s in bench.diagnostics)
+    assert processes.interrupt(node) == 0
+    assert 'a new session of the dynamics (restarted?)' in processes.output(node)
 
 
 def test_lining_mismatch_is_reported_as_an_error(processes, bench):

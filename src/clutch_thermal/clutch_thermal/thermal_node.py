@@ -8,15 +8,20 @@ need no different rule here). Publishes ``/diagnostics`` at 1 Hz, stamped with t
 of the newest contact.
 
 Energy books (clutch_thermal.contact_books): every joule of friction work reaches the
-network once. A contact that is missed, late or rejected (NaN or inf work, power or speed,
-negative power, decreasing work) is answered with no new heat; the next good contact books
-what it missed. The first contact fixes the node's time origin; if the dynamics started
-before this node, the friction work it already did is booked as heat in the first period
-after, with a WARN, and shows on /diagnostics ('heat booked late [J]'). Stamps not after
-the last one are dropped and counted. A silence of clutch_contact longer than
-input_timeout_s is a WARN on /diagnostics (temperatures are held: a dynamics that stopped,
-or lockstep waiting for its input). Contacts missing from the period grid are counted
-('missed contacts') and a WARN line (throttled) names them: they get no temperatures.
+network once. A contact that is missed, late or rejected (NaN, inf or negative work, power
+or speed) is answered with no new heat; the next good contact books what it missed. The
+first contact fixes the node's time origin; if the dynamics started before this node, the
+friction work it already did is booked as heat in the first period after, with a WARN, and
+shows on /diagnostics ('heat booked late [J]'). A restarted dynamics node is followed: a
+contact that does not continue the session (stamped before the last one, or with less
+friction work) is answered with the temperatures held, and when the next contact continues
+it, its session is followed (WARN, 'dynamics sessions' on /diagnostics): the clutch keeps
+its heat and the new session's work is booked on top; a contact that the next one does not
+continue is rejected. A contact with the stamp of the last one is dropped and counted. A
+silence of clutch_contact longer than input_timeout_s is a WARN on /diagnostics
+(temperatures are held: a dynamics that stopped, or lockstep waiting for its input).
+Contacts missing from the period grid are counted ('missed contacts') and a WARN line
+(throttled) names them: they get no temperatures.
 """
 import sys
 import time
@@ -29,7 +34,7 @@ from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
 from clutch_common.qos import DIAGNOSTICS_QOS, STREAM_READER_QOS, SUITE_WRITER_QOS
 from clutch_common.stamps import NS_PER_S, split_ns
-from clutch_thermal.contact_books import ContactBooks
+from clutch_thermal.contact_books import DROPPED, HELD, ContactBooks
 from clutch_thermal.network import ThermalNetwork
 from clutch_thermal.parameters import DEFAULT_PARAMETERS, ThermalParameterError
 
@@ -76,13 +81,14 @@ class ThermalNode(SuiteNode):
             raise StartupError(str(error)) from None
         self.network.load_compiled()      # not at the first contact, which would wait for it
         self.period_ns = round(p['period_s'] * NS_PER_S)
-        self.books = ContactBooks()
+        self.books = ContactBooks(self.period_ns)
         self.writer = cdr.ClutchTemperaturesWriter(self.network.lining)
         self.last_receive_ns = None       # steady clock
         self.contact_lining = None
         self.counts = dict.fromkeys(('received', 'published', 'rejected', 'malformed',
                                      'out_of_order', 'missed', 'lining_mismatch'), 0)
         self.reported_counts = dict(self.counts)
+        self.reported_sessions = 0
         self.last_problem = ''
 
         self.temperatures_publisher = self.create_suite_publisher(
@@ -111,36 +117,28 @@ class ThermalNode(SuiteNode):
         self.contact_lining = contact.lining
         if contact.lining != self.network.lining:
             self.counts['lining_mismatch'] += 1
-        books = self.books
-        problem = books.rejection(values[WORK], values[POWER], values[FLYWHEEL], values[DISC])
-        if problem:
-            self.report_rejection(stamp, problem)
-        if not books.started:
-            books.start(stamp, 0.0 if problem else values[WORK])
-            if not problem:
-                books.accept(values[WORK], values[FLYWHEEL], values[DISC])
-            if books.booked_late_J > 0.0:
+        booking = self.books.offer(stamp, values[WORK], values[POWER], values[FLYWHEEL], values[DISC])
+        for rejected_stamp, problem in booking.rejected:
+            self.report_rejection(rejected_stamp, problem)
+        if booking.answer == DROPPED:
+            self.counts['out_of_order'] += 1
+            return
+        if booking.answer == HELD:
+            if booking.first and self.books.booked_late_J > 0.0:
                 self.get_logger().warn(
                     f'the first clutch_contact (stamp {stamp / NS_PER_S!r} s) carries '
-                    f'{books.booked_late_J!r} J of friction work done before this node heard '
+                    f'{self.books.booked_late_J!r} J of friction work done before this node heard '
                     'of the dynamics: booked as heat in the next period')
             self.publish_temperatures(self.network.sample(), stamp)
             return
-        if stamp <= books.last_stamp_ns:
-            self.counts['out_of_order'] += 1
-            self.report_rejection(stamp, f'stamp is not after the last contact '
-                                         f'{books.last_stamp_ns / NS_PER_S!r} s; dropped')
-            return
-        missed = max(round((stamp - books.last_stamp_ns) / self.period_ns) - 1, 0)
-        if missed:
-            self.counts['missed'] += missed
-            self.warn_throttled(f'{missed} clutch_contact missing before the one stamped '
+        if booking.new_session:
+            self.get_logger().warn(f'a new session of the dynamics (restarted?): {booking.new_session}')
+        if booking.missed:
+            self.counts['missed'] += booking.missed
+            self.warn_throttled(f'{booking.missed} clutch_contact missing before the one stamped '
                                 f'{stamp / NS_PER_S!r} s ({self.counts["missed"]} in all; no '
                                 'clutch_temperatures for them, their friction work is booked by it)')
-        books.last_stamp_ns = stamp
-        if not problem:
-            books.accept(values[WORK], values[FLYWHEEL], values[DISC])
-        sample = self.network.advance(books.time_s(stamp), books.work_J, *books.speeds_rad_s)
+        sample = self.network.advance(booking.time_s, booking.work_J, *self.books.speeds_rad_s)
         self.publish_temperatures(sample, stamp)
 
     def publish_temperatures(self, sample, stamp_ns):
@@ -172,6 +170,9 @@ class ThermalNode(SuiteNode):
         status.level, status.message = DiagnosticStatus.OK, 'ok'
         if not self.books.started:
             status.message = 'waiting for clutch_contact'
+        elif self.books.sessions > max(self.reported_sessions, 1):
+            status.level = DiagnosticStatus.WARN
+            status.message = f'a new session of the dynamics followed: {self.books.last_new_session}'
         elif new['rejected'] or new['missed']:
             status.level = DiagnosticStatus.WARN
             status.message = (f"last second: {new['rejected']} rejected, {new['missed']} missed "
@@ -180,6 +181,7 @@ class ThermalNode(SuiteNode):
             status.level = DiagnosticStatus.WARN
             status.message = (f'no clutch_contact for {silence_s:.1f} s (the dynamics stopped or '
                               f'waits for its input); temperatures held at t = {sample.t!r} s')
+        self.reported_sessions = self.books.sessions
         if self.books.booked_late_J > 0.0:      # said in every report, whatever else is said
             status.level = max(status.level, DiagnosticStatus.WARN, key=ord)
             note = (f'started after the dynamics: {self.books.booked_late_J:.3f} J of earlier '
@@ -199,7 +201,10 @@ class ThermalNode(SuiteNode):
                   'pressure plate temperature [degC]': f'{sample.pressure_plate_temperature:.3f}',
                   'heat generated [J]': f'{sample.heat_generated:.3f}',
                   'friction work received [J]': f'{self.books.work_J:.3f}',
+                  'friction work of earlier sessions [J]': f'{self.books.offset_J:.3f}',
                   'heat booked late [J]': f'{self.books.booked_late_J:.3f}',
+                  'dynamics sessions': str(self.books.sessions),
+                  'last new session': self.books.last_new_session,
                   'energy balance residual [J]': f'{residual:.3e}',
                   'contact silence [s]': f'{silence_s:.3f}',
                   'last problem': self.last_problem}
