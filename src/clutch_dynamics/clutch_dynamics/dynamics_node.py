@@ -242,7 +242,7 @@ class DynamicsNode(SuiteNode):
         self.matched_since_ns = None
         self.last_clock_repeat_ns = 0
         self.last_clock = b''         # the /clock message published last (CDR), for repeats
-        self.thermal_was_lost = False            # lockstep: to log the re-coupling once
+        self.last_thermal_return = ''            # when the thermal node came back last
 
         self.state_publisher = self.create_suite_publisher(DrivelineState, 'driveline_state', SUITE_WRITER_QOS)
         self.contact_publisher = self.create_suite_publisher(ClutchContact, 'clutch_contact', SUITE_WRITER_QOS)
@@ -384,6 +384,7 @@ class DynamicsNode(SuiteNode):
             self.warn_throttled(f'clutch_temperatures bytes rejected: {error}')
             return
         temperature = reading.values[0]
+        returns = self.coupling.temperature_counts['returns']
         if self.time_mode == 'lockstep':
             problem = self.coupling.offer_temperature(reading.stamp_ns, temperature)
         else:
@@ -391,11 +392,14 @@ class DynamicsNode(SuiteNode):
         if problem and problem != 'stale':
             self.warn_throttled(f'clutch_temperatures stamped {reading.stamp_ns / NS_PER_S!r} s '
                                 f'(disc {temperature!r} degC) dropped ({problem})')
+        if self.coupling.temperature_counts['returns'] > returns:
+            back = self.coupling.last_return
+            self.last_thermal_return = (f't = {self.coupling.t_ns() / NS_PER_S!r} s: disc '
+                                        f'{back.now_C!r} degC (before the loss {back.before_C!r} degC)')
+            self.get_logger().warn(f'clutch_temperatures again after the thermal node was lost '
+                                   f'(restarted?) at {self.last_thermal_return}; thermal coupling '
+                                   'restored, following its temperatures')
         if self.time_mode == 'lockstep':
-            if problem == '' and self.coupling.thermal_lost_at_ns is None and self.thermal_was_lost:
-                self.thermal_was_lost = False
-                self.get_logger().info(f'lockstep: clutch_temperatures again at t = '
-                                       f'{self.coupling.t_ns() / NS_PER_S!r} s; thermal coupling restored')
             self.advance_lockstep()
 
     # ---- start --------------------------------------------------------------------------
@@ -589,7 +593,6 @@ class DynamicsNode(SuiteNode):
             self.clock_publisher.publish(self.last_clock)   # the same time, not a new one
             self.last_clock_repeat_ns = now
         if self.coupling.thermal_wait_expired(now):
-            self.thermal_was_lost = True
             self.get_logger().warn(
                 f'lockstep: no clutch_temperatures stamped {self.coupling.t_ns() / NS_PER_S!r} s '
                 f"after thermal_wait_timeout_s = {self.get_parameter('thermal_wait_timeout_s').value} s;"
@@ -685,6 +688,7 @@ class DynamicsNode(SuiteNode):
         values['clamp_load excess over periods'] = str(max(0, self.clamp_load_received - coupling.k))
         values.update({f'clutch_temperatures {name}': str(n)
                        for name, n in coupling.temperature_counts.items()})
+        values['last thermal return'] = self.last_thermal_return
         if realtime_mode:
             now = time.monotonic_ns()
             values.update({'clamp_load silences': str(guard.silences),

@@ -27,6 +27,8 @@ that arrives again restores the coupling.
 Realtime (RealtimeCoupling): period k is due when the wall clock reaches the end of the
 period (start + t_k+1); every due period is computed, at most 1 + max_catch_up_periods per
 tick, lateness and overruns counted (realtime_stats.PeriodTiming).
+In both modes a thermal node that answers again after it was lost (a restarted one) is
+counted as a return (ThermalReturn) and followed: its temperatures are used from then on.
 """
 import math
 from dataclasses import dataclass
@@ -85,6 +87,15 @@ class PeriodInputs(NamedTuple):
     brake_torque_Nm: float = 0.0
 
 
+class ThermalReturn(NamedTuple):
+    """clutch_temperatures again after the thermal node was lost (realtime: silent longer than
+    temperature_timeout_ns; lockstep: thermal_wait_timeout_ns expired): a restarted thermal
+    node, whose temperatures the dynamics follows from then on."""
+
+    before_C: float                # the last disc temperature before the loss (nan: none)
+    now_C: float                   # the first one after it
+
+
 class Divergence(ArithmeticError):
     """The model state became non-finite in a period (period_index: its index among the
     periods of the call, whose earlier rows are finite)."""
@@ -134,7 +145,8 @@ def divergence_message(t_end_ns, clamp_load_N, step_s):
 class _Coupling:
     """What both modes share: the grid, the guard, the held block temperature."""
 
-    TEMPERATURE_COUNTS = ('received', 'rejected', 'stale', 'future', 'off_grid', 'wait_timeouts')
+    TEMPERATURE_COUNTS = ('received', 'rejected', 'stale', 'future', 'off_grid', 'wait_timeouts',
+                          'returns')
 
     def __init__(self, settings, guard, first_period=0):
         problem = settings.problem()
@@ -148,6 +160,12 @@ class _Coupling:
         self.temperature_source = ('default (thermal_coupling off)' if not settings.thermal_coupling
                                    else 'default (no clutch_temperatures yet)')
         self.temperature_counts = dict.fromkeys(self.TEMPERATURE_COUNTS, 0)
+        self.last_return = None              # ThermalReturn: the thermal node's latest return
+
+    def _returned(self, before_C, now_C):
+        """clutch_temperatures came again after the thermal node was lost (a restart?)."""
+        self.temperature_counts['returns'] += 1
+        self.last_return = ThermalReturn(before_C, now_C)
 
     def t_ns(self, k=None):
         """t_k [ns, simulated] (of the period about to be computed by default)."""
@@ -211,8 +229,11 @@ class LockstepCoupling(_Coupling):
             return 'rejected'
         if not self.settings.thermal_coupling:
             return ''
+        if self.thermal_lost_at_ns is not None:   # the thermal node answers: coupled again
+            self._returned(math.nan if self.last_received is None else self.last_received[0],
+                           float(temperature_C))
         self.last_received = (float(temperature_C), stamp_ns)
-        self.thermal_lost_at_ns = None         # the thermal node answers: coupled again
+        self.thermal_lost_at_ns = None
         problem = self._stamp_problem(stamp_ns)
         if problem:
             counts[problem] += 1
@@ -339,6 +360,8 @@ class RealtimeCoupling(_Coupling):
             self.temperature_counts['rejected'] += 1
             return 'rejected'
         if self.settings.thermal_coupling:
+            if self.latest is not None and wall_ns - self.latest[1] > self.settings.temperature_timeout_ns:
+                self._returned(self.latest[0], float(temperature_C))
             self.latest = (float(temperature_C), wall_ns)
         return ''
 
