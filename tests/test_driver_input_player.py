@@ -156,6 +156,32 @@ def test_lockstep_publishes_exactly_the_grid_up_to_the_lookahead(processes, obse
     assert_follows(observer.messages, load_profile(shipped('gkinis2019_fig2')), origin_ns=CLOCK0_NS)
 
 
+def test_lockstep_a_clock_that_goes_back_is_a_restarted_dynamics_and_the_profile_plays_again(
+        processes, observer):
+    """A restarted lockstep dynamics node starts its /clock from 0 again: the player plays the
+    profile from its start on the new clock's grid (one WARN, 'dynamics sessions' 2)."""
+    node = start_player(processes, 'time_mode:=lockstep', 'lookahead_periods:=5',
+                        'wait_for_subscriber:=player_observer')
+    observer.wait_for_player(lockstep=True)
+    observer.publish_clock(CLOCK0_NS)
+    observer.publish_clock(CLOCK0_NS + 10 * PERIOD_NS)
+    observer.wait(lambda: len(observer.messages) >= 16)
+    observer.spin_for(0.2)
+    before = len(observer.messages)
+    observer.publish_clock(0)                             # the new session's t = 0
+    observer.wait(lambda: len(observer.messages) >= before + 6)
+    observer.spin_for(0.3)
+    again = observer.messages[before:]
+    assert [ns(m.header.stamp) for m in again] == [k * PERIOD_NS for k in range(6)]
+    profile = load_profile(shipped('gkinis2019_fig2'))
+    assert_follows(again, profile, origin_ns=0)
+    observer.wait(lambda: any(kv.key == 'dynamics sessions' and kv.value == '2'
+                              for array in observer.diagnostics for status in array.status
+                              for kv in status.values), 5.0)
+    processes.interrupt(node)
+    assert 'a new session of the dynamics (restarted?)' in processes.output(node)
+
+
 def test_pause_resume_stop_start_in_lockstep(processes, observer):
     start_player(processes, 'time_mode:=lockstep', 'lookahead_periods:=2', 'wait_for_subscriber:=player_observer')
     observer.wait_for_player(lockstep=True)

@@ -13,7 +13,9 @@ publisher's, and a command sent meanwhile is lost to it. Then:
 - lockstep: follows /clock (from the dynamics node). For each clock value it publishes
   every command on the period grid t0 + k * period_s (t0 = the first clock received) up to
   clock + lookahead_periods * period_s, without gaps (after ~/start it resumes at the
-  clock's grid point), so the dynamics node never waits for its input.
+  clock's grid point), so the dynamics node never waits for its input. A /clock that goes
+  back is a restarted dynamics node: the profile plays from its start on the new clock
+  (WARN; 'dynamics sessions' on /diagnostics), after the start gate again.
 
 Services (std_srvs/Trigger): ~/start, ~/stop, ~/pause, ~/resume. Pause freezes profile
 time while publishing continues (the clamp load holds); stop publishes the on_shutdown
@@ -112,6 +114,7 @@ class ProfilePlayer(SuiteNode):
         self._next_stamp_ns = None         # next grid stamp to publish [ns]
         self._clock_ns = None              # lockstep: latest /clock [ns]
         self._resync_to_clock = False      # lockstep: started again, skip to the clock
+        self._sessions = 1                 # lockstep: sessions of the dynamics (/clock went back)
         self._start_wall_ns = None         # realtime: steady clock of the first grid stamp
         self._matched_since_ns = None      # steady clock since which the subscribers matched
         self._subscribers_ready = False    # the first command may go out
@@ -216,12 +219,29 @@ class ProfilePlayer(SuiteNode):
     # lockstep ------------------------------------------------------------------------
     def clock_callback(self, data):
         try:
-            self._clock_ns = cdr.read_clock(data)
+            clock_ns = cdr.read_clock(data)
         except cdr.CdrError:
             return
+        if self._clock_ns is not None and clock_ns < self._clock_ns:
+            self.follow_new_clock(clock_ns)
+        self._clock_ns = clock_ns
         if self._grid_origin_ns is None:
             self._grid_origin_ns = self._clock_ns
         self._publish_lookahead()
+
+    def follow_new_clock(self, clock_ns):
+        """/clock went back: a new session of the dynamics (restarted, its simulated time from 0
+        again). Play the profile from its start on the new clock's grid, once the new dynamics
+        node's subscription has matched (the start gate again)."""
+        self._sessions += 1
+        self.get_logger().warn(
+            f'/clock went back from {self._clock_ns / NS_PER_S!r} s to {clock_ns / NS_PER_S!r} s: a '
+            'new session of the dynamics (restarted?); playing the profile from its start on the '
+            'new clock')
+        self._grid_origin_ns, self._next_stamp_ns, self._resync_to_clock = None, None, False
+        self._subscribers_ready, self._matched_since_ns = False, None
+        if self._playhead.state is not PlayerState.STOPPED:
+            self._playhead.restart()
 
     def lookahead_timer_callback(self):
         self._publish_lookahead()
@@ -359,6 +379,8 @@ class ProfilePlayer(SuiteNode):
                   'published_count': str(self._stats.total), 'rate_achieved_hz': f'{stats["rate_hz"]:.1f}'}
         if self._time_mode == 'realtime':
             values.update({key: f'{value:.3f}' for key, value in stats.items() if key.startswith(('interval', 'jitter'))})
+        else:
+            values['dynamics sessions'] = str(self._sessions)
         if self._last_command is not None:
             values['last_clamp_load_N'] = f'{self._last_command[0]:g}'
             values['last_stamp_s'] = f'{self._last_stamp_ns / NS_PER_S:.9f}'
