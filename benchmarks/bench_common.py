@@ -65,8 +65,11 @@ def entry(main):
 
 
 def ros_environment():
-    """DDS stays on this machine unless the caller chose otherwise."""
+    """DDS stays on this machine unless the caller chose otherwise, and this process and
+    those it starts set up the middleware as the suite's nodes do (clutch_common.middleware)."""
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    from clutch_common import middleware
+    middleware.prepare()
 
 
 def init_ros(name):

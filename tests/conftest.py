@@ -2,9 +2,11 @@
 
 Every test module gets a ROS_DOMAIN_ID of its own (an flock on a file per domain id, so
 parallel runs on one machine never share a DDS domain, and domains are handed out round
-robin, so a module never meets the stale participants or shared-memory ports that a
-kill -9 in an earlier module left behind), DDS discovery stays on localhost, and every
-process a test starts is killed with its process group.
+robin, so a module never meets the stale participants that a kill -9 in an earlier module
+left behind), DDS discovery stays on localhost, the test process sets up the middleware as
+the suite's nodes do (clutch_common.middleware: user data over UDP; at the end, what killed
+processes left in /dev/shm removed), and every process a test starts is killed with its
+process group.
 """
 import fcntl
 import os
@@ -49,6 +51,16 @@ def _claim_domain_id():
 def pytest_configure(config):
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    # the test's own nodes and every process it starts set up DDS as the suite's nodes do
+    from clutch_common import middleware
+    middleware.prepare()
+
+
+def pytest_unconfigure(config):
+    """What the processes killed by the tests left in /dev/shm goes (the nodes remove it at
+    their start and exit; the last ones killed have no successor)."""
+    from clutch_common import middleware
+    middleware.remove_stale()
 
 
 @pytest.fixture(scope='module', autouse=True)

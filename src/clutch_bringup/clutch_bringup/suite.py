@@ -17,6 +17,7 @@ from pathlib import Path
 import yaml
 
 from clutch_bringup import scenario as scn
+from clutch_common import middleware
 from clutch_common.entry import stop_request
 from clutch_bringup.node_process import NodeProcess, exit_description
 
@@ -93,6 +94,7 @@ class Suite:
         from rclpy.signals import SignalHandlerOptions
 
         from clutch_bringup.suite_monitor import SuiteMonitor
+        middleware.prepare()
         rclpy.init(args=['run_suite'], signal_handler_options=SignalHandlerOptions.NO)
         self.monitor = SuiteMonitor()
         self.executor = SingleThreadedExecutor()
@@ -210,6 +212,7 @@ class Suite:
         if self.monitor is not None:
             self.monitor.destroy_node()
         rclpy.try_shutdown()
+        middleware.remove_stale()         # what its nodes killed with -9 left
 
     def bag_counts(self):
         """{topic: message count} from the finalized bag's metadata.yaml ({} if the bag is
