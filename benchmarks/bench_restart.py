@@ -12,13 +12,15 @@ For every restart it measures, from the moment the new process is started:
            clutch_contact of the new session);
   followed the node that kept running takes the new session: the dynamics node computes
            with the restarted thermal node's temperatures (a clutch_contact whose lining
-           temperature is one the new thermal node published), or the thermal node answers
+           temperature is one the new thermal node published); or the thermal node answers
            the restarted dynamics node's contacts booking their friction work on top of the
            heat it held (a clutch_temperatures stamped with a contact of the new session,
-           its heat the heat before the restart plus that contact's friction work).
+           its heat the heat held plus the new session's work since) and the restarted
+           dynamics node computes with the thermal node's temperatures (both ways).
 A restart passes when both come within --target-s (5 s). Prints per node: passed of restarts,
-heard and followed (median, 95th percentile, max), and every restart that did not pass
-(with the graph as this process sees it).
+heard and followed (median, 95th percentile, max), how much of it was the process's start-up
+(to its first log line) and how much the time from there until it was heard, and every
+restart that did not pass (with the graph as this process sees it).
 
 Run:  source scripts/env.sh
       python benchmarks/bench_restart.py [--cycles 100] [--node thermal|dynamics|both]
@@ -26,6 +28,7 @@ Run:  source scripts/env.sh
 """
 import argparse
 import math
+import re
 import os
 import signal
 import sys
@@ -40,6 +43,7 @@ PROFILE = 'gkinis2019_fig8_consecutive'
 DEFAULT_LINING_C = 25.0          # the dynamics node's default, unlike any thermal temperature
 START_TIMEOUT_S = 120.0
 HEAT_TOLERANCE_J = 1e-6        # relative
+LOG_STAMP = re.compile(r'\[\w+\] \[(\d+\.\d+)\]')
 DEAD_QUIET_S = 1.0             # lockstep: a killed thermal node's last answers have arrived by then
 
 
@@ -185,9 +189,11 @@ def restart_thermal(suite, observer, give_up_s):
                    if (t[1] > killed_ns if suite.time_mode == 'realtime' else t[0] - killed >= DEAD_QUIET_S)]
         if heard is None and answers:
             heard = answers[0][0] - started
-        discs = {disc for _, _, disc, _ in answers}
-        followed = next((arrival - started for arrival, _, lining, _ in observer.contacts[n_c:]
-                         if lining in discs and lining != DEFAULT_LINING_C), None)
+        if answers:                # a contact after the new node's first answer, computed with its
+            discs = {disc for _, _, disc, _ in answers}          # temperatures
+            followed = next((arrival - started for arrival, stamp, lining, _ in observer.contacts[n_c:]
+                             if stamp > answers[0][1] and lining in discs and lining != DEFAULT_LINING_C),
+                            None)
     return heard, followed
 
 
@@ -207,9 +213,11 @@ def new_session(contacts, killed_ns, time_mode, last_stamp_ns):
 
 def restart_dynamics(suite, observer, give_up_s):
     """One dynamics restart: (heard [s], followed [s]) from its start (module doc). Followed:
-    a clutch_temperatures answering a contact of the new session after its first, whose heat
-    is the heat the thermal node held (its answer to the first contact, not less than the
-    heat before the kill) plus the new session's friction work since its first contact."""
+    both ways. The thermal node books the new session on top of its heat: a clutch_temperatures
+    answering a contact of the new session after the first one it answered, its heat the heat
+    of that first answer (not less than the heat before the kill: the clutch kept its heat)
+    plus the new session's friction work since; and the new dynamics node hears the thermal
+    node: a contact of the new session computed with a temperature it published."""
     heat_before = observer.temperatures[-1][3] if observer.temperatures else 0.0
     last_stamp_ns = observer.contacts[-1][1] if observer.contacts else None
     killed_ns = time.time_ns()
@@ -217,24 +225,37 @@ def restart_dynamics(suite, observer, give_up_s):
     n_c, n_t = len(observer.contacts), len(observer.temperatures)
     started = time.monotonic()
     suite.start('dynamics')
-    heard = followed = None
-    while time.monotonic() - started < give_up_s and followed is None:
+    heard = booked = hears = None
+    while time.monotonic() - started < give_up_s and (booked is None or hears is None):
         observer.spin_until(lambda: False, 0.02)
         contacts = new_session(observer.contacts[n_c:], killed_ns, suite.time_mode, last_stamp_ns)
         if not contacts:
             continue
         if heard is None:
             heard = contacts[0][0] - started
-        first_stamp, first_work = contacts[0][1], contacts[0][3]
-        work = {stamp: w - first_work for _, stamp, _, w in contacts[1:]}
-        answers = observer.temperatures[n_t:]
-        held = next((heat for _, stamp, _, heat in answers if stamp == first_stamp), None)
-        if held is None or held < heat_before - HEAT_TOLERANCE_J * max(1.0, heat_before):
-            continue
-        followed = next((arrival - started for arrival, stamp, _, heat in answers
-                         if stamp in work and abs(heat - (held + work[stamp]))
-                         <= HEAT_TOLERANCE_J * max(1.0, held)), None)
-    return heard, followed
+        work = {stamp: w for _, stamp, _, w in contacts}
+        answers = [t for t in observer.temperatures[n_t:] if t[1] in work]
+        if booked is None and answers:
+            _, first_stamp, _, held = answers[0]
+            if held >= heat_before - HEAT_TOLERANCE_J * max(1.0, heat_before):
+                booked = next((arrival - started for arrival, stamp, _, heat in answers[1:]
+                               if abs(heat - (held + work[stamp] - work[first_stamp]))
+                               <= HEAT_TOLERANCE_J * max(1.0, held)), None)
+        if hears is None:
+            discs = {disc for _, _, disc, _ in observer.temperatures[n_t:]}
+            hears = next((arrival - started for arrival, _, lining, _ in contacts
+                          if lining in discs and lining != DEFAULT_LINING_C), None)
+    return heard, (None if booked is None or hears is None else max(booked, hears))
+
+
+def first_log_line_s(children, name, started):
+    """Seconds from started [s, system time] to the first ROS log line of a child (its imports
+    and rclpy.init done), from the line's own stamp; None without one."""
+    for line in children.log(name).splitlines():
+        match = LOG_STAMP.match(line)
+        if match:
+            return float(match.group(1)) - started
+    return None
 
 
 def run(args):
@@ -254,23 +275,30 @@ def run(args):
             for cycle in range(args.cycles):
                 for node in nodes:
                     restart = restart_thermal if node == 'thermal' else restart_dynamics
+                    started = time.time()
                     heard, followed = restart(suite, observer, args.give_up_s)
-                    results[node].append((heard, followed))
+                    up = first_log_line_s(children, f'{node}-{suite.starts[node]}', started)
+                    results[node].append((heard, followed, up))
                     if args.verbose or heard is None or followed is None or max(heard, followed) > args.target_s:
-                        print(f'  {node} restart {cycle + 1} (at {time.time():.3f}): heard {heard}, followed {followed}; '
-                              f'{observer.graph()}', flush=True)
+                        print(f'  {node} restart {cycle + 1} (at {time.time():.3f}): up {up}, heard {heard}, '
+                              f'followed {followed}; {observer.graph()}', flush=True)
                     observer.spin_until(lambda: False, args.settle_s)
         finally:
             observer.close()
     for node, rows in results.items():
-        passed = sum(1 for h, f in rows if h is not None and f is not None and max(h, f) <= args.target_s)
-        heard = [h for h, _ in rows if h is not None]
-        followed = [f for _, f in rows if f is not None]
+        passed = sum(1 for h, f, _ in rows if h is not None and f is not None and max(h, f) <= args.target_s)
+        heard = [h for h, _, _ in rows if h is not None]
+        followed = [f for _, f, _ in rows if f is not None]
+        up = [u for _, _, u in rows if u is not None]
+        after_up = [h - u for h, _, u in rows if h is not None and u is not None]
         print(f'{node} restarts: {passed} of {len(rows)} heard and followed within {args.target_s} s; '
               f'heard median {percentile(heard, 50):.2f} s, p95 {percentile(heard, 95):.2f} s, '
               f'max {max(heard, default=math.nan):.2f} s; followed median '
               f'{percentile(followed, 50):.2f} s, p95 {percentile(followed, 95):.2f} s, '
               f'max {max(followed, default=math.nan):.2f} s; never heard {len(rows) - len(heard)}')
+        print(f'  of which start-up (process start to its first log line: imports, rclpy.init) median '
+              f'{percentile(up, 50):.2f} s, max {max(up, default=math.nan):.2f} s; from there to heard '
+              f'median {percentile(after_up, 50):.2f} s, max {max(after_up, default=math.nan):.2f} s')
     return 0
 
 
