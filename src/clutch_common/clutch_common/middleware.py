@@ -2,24 +2,25 @@
 
 rmw_fastrtps_cpp (Fast DDS 2.14, the PyPI and Jazzy default) carries the data of processes
 on one machine over shared memory: each reader listens on a port, a segment in /dev/shm
-named after its port number, that every writer to it opens by name. Opening a port, Fast
-DDS checks that its listeners are alive (their counters moved within
-healthy_check_timeout_ms, 1 s); a listener whose thread got no CPU for that long (two
-CPU-bound processes beside the suite, a node starting beside them) fails the check, and
-the opener replaces the port's segment by a new one of the same name. The owner goes on
-listening on the old one, which nobody writes to any more: matched, and deaf for good
-(measured: a thermal node restarted beside two CPU hogs, its subscription and publisher
-matched, not one message in 80 s; its port's segment replaced under it while it held the
-port's lock). Under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST rmw_fastrtps 8.4.3 adds the
-shared-memory transport itself (with its default settings), so a profile cannot remove it.
+named after its port number, that every writer to it opens by name and keeps open
+(SharedMemTransport::find_port). A participant restarted after kill -9 takes the dead one's
+port numbers, and a writer that opens a port judges the port's listeners by their activity
+within healthy_check_timeout_ms (1 s) and replaces the segment of a port that fails
+(SharedMemGlobal::open_port_internal) - a listener that got no CPU for that long fails. With
+shared memory a node restarted beside two CPU-bound processes sometimes stayed matched and
+deaf, or was never heard (measured: benchmarks/bench_restart.py, README Reliability;
+upstream reports of the same symptom: eProsima/Fast-DDS #5053, #2811, #5469); which of these
+paths loses the reader was not pinned down. Under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+rmw_fastrtps 8.4.3 adds the shared-memory transport itself (with its default settings), so a
+profile cannot remove the transport, only keep it unused.
 
 So every process of the suite (`prepare`):
 - announces only UDPv4 locators for its user data, the participant's default unicast
   locators of FAST_DDS_PROFILE (FASTRTPS_DEFAULT_PROFILES_FILE, unless the environment
   names a profile of its own): every other participant sends to it over UDP, which a
   process restarted on the same port receives at once and no other process can take away.
-  Discovery is UDP already; a UDP loopback hop costs a few microseconds more than shared
-  memory (Performance in the README);
+  Discovery is UDP already; loopback UDP costs more CPU per message than shared memory
+  (Performance in the README);
 - removes what processes that died left in /dev/shm (`remove_stale`): Fast DDS's own
   segments and ports whose lock files no live process holds (what `fastdds shm clean`
   removes), ports without a lock file and port mutexes that no live process has mapped,
