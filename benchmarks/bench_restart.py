@@ -25,6 +25,7 @@ restart that did not pass (with the graph as this process sees it).
 Run:  source scripts/env.sh
       python benchmarks/bench_restart.py [--cycles 100] [--node thermal|dynamics|both]
                                           [--time-mode realtime|lockstep] [--hogs 2]
+                                          [--transport default|udp]
 """
 import argparse
 import math
@@ -259,6 +260,7 @@ def first_log_line_s(children, name, started):
 
 
 def run(args):
+    os.environ['CLUTCH_USER_DATA_TRANSPORT'] = '' if args.transport == 'default' else args.transport
     ros_environment()
     os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 80))
     nodes = ['thermal', 'dynamics'] if args.node == 'both' else [args.node]
@@ -269,7 +271,7 @@ def run(args):
             suite = Suite(children, args.time_mode, args.hogs)
             if not observer.spin_until(lambda: len(observer.temperatures) > 200, START_TIMEOUT_S):
                 raise BenchError('the suite did not start: ' + children.tail('dynamics-1'))
-            print(f'bench_restart: {args.time_mode} suite running (ROS_DOMAIN_ID '
+            print(f'bench_restart: {args.time_mode} suite running, user data {args.transport} (ROS_DOMAIN_ID '
                   f"{os.environ['ROS_DOMAIN_ID']}, {args.hogs} CPU hogs); {args.cycles} restart(s) of "
                   f"{' and '.join(nodes)}", flush=True)
             for cycle in range(args.cycles):
@@ -313,6 +315,9 @@ def main():
                         help='run this long [s] between restarts (default 1)')
     parser.add_argument('--give-up-s', type=float, default=30.0,
                         help='a restart not heard and followed by then is given up (default 30)')
+    parser.add_argument('--transport', choices=('default', 'udp'), default='default',
+                        help="the nodes' user data: rmw_fastrtps's default (shared memory on one "
+                             'machine) or UDP (CLUTCH_USER_DATA_TRANSPORT=udp)')
     parser.add_argument('--verbose', action='store_true')
     parser.add_argument('--log-dir', help='keep the processes\' logs here')
     parser.add_argument('--role', choices=('bench', 'controller'), default='bench', help=argparse.SUPPRESS)

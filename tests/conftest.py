@@ -4,7 +4,7 @@ Every test module gets a ROS_DOMAIN_ID of its own (an flock on a file per domain
 parallel runs on one machine never share a DDS domain, and domains are handed out round
 robin, so a module never meets the stale participants that a kill -9 in an earlier module
 left behind), DDS discovery stays on localhost, the test process sets up the middleware as
-the suite's nodes do (clutch_common.middleware: user data over UDP; at the end, what killed
+the suite's nodes do (clutch_common.middleware; at the end, what killed
 processes left in /dev/shm removed), and every process a test starts is killed with its
 process group.
 """
@@ -60,7 +60,7 @@ def pytest_unconfigure(config):
     """What the processes killed by the tests left in /dev/shm goes (the nodes remove it at
     their start and exit; the last ones killed have no successor)."""
     from clutch_common import middleware
-    middleware.remove_stale()
+    middleware.remove_stale(exiting=True)
 
 
 @pytest.fixture(scope='module', autouse=True)

@@ -1,6 +1,6 @@
 """The middleware set-up of every process of the suite (clutch_common.middleware): the Fast
-DDS profile (user data over UDPv4, never a shared-memory port) and the removal of what dead
-processes left in /dev/shm, judged on a directory of the test's own (locks held by a file
+DDS profile of CLUTCH_USER_DATA_TRANSPORT=udp (user data over UDPv4, never a shared-memory
+port) and the removal of what dead processes left in /dev/shm, judged on a directory of the test's own (locks held by a file
 descriptor of this process or a child, mappings by mmap) and, for the profile, on a child
 process's own mappings."""
 import fcntl
@@ -29,15 +29,18 @@ def hold(path, operation=fcntl.LOCK_EX):
     return fd
 
 
-def test_prepare_names_the_profile_unless_the_user_chose_one_or_another_middleware(tmp_path):
+def test_prepare_names_the_udp_profile_only_when_asked_and_the_user_chose_none(tmp_path):
     environ = {}
+    middleware.prepare(environ)
+    assert environ == {}                               # the default: rmw_fastrtps's own set-up
+    environ = {'CLUTCH_USER_DATA_TRANSPORT': 'udp'}
     middleware.prepare(environ)
     assert environ['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(middleware.FAST_DDS_PROFILE)
     assert middleware.FAST_DDS_PROFILE.is_file()
-    own = {'FASTDDS_DEFAULT_PROFILES_FILE': '/etc/my_profile.xml'}
+    own = {'CLUTCH_USER_DATA_TRANSPORT': 'udp', 'FASTDDS_DEFAULT_PROFILES_FILE': '/etc/my_profile.xml'}
     middleware.prepare(own)
-    assert own == {'FASTDDS_DEFAULT_PROFILES_FILE': '/etc/my_profile.xml'}
-    cyclone = {'RMW_IMPLEMENTATION': 'rmw_cyclonedds_cpp'}
+    assert 'FASTRTPS_DEFAULT_PROFILES_FILE' not in own
+    cyclone = {'CLUTCH_USER_DATA_TRANSPORT': 'udp', 'RMW_IMPLEMENTATION': 'rmw_cyclonedds_cpp'}
     middleware.prepare(cyclone)
     assert 'FASTRTPS_DEFAULT_PROFILES_FILE' not in cyclone
 
@@ -102,24 +105,19 @@ CHILD = textwrap.dedent('''
 
 
 @pytest.mark.ros
-@pytest.mark.parametrize('profile', ['the suite\'s', 'empty'])
-def test_a_process_of_the_suite_listens_on_no_shared_memory_port(tmp_path, profile):
-    """With the suite's profile a participant's user data listens on UDP only: the process maps
-    no shared-memory port of its own (with an empty profile, the control, it maps one)."""
+@pytest.mark.parametrize('profile', ['udp', 'default'])
+def test_with_user_data_over_udp_a_process_listens_on_no_shared_memory_port(tmp_path, profile):
+    """CLUTCH_USER_DATA_TRANSPORT=udp: a participant's user data listens on UDP only, the
+    process maps no shared-memory port of its own (by default, the control, it maps one)."""
     env = dict(os.environ)
     for name in middleware.PROFILE_VARIABLES:
         env.pop(name, None)
-    if profile == 'empty':
-        empty = tmp_path / 'empty.xml'
-        empty.write_text('<?xml version="1.0" encoding="UTF-8"?>\n<dds xmlns="http://www.eprosima.com/'
-                         'XMLSchemas/fastRTPS_Profiles"><profiles><participant profile_name="p">'
-                         '<rtps/></participant></profiles></dds>\n')
-        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(empty)
+    env[middleware.TRANSPORT_VARIABLE] = 'udp' if profile == 'udp' else ''
     result = subprocess.run([sys.executable, '-c', CHILD], env=env, capture_output=True, text=True,
                             timeout=60)
     assert result.returncode == 0, result.stderr
     ports = next(line for line in result.stdout.splitlines() if line.startswith('PORTS'))
-    if profile == 'empty':
+    if profile == 'default':
         assert 'fastrtps_port' in ports, result.stdout
     else:
         assert ports == 'PORTS []', result.stdout

@@ -212,7 +212,7 @@ class Suite:
         if self.monitor is not None:
             self.monitor.destroy_node()
         rclpy.try_shutdown()
-        middleware.remove_stale()         # what its nodes killed with -9 left
+        middleware.remove_stale(exiting=True)   # what its nodes killed with -9 left
 
     def bag_counts(self):
         """{topic: message count} from the finalized bag's metadata.yaml ({} if the bag is

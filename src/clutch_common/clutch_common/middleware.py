@@ -14,13 +14,21 @@ paths loses the reader was not pinned down. Under ROS_AUTOMATIC_DISCOVERY_RANGE=
 rmw_fastrtps 8.4.3 adds the shared-memory transport itself (with its default settings), so a
 profile cannot remove the transport, only keep it unused.
 
+User data over UDP instead (CLUTCH_USER_DATA_TRANSPORT=udp, or FAST_DDS_PROFILE named in
+FASTRTPS_DEFAULT_PROFILES_FILE by hand) took the deafness away in the restart benchmark,
+but it is not the default: the realtime kill -9 test failed 3 of 3 runs with it (the
+surviving dynamics node's clamp_load arriving more than stale_timeout_s late, a restarted
+node's data not within 30 s) and passed with shared memory. The cause was not pinned down;
+a candidate: loopback UDP drops datagrams when a receiving process gets no CPU for a moment
+and its socket buffer (the OS default, 208 KiB; rmw_fastrtps's own UDP transport under
+LOCALHOST takes no size from a profile) overflows, and the reliable repair holds back every
+later sample of that writer.
+
 So every process of the suite (`prepare`):
-- announces only UDPv4 locators for its user data, the participant's default unicast
-  locators of FAST_DDS_PROFILE (FASTRTPS_DEFAULT_PROFILES_FILE, unless the environment
-  names a profile of its own): every other participant sends to it over UDP, which a
-  process restarted on the same port receives at once and no other process can take away.
-  Discovery is UDP already; loopback UDP costs more CPU per message than shared memory
-  (Performance in the README);
+- carries its user data as rmw_fastrtps sets it up (shared memory on one machine), unless
+  CLUTCH_USER_DATA_TRANSPORT=udp and the environment names no Fast DDS profile of its own:
+  then the participant's default unicast locators of FAST_DDS_PROFILE are UDPv4 only and
+  every other participant sends to it over UDP;
 - removes what processes that died left in /dev/shm (`remove_stale`): Fast DDS's own
   segments and ports whose lock files no live process holds (what `fastdds shm clean`
   removes), ports without a lock file and port mutexes that no live process has mapped,
@@ -34,9 +42,10 @@ import re
 from pathlib import Path
 
 SHM_DIR = Path('/dev/shm')
-#: the profile of every process of the suite: user data over UDPv4 only (module doc)
+#: the Fast DDS profile of CLUTCH_USER_DATA_TRANSPORT=udp: user data over UDPv4 only (module doc)
 FAST_DDS_PROFILE = Path(__file__).with_name('fastdds_user_data_over_udp.xml')
 PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+TRANSPORT_VARIABLE = 'CLUTCH_USER_DATA_TRANSPORT'
 
 _OWNER = re.compile(r'fastrtps_(?:[0-9a-f]{16}|port\d+)$')       # a segment or a port
 _LOCK = re.compile(r'(fastrtps_(?:[0-9a-f]{16}|port\d+))_[es]l$')
@@ -48,7 +57,8 @@ def prepare(environ=os.environ):
     """Set up the middleware of this process (module doc) and remove the Fast DDS files whose
     locks no process holds (the quick part of remove_stale: start-up time matters); call
     before rclpy.init. Returns the names of the files removed."""
-    if (environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') == 'rmw_fastrtps_cpp'
+    if (environ.get(TRANSPORT_VARIABLE, '') == 'udp'
+            and environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') == 'rmw_fastrtps_cpp'
             and not any(environ.get(name) for name in PROFILE_VARIABLES)):
         environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(FAST_DDS_PROFILE)
     return remove_stale(unmapped=False)
@@ -69,35 +79,46 @@ def _is_locked(path):
     return False
 
 
-def _mapped_names(shm_dir):
-    """Names of the files of shm_dir that some process has mapped (/proc/*/maps)."""
+def _mapped_names(shm_dir, exclude_pid=None):
+    """{name: pids} of the files of shm_dir that some process (but exclude_pid) has mapped
+    (/proc/*/maps)."""
     prefix = f'{shm_dir}/'
-    mapped = set()
+    mapped = {}
     for entry in os.scandir('/proc'):
-        if not entry.name.isdigit():
+        if not entry.name.isdigit() or entry.name == str(exclude_pid):
             continue
         try:
             with open(f'/proc/{entry.name}/maps') as maps:
                 for line in maps:
                     at = line.find(prefix)
                     if at >= 0:
-                        mapped.add(line[at + len(prefix):].split(' (deleted)')[0].rstrip('\n'))
+                        name = line[at + len(prefix):].split(' (deleted)')[0].rstrip('\n')
+                        mapped.setdefault(name, set()).add(int(entry.name))
         except OSError:            # gone meanwhile, or not ours to read
             continue
     return mapped
 
 
-def stale_files(shm_dir=SHM_DIR, unmapped=True):
+def stale_files(shm_dir=SHM_DIR, unmapped=True, exiting=False):
+    """The stale files of shm_dir (_scan)."""
+    return _scan(shm_dir, unmapped, exiting)[0]
+
+
+def _scan(shm_dir, unmapped, exiting):
     """The files of shm_dir that processes which died left (module doc), owned by this user:
     a Fast DDS segment or port with its lock files when none of them is held (Fast DDS holds
     them while it lives), with its port mutex; and (unmapped, which reads every process's
     /proc/<pid>/maps: about 0.2 s) when no process has them mapped, a segment or port without
-    lock files, a port mutex without its port, a Python multiprocessing semaphore."""
+    lock files (a writer creates the port of a reader not there yet, and locks nothing), a
+    port mutex without its port, a Python multiprocessing semaphore. exiting: this process's
+    own mappings do not count (its participants are shut down; rmw_fastrtps unmaps them only
+    when the process ends, and the last process of a run would keep them for good).
+    Returns (sorted stale names, pids of the other processes that map a lock-less file)."""
     try:
         names = {entry.name for entry in os.scandir(shm_dir)
                  if entry.is_file(follow_symlinks=False) and entry.stat().st_uid == os.getuid()}
     except OSError:
-        return []
+        return [], set()
     locks = {}                     # segment or port -> its lock files
     for name in names:
         if (match := _LOCK.match(name)):
@@ -110,23 +131,58 @@ def stale_files(shm_dir=SHM_DIR, unmapped=True):
     unguarded = [name for name in names - stale
                  if (_OWNER.match(name) and name not in locks) or _PYTHON_SEMAPHORE.match(name)
                  or ((match := _PORT_MUTEX.match(name)) and match.group(1) not in names)]
+    holders = set()
     if unmapped and unguarded:
-        mapped = _mapped_names(shm_dir)
+        mapped = _mapped_names(shm_dir, os.getpid() if exiting else None)
         for name in unguarded:
             if name not in mapped:
                 stale.add(name)
                 if f'sem.{name}_mutex' in names and f'sem.{name}_mutex' not in mapped:
                     stale.add(f'sem.{name}_mutex')
-    return sorted(stale)
+            else:
+                holders.update(mapped[name])
+    return sorted(stale), holders
 
 
-def remove_stale(shm_dir=SHM_DIR, unmapped=True):
-    """Remove the stale files of shm_dir (stale_files); returns their names."""
+def remove_stale(shm_dir=SHM_DIR, unmapped=True, exiting=False):
+    """Remove the stale files of shm_dir (stale_files); returns their names. exiting: a
+    detached cleaner also waits (at most CLEANER_WAIT_S) for this process and the others that
+    still map a lock-less file (the other nodes of a run, exiting at the same time) to end,
+    and looks again: rmw_fastrtps destroys the participant only when the process ends, and
+    its writers' last messages to readers already gone create those readers' ports again
+    (a writer opening a missing port creates it, without a lock), so the last process of a
+    run leaves nothing behind."""
+    stale, holders = _scan(shm_dir, unmapped, exiting)
     removed = []
-    for name in stale_files(shm_dir, unmapped):
+    for name in stale:
         try:
             os.unlink(shm_dir / name)
             removed.append(name)
         except OSError:            # removed by another process meanwhile
             pass
+    if exiting:
+        holders.add(os.getpid())
+        import subprocess
+        import sys
+        subprocess.Popen([sys.executable, __file__, str(shm_dir), *map(str, sorted(holders))],
+                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL, start_new_session=True, close_fds=True)
     return removed
+
+
+CLEANER_WAIT_S = 30.0
+
+
+def _clean_after(shm_dir, pids):
+    """The detached cleaner of remove_stale: once pids ended (or CLEANER_WAIT_S passed), the
+    stale files of shm_dir go."""
+    import time
+    deadline = time.monotonic() + CLEANER_WAIT_S
+    while any(os.path.exists(f'/proc/{pid}') for pid in pids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    remove_stale(Path(shm_dir))
+
+
+if __name__ == '__main__':           # the cleaner, run by its file: no package import needed
+    import sys
+    _clean_after(sys.argv[1], [int(pid) for pid in sys.argv[2:]])

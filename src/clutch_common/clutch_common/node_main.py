@@ -27,9 +27,8 @@ What every node gets from it:
   and the garbage collector run in the slack between deadlines, never in the last
   HOUSEKEEPING_SLACK_NS before the next, so half a millisecond of diagnostics does not make
   a 1 kHz period late (a task is run anyway once it is a whole period of its own overdue);
-- the middleware set up before rclpy.init (clutch_common.middleware: user data over UDP,
-  never a shared-memory port; what dead processes left in /dev/shm removed, at the start
-  and at the exit);
+- the middleware set up before rclpy.init (clutch_common.middleware: what dead processes
+  left in /dev/shm removed, at the start and at the exit; user data over UDP on request);
 - exit codes: 0 done or stopped, 1 a node failed (named on stderr, with the traceback of
   the bug), 2 the node cannot start with these parameters (one line, no traceback).
 The process ends when any node is done (the dynamics node at duration_s) or on a signal.
@@ -411,7 +410,7 @@ def run_nodes(node_classes, args=None, *, prog, description, epilog=''):
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
-        middleware.remove_stale()      # what killed processes left (a runner killed with -9)
+        middleware.remove_stale(exiting=True)   # what killed processes left (a runner killed with -9)
         watchdog.cancel()
     return code
 
