@@ -55,16 +55,20 @@ class SuiteObserver(TestNode):
 
 def start_suite(processes, bag, time_mode):
     nodes = {
-        'dynamics': processes.start(
-            'clutch_dynamics', 'dynamics_node', '--ros-args', '-p', f'time_mode:={time_mode}',
-            '-p', f'default_lining_temperature_C:={DEFAULT_LINING_C}', '-p', 'temperature_timeout_s:=0.2',
-            '-p', 'thermal_wait_timeout_s:=0.5'),
+        'dynamics': start_dynamics(processes, time_mode),
         'thermal': start_thermal(processes, time_mode),
         'player': start_player(processes, time_mode),
         'recorder': processes.start('clutch_bag', 'recorder', '--ros-args', '-p', f'output:={bag}',
                                     '-p', 'discovery_period_s:=0.1', '-p', 'flush_period_s:=0.2'),
     }
     return nodes
+
+
+def start_dynamics(processes, time_mode):
+    return processes.start(
+        'clutch_dynamics', 'dynamics_node', '--ros-args', '-p', f'time_mode:={time_mode}',
+        '-p', f'default_lining_temperature_C:={DEFAULT_LINING_C}', '-p', 'temperature_timeout_s:=0.2',
+        '-p', 'thermal_wait_timeout_s:=0.5')
 
 
 def start_thermal(processes, time_mode):
@@ -123,6 +127,28 @@ def restart_report(observer, processes, nodes):
     return '\n'.join(lines)
 
 
+def restart_dynamics_and_follow(observer, processes, nodes, time_mode):
+    """The dynamics node restarted after its kill -9: the thermal node that kept running follows
+    its new session (one WARN, 'dynamics sessions' 2 on /diagnostics; no flood of rejections),
+    the clutch keeps its heat and the new session's work is booked on top of it; in lockstep
+    the profile player follows the new /clock too."""
+    heat_before = observer.temperatures[-1].heat_generated
+    rejected_before = int(observer.values('clutch_thermal')['rejected contacts'])
+    nodes['dynamics'] = start_dynamics(processes, time_mode)
+    assert observer.spin_until(lambda: observer.values('clutch_thermal').get('dynamics sessions') == '2',
+                               30.0), restart_report(observer, processes, nodes)
+    assert observer.wait_contacts(300), processes.output(nodes['dynamics'])
+    assert observer.spin_until(lambda: observer.temperatures[-1].heat_generated > heat_before, 20.0), \
+        'the new session books no heat'
+    assert all(t.heat_generated >= heat_before for t in observer.temperatures[-100:])
+    assert int(observer.values('clutch_thermal')['rejected contacts']) <= rejected_before + 1
+    thermal_output = processes.output(nodes['thermal'])
+    assert thermal_output.count('a new session of the dynamics (restarted?)') == 1, thermal_output
+    if time_mode == 'lockstep':
+        assert 'a new session of the dynamics (restarted?)' in processes.output(nodes['player'])
+    assert_running(processes, nodes, 'dynamics', 'thermal', 'player', 'recorder')
+
+
 def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
     bag = tmp_path / 'lockstep'
     observer = SuiteObserver()
@@ -175,6 +201,8 @@ def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
         assert observer.spin_until(lambda: observer.diagnostic_says(
             'clutch_thermal', 'no clutch_contact for', DiagnosticStatus.WARN), 10.0)
         assert_running(processes, nodes, 'thermal', 'player', 'recorder')
+        # ... restarted: a new session, followed by the thermal node and the player
+        restart_dynamics_and_follow(observer, processes, nodes, 'lockstep')
 
         # recorder killed: its bag is recoverable
         kill_9(nodes['recorder'])
@@ -186,7 +214,7 @@ def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
     # the log of the run (the observer may drop samples when it lags; the recorder did not):
     # after the thermal node died the last temperature was held for temperature_timeout_s
     # (0.2 s = 200 periods of simulated time), then the default was used
-    contacts = read_topic(bag.with_name(bag.name + '_recovered'), '/clutch_contact')
+    contacts = read_topic(bag.with_name(bag.name + '_recovered'), '/clutch_contact', first_session=True)
     lining = [c.lining_temperature for c in contacts]
     # the first default after the kill (a thermal node slow to answer the first block on a
     # busy machine makes the run start on the default for thermal_wait_timeout_s)
@@ -195,11 +223,24 @@ def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
     held = lining[first_default - 1]
     run = next(i for i in range(first_default - 1, -1, -1) if lining[i] != held)
     assert first_default - 1 - run >= 200, lining[run - 3:first_default + 3]
+    # the dynamics restart is one break in the bag: the contacts' stamps go back once, to the
+    # new session's t = 0, and go on from there
+    decoder = MessageDecoder()
+    stamps = [stamp_ns(decoder.decode(m).header) for m in BagReader(
+        bag.with_name(bag.name + '_recovered'), progress=False).messages(topics=['/clutch_contact'])]
+    breaks = [k for k in range(1, len(stamps)) if stamps[k] < stamps[k - 1]]
+    assert len(breaks) == 1 and stamps[breaks[0]] == 0, [stamps[k - 1:k + 1] for k in breaks]
 
 
-def read_topic(bag, topic):
+def read_topic(bag, topic, first_session=False):
+    """The topic's messages by stamp (first_session: only those before the stamps first go
+    back, in the order received: a lockstep dynamics restarted starts its time from 0)."""
     decoder = MessageDecoder()
     messages = [decoder.decode(m) for m in BagReader(bag, progress=False).messages(topics=[topic])]
+    if first_session:
+        back = next((k for k in range(1, len(messages))
+                     if stamp_ns(messages[k].header) < stamp_ns(messages[k - 1].header)), len(messages))
+        messages = messages[:back]
     return sorted(messages, key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec))
 
 
@@ -244,6 +285,8 @@ def test_realtime_kill_9_of_each_node_in_turn(processes, tmp_path):
         assert observer.spin_until(lambda: observer.diagnostic_says(
             'clutch_thermal', 'no clutch_contact for', DiagnosticStatus.WARN), 10.0)
         assert_running(processes, nodes, 'thermal', 'player', 'recorder')
+        # ... restarted: a new session (its stamps go on, its friction work from 0), followed
+        restart_dynamics_and_follow(observer, processes, nodes, 'realtime')
 
         kill_9(nodes['recorder'])
         info = recover_bag(bag)
