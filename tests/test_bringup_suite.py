@@ -25,7 +25,7 @@ from clutch_bag.bag_reader import BagReader, MessageDecoder
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
-from clutch_common import cdr
+from clutch_common import cdr, middleware
 from conftest import executable, js_command
 from ros_bench import OrdinaryController
 
@@ -94,6 +94,24 @@ def suite_processes(run_dir):
             except OSError:
                 pass
     return found
+
+
+def shm_files_of(pids):
+    """The /dev/shm files that these processes have mapped or open (Fast DDS's segments, its
+    lock files, semaphores)."""
+    names = set()
+    for pid in pids:
+        try:
+            with open(f'/proc/{pid}/maps') as maps:
+                names.update(line.split('/dev/shm/')[1].split(' (deleted)')[0].strip()
+                             for line in maps if '/dev/shm/' in line)
+            for fd in os.listdir(f'/proc/{pid}/fd'):
+                target = os.readlink(f'/proc/{pid}/fd/{fd}')
+                if target.startswith('/dev/shm/'):
+                    names.add(target[len('/dev/shm/'):].split(' (deleted)')[0])
+        except OSError:
+            continue
+    return names
 
 
 def node_pid(run_dir, executable_name, timeout=60):
@@ -307,6 +325,8 @@ def test_a_killed_runner_leaves_no_nodes_behind(tmp_path, composed):
     proc = start_runner(path, 'orphans')
     run_dir = tmp_path / 'orphans.run'
     wait_for_log(run_dir / DYNAMICS_LOG[composed], 'peers matched')
+    held = shm_files_of([proc.pid, *suite_processes(run_dir)])
+    assert any(name.startswith('fastrtps_') for name in held), held      # a file to look for
     os.killpg(proc.pid, signal.SIGKILL)
     finish(proc)
     deadline = time.monotonic() + 30
@@ -314,6 +334,17 @@ def test_a_killed_runner_leaves_no_nodes_behind(tmp_path, composed):
         time.sleep(0.2)
     assert suite_processes(run_dir) == []
     assert (tmp_path / 'orphans' / 'metadata.yaml').is_file(), 'the recorder finalized the bag'
+    # nothing of the runner (killed) or of its nodes stays in /dev/shm as a dead process's
+    # file: the nodes, told by the runner's death, exit and remove what the dead left (the
+    # last of them by a cleaner that waits for the others to end); files of live processes
+    # that the nodes had open, e.g. a port they wrote to, may stay
+    def left():
+        stale = set(middleware.stale_files())
+        return sorted(name for name in held if name in stale)
+    deadline = time.monotonic() + 10
+    while left() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert left() == []
 
 
 def test_a_killed_node_fails_the_run_and_is_named(tmp_path):
