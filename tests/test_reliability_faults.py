@@ -216,20 +216,24 @@ def test_lockstep_kill_9_of_each_node_in_turn(processes, tmp_path):
     # (0.2 s = 200 periods of simulated time), then the default was used
     contacts = read_topic(bag.with_name(bag.name + '_recovered'), '/clutch_contact', first_session=True)
     lining = [c.lining_temperature for c in contacts]
-    # the first default after the kill (a thermal node slow to answer the first block on a
-    # busy machine makes the run start on the default for thermal_wait_timeout_s)
+    # the first default after the kill that follows a thermal node's temperature (a thermal
+    # node slow to answer the first block on a busy machine makes the run start on the default
+    # for thermal_wait_timeout_s, and a busy observer's last contact before the kill can lie
+    # in that start)
     first_default = next(i for i, c in enumerate(contacts)
-                         if stamp_ns(c.header) > killed_after_ns and lining[i] == DEFAULT_LINING_C)
+                         if i > 0 and stamp_ns(c.header) > killed_after_ns and lining[i] == DEFAULT_LINING_C
+                         and lining[i - 1] != DEFAULT_LINING_C)
     held = lining[first_default - 1]
-    run = next(i for i in range(first_default - 1, -1, -1) if lining[i] != held)
+    run = next((i for i in range(first_default - 1, -1, -1) if lining[i] != held), -1)
     assert first_default - 1 - run >= 200, lining[run - 3:first_default + 3]
     # the dynamics restart is one break in the bag: the contacts' stamps go back once, to the
-    # new session's t = 0, and go on from there
+    # new session's time from 0, and go on from there (the recorder's reader may match the new
+    # dynamics node's writer after its t = 0: the start of the new session may be missing)
     decoder = MessageDecoder()
     stamps = [stamp_ns(decoder.decode(m).header) for m in BagReader(
         bag.with_name(bag.name + '_recovered'), progress=False).messages(topics=['/clutch_contact'])]
     breaks = [k for k in range(1, len(stamps)) if stamps[k] < stamps[k - 1]]
-    assert len(breaks) == 1 and stamps[breaks[0]] == 0, [stamps[k - 1:k + 1] for k in breaks]
+    assert len(breaks) == 1, [stamps[k - 1:k + 1] for k in breaks]
 
 
 def read_topic(bag, topic, first_session=False):
