@@ -154,17 +154,24 @@ def test_user_lining_csv(tmp_path):
 
 # -- stick-slip ---------------------------------------------------------------------
 
-def constant_mu_rig(tmp_path, mu=0.4):
+#: the overrides that switch the shipped engine off the flywheel of two_inertia_rig.yaml
+#: (its comment names them): no mean torque, no harmonics, no idle governor, no motoring
+NO_DRIVE_TORQUE = dict(engine_mean_torque_Nm=0.0, engine_harmonic_amplitudes_Nm=[],
+                       engine_harmonic_phases_rad=[], idle_governor_max_torque_Nm=0.0,
+                       engine_motoring_torque_Nm=0.0)
+
+
+def constant_mu_rig(tmp_path, mu=0.4, **overrides):
     path = tmp_path / 'constant.csv'
     path.write_text('temperature [degC],sliding_speed [m/s],friction_coefficient [-]\n'
                     f'20,0,{mu}\n20,30,{mu}\n')
     return DrivelineSimulator.from_config(
         topology=data_path('two_inertia_rig.yaml'), lining=str(path),
-        engine_mean_torque_Nm=0.0, engine_harmonic_amplitudes_Nm=[],
-        engine_harmonic_phases_rad=[], initial_engine_speed_rad_s=100.0,
-        # a test motor, not an engine: no idle governor, no motoring, no torque limit
-        idle_governor_max_torque_Nm=0.0, engine_motoring_torque_Nm=0.0,
-        engine_full_load_torque_Nm=1e6, engine_rated_speed_rad_s=1e4, engine_cutoff_speed_rad_s=2e4)
+        initial_engine_speed_rad_s=100.0,
+        **{**NO_DRIVE_TORQUE,
+           # a test motor, not an engine: no torque limit either (unused without a demand)
+           'engine_full_load_torque_Nm': 1e6, 'engine_rated_speed_rad_s': 1e4,
+           'engine_cutoff_speed_rad_s': 2e4, **overrides})
 
 
 def test_two_inertia_rig_locks_at_the_closed_form_time(tmp_path):
@@ -194,6 +201,24 @@ def test_two_inertia_rig_locks_at_the_closed_form_time(tmp_path):
     assert sim3.mode == FrictionMode.SLIPPING_FORWARD
     sim3.advance(t_lock + 1e-9, clamp, 20.0)
     assert sim3.mode == FrictionMode.LOCKED
+
+
+def test_the_rig_with_the_shipped_idle_governor_is_not_the_closed_form(tmp_path):
+    """What two_inertia_rig.yaml warns of: the closed form needs NO_DRIVE_TORQUE; the
+    shipped idle governor and motoring torque, left on, hold the flywheel up and the
+    lock-up comes ~2 % later (2.1 % at 2000 N, mu 0.4)."""
+    clamp = 2000.0
+    plain = constant_mu_rig(tmp_path)
+    t_lock = 100.0 * 0.3 * 0.045 / ((0.3 + 0.045) * plain.model.fp[kernel.F_TORQUE_PER_MU_N] * 0.4 * clamp)
+    plain.advance(t_lock + 1e-9, clamp, 20.0)
+    assert plain.mode == FrictionMode.LOCKED
+    shipped = load_parameters()
+    governed = constant_mu_rig(tmp_path, idle_governor_max_torque_Nm=shipped.idle_governor_max_torque_Nm,
+                               engine_motoring_torque_Nm=shipped.engine_motoring_torque_Nm)
+    governed.advance(1.01 * t_lock, clamp, 20.0)
+    assert governed.mode == FrictionMode.SLIPPING_FORWARD
+    governed.advance(1.03 * t_lock, clamp, 20.0)
+    assert governed.mode == FrictionMode.LOCKED
 
 
 def test_rig_unlocks_when_the_torque_exceeds_the_capacity_and_relocks(tmp_path):
