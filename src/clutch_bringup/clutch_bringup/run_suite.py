@@ -1,11 +1,12 @@
 """run_suite: run a scenario through the whole node suite, without the ROS command line.
 
 Starts recorder, thermal_node, dynamics_node and the profile player (or waits for your
-controller) as processes of their own with the scenario's parameters, shows progress,
-forwards Ctrl-C / SIGTERM to every process group, waits for the bag to close and prints
-where the results are. Exit codes: 0 done, 1 a node failed (named), 2 bad scenario or
-arguments, 3 the bag misses messages the run published (a lockstep period, a topic),
-130 interrupted (the bag is still finalized).
+controller) with the scenario's parameters: by default all of them in one process
+(composed_suite; scenario `composed: true`), with --separate (`composed: false`) each in a
+process of its own. Shows progress, forwards Ctrl-C / SIGTERM to every process group,
+waits for the bag to close and prints where the results are. Exit codes: 0 done, 1 a node
+failed (named), 2 bad scenario or arguments, 3 the bag misses messages the run published
+(a lockstep period, a topic), 130 interrupted (the bag is still finalized).
 
 DDS stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless you set
 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET (e.g. a controller on another machine); the domain
