@@ -29,10 +29,10 @@ from pathlib import Path
 import yaml
 
 from clutch_bag.mcap_file import COMPRESSIONS, BagWriteError, McapFile, TopicRecord
+from clutch_common.stamps import NS_PER_S
 
 ROS_DISTRO = 'jazzy'
 METADATA_VERSION = 9
-NS_PER_S = 1_000_000_000
 #: libyaml's emitter when PyYAML has it (5x faster: a split writes the metadata twice)
 _DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
 

@@ -28,8 +28,8 @@ from clutch_bag.graph_topics import message_class
 from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
+from clutch_common.stamps import NS_PER_S
 
-NS_PER_S = 1_000_000_000
 PARAMETERS = ParameterTable(
     Parameter('bag', '', 'bag to play: rosbag2 directory or .mcap file (required)'),
     Parameter('rate', 1.0, 'playback speed factor [-] (2.0 = twice as fast)', 0.01, 100.0),

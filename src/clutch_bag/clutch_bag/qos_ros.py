@@ -10,16 +10,16 @@ from rclpy.duration import Duration
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
 
-_NS_PER_S = 1_000_000_000
+from clutch_common.stamps import NS_PER_S
 
 
 def _duration_dict(duration):
     ns = duration.nanoseconds
-    return {'sec': ns // _NS_PER_S, 'nsec': ns % _NS_PER_S}
+    return {'sec': ns // NS_PER_S, 'nsec': ns % NS_PER_S}
 
 
 def _duration(d):
-    return Duration(nanoseconds=int(d['sec']) * _NS_PER_S + int(d['nsec']))
+    return Duration(nanoseconds=int(d['sec']) * NS_PER_S + int(d['nsec']))
 
 
 def qos_to_dict(profile):

@@ -9,9 +9,9 @@ residual from it: the numbers of ``inspect report`` on that bag, exactly.
 import numpy as np
 
 from clutch_common.cdr import TEMPERATURE_FIELDS as THERMAL_FIELDS    # coupled.THERMAL_FIELDS
+from clutch_common.stamps import NS_PER_S
 from clutch_dynamics import engagement_metrics as engagement
 
-NS_PER_S = 1_000_000_000
 
 #: the scalar entries of engagement.report [SI units in the names], the outputs a sweep offers
 OUTPUTS = ('final_lockup_s', 'stick_slip_transitions', 'judder_index_rad_s2', 'friction_work_J',

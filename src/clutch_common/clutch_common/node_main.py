@@ -56,6 +56,7 @@ from clutch_common import middleware
 from clutch_common.entry import stop_request
 from clutch_common.local_delivery import LocalDelivery
 from clutch_common.parameters import StartupError
+from clutch_common.stamps import NS_PER_S
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 MAX_WAIT_S = 0.1            # the loop looks at the stop flag at least this often [s]
@@ -66,7 +67,6 @@ GC_YOUNG_PERIOD_NS = 100_000_000  # collect the young generations this often [ns
 GC_FULL_PERIOD_NS = 10_000_000_000   # and everything (what the run made) this often [ns]
 DRAIN_S = 0.3               # after the producers finished: their last messages reach the recorder [s]
 EXIT_GRACE_S = 5.0          # then destroying the nodes and rclpy may take this long, no longer [s]
-NS_PER_S = 1_000_000_000
 
 
 class Housekeeping:

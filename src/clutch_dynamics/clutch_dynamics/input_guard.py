@@ -52,7 +52,7 @@ from collections import deque
 from dataclasses import dataclass
 import math
 
-NS_PER_S = 1_000_000_000
+from clutch_common.stamps import NS_PER_S
 
 
 class Reaction:
