@@ -7,6 +7,12 @@ left behind), DDS discovery stays on localhost, the test process sets up the mid
 the suite's nodes do (clutch_common.middleware; at the end, what killed
 processes left in /dev/shm removed), and every process a test starts is killed with its
 process group.
+
+Two tiers: a test that starts DDS (rclpy.init, a node's process, a process that starts
+one) carries the `ros` marker (pytestmark for a whole module); `pytest -m "not ros"` is the
+quick pure tier. The tier is enforced: a test without the marker that starts DDS in this
+process, or starts a node with the `processes` fixture, fails naming the marker, and the
+processes it starts otherwise see a ROS_DOMAIN_ID that no rcl accepts (rclpy.init fails).
 """
 import fcntl
 import os
@@ -63,17 +69,80 @@ def pytest_unconfigure(config):
     middleware.remove_stale(exiting=True)
 
 
+# -- the pure tier starts no DDS ---------------------------------------------------------
+
+#: ROS_DOMAIN_ID of a test without the `ros` marker while it runs: not a number, so rcl
+#: refuses it and a process the test starts fails at rclpy.init instead of joining DDS
+NO_DDS_DOMAIN_ID = 'none-this-test-lacks-the-ros-marker'
+_pure_test = None           # node id of the running test without the `ros` marker, if any
+_module_domain = None       # the running module's ROS_DOMAIN_ID (fixture ros_domain)
+_SESSION_DOMAIN_ID = os.environ.get('ROS_DOMAIN_ID')    # restored after each module
+
+
+def _refuse_dds(what):
+    if _pure_test is not None:
+        pytest.fail(f'{_pure_test} {what} but has no `ros` marker: add @pytest.mark.ros '
+                    '(or pytestmark = pytest.mark.ros for a whole module)', pytrace=False)
+
+
+def _guard_rclpy_init():
+    """rclpy's context init refuses to start DDS while a pure test runs."""
+    from rclpy.context import Context
+    if getattr(Context.init, 'pure_tier_guard', False):
+        return
+    original = Context.init
+
+    def init(self, *args, **kwargs):
+        _refuse_dds('starts DDS (rclpy.init)')
+        return original(self, *args, **kwargs)
+    init.pure_tier_guard = True
+    Context.init = init
+
+
+def _set_domain_env():
+    """ROS_DOMAIN_ID for the running test: the module's domain, or none for a pure test."""
+    if _pure_test is not None:
+        os.environ['ROS_DOMAIN_ID'] = NO_DDS_DOMAIN_ID
+    elif _module_domain is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(_module_domain)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item):
+    global _pure_test
+    _pure_test = None if item.get_closest_marker('ros') else item.nodeid
+    if _pure_test is not None:
+        _guard_rclpy_init()
+    _set_domain_env()
+    yield
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_call(item):
+    _set_domain_env()
+    yield
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_teardown(item):
+    global _pure_test
+    yield
+    _pure_test = None
+
+
 @pytest.fixture(scope='module', autouse=True)
 def ros_domain():
     """A DDS domain of the module's own (set before any fixture of the module starts ROS)."""
+    global _module_domain
     domain, lock = _claim_domain_id()
-    previous = os.environ.get('ROS_DOMAIN_ID')
-    os.environ['ROS_DOMAIN_ID'] = str(domain)
+    _module_domain = domain
+    _set_domain_env()
     yield domain
-    if previous is None:
+    _module_domain = None
+    if _SESSION_DOMAIN_ID is None:
         os.environ.pop('ROS_DOMAIN_ID', None)
     else:
-        os.environ['ROS_DOMAIN_ID'] = previous
+        os.environ['ROS_DOMAIN_ID'] = _SESSION_DOMAIN_ID
     lock.close()        # releases the flock
 
 
@@ -110,6 +179,8 @@ class ProcessGroup:
         self.procs = []
 
     def start(self, package, name, *args, env=None):
+        """Start an installed node executable (a test doing so needs the `ros` marker)."""
+        _refuse_dds(f'starts the node {package}/{name}')
         return self.spawn(name, [executable(package, name), *args], env=env)
 
     def spawn(self, name, argv, env=None):

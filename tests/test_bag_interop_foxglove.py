@@ -25,6 +25,8 @@ from conftest import ProcessGroup, js_command
 from test_bag_recorder import (COUNT, QOS, TYPES, node, publish_all,  # noqa: F401 (node)
                                recorded_topics, start_recorder, stop, wait_for)
 
+pytestmark = pytest.mark.ros
+
 DIAGNOSTICS_FRAME = 'interop_js'          # tells our /diagnostics from the recorder's own
 #: declared during the recording: /parameter_events with every ParameterValue array type,
 #: int64 beyond 2**53 (a BigInt in JS), NaN / -inf doubles, bytes 0x00 and 0xff

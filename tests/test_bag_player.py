@@ -12,6 +12,8 @@ from rosgraph_msgs.msg import Clock
 from clutch_bag import schemas
 from clutch_bag.bag_writer import BagWriter
 
+pytestmark = pytest.mark.ros
+
 TYPE = 'clutch_msgs/msg/ClampLoad'
 COUNT = 30
 START_NS = 1_700_000_000_000_000_000

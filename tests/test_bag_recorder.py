@@ -19,6 +19,8 @@ from clutch_bag.recorder import MESSAGE_LOST_DEADLOCKS
 from conftest import executable
 from ros_bench import TestNode
 
+pytestmark = pytest.mark.ros
+
 NAMES = ['engine', 'flywheel', 'clutch_disc', 'gearbox', 'differential', 'left_half_shaft',
          'left_wheel', 'right_half_shaft', 'right_wheel']
 COUNT = 20

@@ -29,6 +29,8 @@ from clutch_common import cdr, middleware
 from conftest import executable, js_command
 from ros_bench import OrdinaryController
 
+pytestmark = pytest.mark.ros
+
 MODEL_TOPICS = ('/clock', '/driveline_state', '/clutch_contact', '/clutch_temperatures')
 
 

@@ -7,9 +7,12 @@ import signal
 import subprocess
 import time
 
+import pytest
 from clutch_bag.bag_reader import BagReader, MessageDecoder
 
 from conftest import executable
+
+pytestmark = pytest.mark.ros
 
 
 def inspect(*args):

@@ -8,6 +8,8 @@ from rclpy.parameter import Parameter
 from clutch_driver_input.profiles import load_profile, shipped
 from ros_bench import READER_QOS, TestNode, set_stamp
 
+pytestmark = pytest.mark.ros
+
 PERIOD_NS = 1_000_000
 CLOCK0_NS = 10_000_000_000      # the /clock of the lockstep tests starts at 10 s
 

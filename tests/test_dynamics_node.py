@@ -20,6 +20,8 @@ from clutch_dynamics.simulator import DrivelineSimulator
 from conftest import executable
 from ros_bench import READER_QOS, TestNode, set_stamp, stamp_ns
 
+pytestmark = pytest.mark.ros
+
 PERIOD_NS = 1_000_000
 TABLE_A1_N = (400.0, 900.0, 2250.0, 3750.0, 5000.0, 7000.0, 10000.0)
 CONTACT_FIELDS = ('friction_torque', 'flywheel_speed', 'disc_speed', 'slip_speed', 'sliding_speed',

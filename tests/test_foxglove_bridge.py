@@ -24,6 +24,8 @@ from conftest import js_command
 from clutch_common.qos import SUITE_QOS
 from ros_bench import TestNode
 
+pytestmark = pytest.mark.ros
+
 TOPICS = ('/clutch_contact', '/driveline_state')
 
 

@@ -58,6 +58,7 @@ def test_every_node_defaults_to_the_realtime_time_base():
                         'profile_player': 'realtime', 'recorder': None, 'foxglove_bridge': None}
 
 
+@pytest.mark.ros
 def test_an_integer_for_a_float_parameter_is_that_double(processes, tmp_path):
     """ROS users type integers: given for a float parameter with -p, in a --params-file or
     set at run time (ros2 param set: the SetParameters service), one is taken as the double,
@@ -93,6 +94,7 @@ def test_an_integer_for_a_float_parameter_is_that_double(processes, tmp_path):
         bench.close()
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize('package, name, parameter', [
     ('clutch_dynamics', 'dynamics_node', 'publish_rate_hz:=-5'),
     ('clutch_thermal', 'thermal_node', 'period_s:=2')])

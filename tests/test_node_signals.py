@@ -9,6 +9,8 @@ import time
 
 import pytest
 
+pytestmark = pytest.mark.ros
+
 #: (package, executable, ROS arguments, a line in its output once it is past start-up)
 EXECUTABLES = [
     ('clutch_dynamics', 'dynamics_node', ['-p', 'controller_wait_s:=0.0', '-p', 'start_wait_s:=0.0'],

@@ -28,6 +28,8 @@ from clutch_driver_input.profiles import find_profile, load_profile
 from conftest import executable
 from ros_bench import TestNode, stamp_ns
 
+pytestmark = pytest.mark.ros
+
 PERIOD_NS = 1_000_000
 DURATION_S = 1.5
 PROFILE = 'gkinis2019_fig2'

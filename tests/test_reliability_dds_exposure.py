@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from conftest import REPO
 
 ENCLAVE_FILES = ('identity_ca.cert.pem', 'cert.pem', 'key.pem', 'permissions_ca.cert.pem',
@@ -31,6 +33,7 @@ def test_env_sh_keeps_discovery_on_localhost_unless_opened_on_purpose():
     assert discovery_range_after_env_sh('SUBNET') == 'SUBNET'
 
 
+@pytest.mark.ros
 def test_the_wheels_fast_dds_has_no_dds_security(tmp_path):
     library = Path(sys.prefix) / 'lib' / 'libfastrtps.so.2.14.5'
     assert library.exists(), 'the wheels moved: update docs/security.md'

@@ -11,6 +11,7 @@ import signal
 import subprocess
 import time
 
+import pytest
 from clutch_msgs.msg import ClutchContact, ClutchTemperatures
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
@@ -19,6 +20,8 @@ from clutch_common.qos import SUITE_QOS
 
 from conftest import executable
 from ros_bench import TestNode, stamp_ns
+
+pytestmark = pytest.mark.ros
 
 DEFAULT_LINING_C = 25.0        # dynamics default, distinct from the thermal start of 20 degC
 

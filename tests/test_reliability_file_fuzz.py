@@ -185,6 +185,7 @@ def test_inspect_on_broken_bags_is_a_clear_error_or_a_best_effort_read(verb, tmp
             assert result.stdout.strip(), name
 
 
+@pytest.mark.ros
 def test_player_on_broken_bags_exits_with_a_message_and_never_hangs(tmp_path, sample_bag):
     player = str(executable('clutch_bag', 'player'))
     for name, bag in broken_bags(tmp_path, sample_bag).items():

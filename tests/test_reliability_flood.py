@@ -10,6 +10,8 @@ from clutch_msgs.msg import ClampLoad
 
 from test_dynamics_node import DynamicsBench, start_node
 
+pytestmark = pytest.mark.ros
+
 FLOOD_RATE_HZ = 10000
 FLOOD_S = 3.0
 RSS_GROWTH_LIMIT_KIB = 20 * 1024     # the reader history (depth 1000) bounds the queue

@@ -11,6 +11,7 @@ accepted with a stamp ahead); the mirror guard below replays exactly that.
 """
 import math
 
+import pytest
 import numpy as np
 from clutch_msgs.msg import ClampLoad
 from hypothesis import HealthCheck, given, settings, strategies as st
@@ -20,6 +21,8 @@ from clutch_dynamics.parameters import load_parameters
 
 from ros_bench import set_stamp
 from test_dynamics_node import DynamicsBench, PERIOD_NS, assert_finite, start_node
+
+pytestmark = pytest.mark.ros
 
 FUTURE_TOLERANCE_S = 0.02      # 20 periods: accepted stamps ahead stay within a short wait
 STALE_TIMEOUT_S = 0.005

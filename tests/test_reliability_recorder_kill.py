@@ -14,6 +14,7 @@ import signal
 import subprocess
 import time
 
+import pytest
 import yaml
 from clutch_msgs.msg import ClampLoad, ClutchContact, DrivelineState
 from mcap.reader import make_reader
@@ -25,6 +26,8 @@ from clutch_common.qos import SUITE_QOS
 
 from conftest import executable
 from ros_bench import TestNode, set_stamp
+
+pytestmark = pytest.mark.ros
 
 CHUNK_SIZE_BYTES = 262144          # the recorder's default
 FLUSH_PERIOD_S = 1.0               # the recorder's default

@@ -55,6 +55,7 @@ def run_resimulate(*args):
                           capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.ros
 def test_same_configuration_reproduces_the_recording_exactly(recorded, tmp_path):
     done = run_resimulate(recorded, '--output', tmp_path / 'again')
     assert done.returncode == 0, done.stderr
@@ -66,6 +67,7 @@ def test_same_configuration_reproduces_the_recording_exactly(recorded, tmp_path)
     assert any(c.engine_torque_demand_Nm is not None and c.engine_torque_demand_Nm < 0 for c in taken)
 
 
+@pytest.mark.ros
 def test_through_the_nodes_reproduces_the_recorded_outputs_exactly(recorded, tmp_path):
     bag = tmp_path / 'nodes'
     done = run_resimulate(recorded, '--through-nodes', '--output', bag)
@@ -75,6 +77,7 @@ def test_through_the_nodes_reproduces_the_recorded_outputs_exactly(recorded, tmp
         assert original[topic] and original[topic] == again[topic], topic
 
 
+@pytest.mark.ros
 def test_worn_lining_changes_the_engagement_from_the_same_commands(recorded, tmp_path):
     done = run_resimulate(recorded, '--lining', 'worn', '--output', tmp_path / 'worn')
     assert done.returncode == 0, done.stderr
@@ -195,6 +198,7 @@ def test_a_split_bag_replays_as_the_unsplit_one(tmp_path):
                                   load_profile(unsplit).clamp_load_at(t_s))
 
 
+@pytest.mark.ros
 def test_every_replay_path_of_a_hostile_bag_drives_the_same_run(tmp_path):
     """resimulate offline and --through-nodes (the profile player's bag replay) of the bag
     of hostile commands: the same outputs, byte for byte."""

@@ -23,6 +23,8 @@ from clutch_common import cdr
 from conftest import executable
 from test_bringup_suite import finish, raw_messages, start_runner, write_scenario
 
+pytestmark = pytest.mark.ros
+
 OUTPUTS = ('driveline_state', 'clutch_contact', 'clutch_temperatures')
 
 

@@ -13,6 +13,8 @@ from clutch_thermal.network import ThermalNetwork
 from conftest import executable
 from ros_bench import TestNode, set_stamp
 
+pytestmark = pytest.mark.ros
+
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 PERIOD_NS = 1_000_000

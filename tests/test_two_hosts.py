@@ -33,6 +33,8 @@ from netns_rig import Rig, RigUnavailable
 from test_bringup_suite import raw_messages
 import two_hosts as th
 
+pytestmark = pytest.mark.ros
+
 MODEL_TOPICS = ('/clock', '/driveline_state', '/clutch_contact', '/clutch_temperatures')
 HERE = Path(__file__).resolve().parent
 CUT_S = 2.0
