@@ -9,6 +9,8 @@ import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from clutch_common.stamps import join_ns, split_ns
+
 
 #: how long [s] to spin once our side of a DDS match is seen: the other process's side lags
 #: it, and what is sent to or by it before its side has matched is lost (a CI run lost
@@ -22,12 +24,12 @@ READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityP
 
 def set_stamp(stamp, ns):
     """Fill a builtin_interfaces/Time from integer nanoseconds."""
-    stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
+    stamp.sec, stamp.nanosec = split_ns(ns)
 
 
 def stamp_ns(header):
     """Integer nanoseconds of a std_msgs/Header stamp."""
-    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+    return join_ns(header.stamp.sec, header.stamp.nanosec)
 
 
 class TestNode:

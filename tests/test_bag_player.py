@@ -11,6 +11,7 @@ from rosgraph_msgs.msg import Clock
 
 from clutch_bag import schemas
 from clutch_bag.bag_writer import BagWriter
+from clutch_common.stamps import join_ns
 
 pytestmark = pytest.mark.ros
 
@@ -75,7 +76,7 @@ def test_player_publishes_recorded_messages_and_clock(node, processes, tmp_path)
     assert loads == [100.0 * k for k in range(COUNT - len(loads), COUNT)]
     assert all(m.source_id == 'recorded' for m in got)
     assert min(loads) >= 500.0
-    stamps = [c.clock.sec * 1_000_000_000 + c.clock.nanosec for c in clocks]
+    stamps = [join_ns(c.clock.sec, c.clock.nanosec) for c in clocks]
     assert stamps and stamps == sorted(stamps) and stamps[-1] == START_NS + (COUNT - 1) * STEP_NS
 
 

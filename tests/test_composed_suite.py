@@ -9,6 +9,7 @@ import time
 
 import pytest
 from clutch_bag.bag_reader import BagReader, MessageDecoder
+from clutch_common.stamps import join_ns
 
 from conftest import executable
 
@@ -63,5 +64,5 @@ def test_a_killed_process_leaves_a_recoverable_bag(processes, tmp_path):
     recorded = contacts(recovered)
     # the bag is written every few milliseconds and flushed periodically: most of the run is there
     assert len(recorded) > 500, len(recorded)
-    stamps = [c.header.stamp.sec * 10 ** 9 + c.header.stamp.nanosec for c in recorded]
+    stamps = [join_ns(c.header.stamp.sec, c.header.stamp.nanosec) for c in recorded]
     assert stamps == sorted(stamps)

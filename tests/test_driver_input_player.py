@@ -5,6 +5,7 @@ import time
 import pytest
 from rclpy.parameter import Parameter
 
+from clutch_common.stamps import join_ns
 from clutch_driver_input.profiles import load_profile, shipped
 from ros_bench import READER_QOS, TestNode, set_stamp
 
@@ -15,7 +16,7 @@ CLOCK0_NS = 10_000_000_000      # the /clock of the lockstep tests starts at 10 
 
 
 def ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
+    return join_ns(stamp.sec, stamp.nanosec)
 
 
 class Observer(TestNode):

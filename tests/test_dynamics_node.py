@@ -15,6 +15,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from rosgraph_msgs.msg import Clock
 
 from clutch_common.qos import SUITE_QOS
+from clutch_common.stamps import join_ns
 from clutch_dynamics.simulator import DrivelineSimulator
 
 from conftest import executable
@@ -109,7 +110,7 @@ def wait_exit(proc, processes, timeout_s=30.0):
 
 
 def clock_ns(clock):
-    return clock.clock.sec * 10 ** 9 + clock.clock.nanosec
+    return join_ns(clock.clock.sec, clock.clock.nanosec)
 
 
 def assert_finite(bench):
@@ -373,7 +374,7 @@ def test_lockstep_initial_state_waits_for_every_known_subscriber(processes):
             assert wait_exit(node, processes) == 0, processes.output(node)
             for messages in (bench.states, bench.contacts):
                 assert [stamp_ns(m.header) for m in messages] == [k * PERIOD_NS for k in range(4)]
-            assert [c.clock.sec * 10 ** 9 + c.clock.nanosec for c in bench.clocks][0] == 0
+            assert [clock_ns(c) for c in bench.clocks][0] == 0
         finally:
             bench.close()
 

@@ -8,6 +8,8 @@ from pathlib import Path
 import pytest
 from clutch_msgs.msg import ClampLoad
 
+from clutch_common.stamps import split_ns
+
 from test_dynamics_node import DynamicsBench, start_node
 
 pytestmark = pytest.mark.ros
@@ -44,7 +46,7 @@ def publish_paced(bench, clamp_load_N, rate_hz, seconds):
     while time.monotonic() - start < seconds:
         for _ in range(max(1, rate_hz // 1000)):
             msg = ClampLoad(clamp_load=clamp_load_N, pedal_position=0.5, source_id='profile_player')
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = split_ns(time.time_ns())
             bench.clamp_publisher.publish(msg)
             sent += 1
         bench.executor.spin_once(timeout_sec=0.0)

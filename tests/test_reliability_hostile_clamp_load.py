@@ -16,6 +16,7 @@ import numpy as np
 from clutch_msgs.msg import ClampLoad
 from hypothesis import HealthCheck, given, settings, strategies as st
 
+from clutch_common.stamps import join_ns
 from clutch_dynamics.input_guard import ClampLoadGuard, GuardSettings
 from clutch_dynamics.parameters import load_parameters
 
@@ -82,7 +83,7 @@ def test_hostile_clamp_load_gets_the_guard_reaction_and_no_nan_ever(processes):
             msg = ClampLoad(clamp_load=load_N, pedal_position=pedal, source_id=source)
             if isinstance(stamp_ns_or_pair, tuple):
                 msg.header.stamp.sec, msg.header.stamp.nanosec = stamp_ns_or_pair
-                stamp_ns = stamp_ns_or_pair[0] * 10 ** 9 + stamp_ns_or_pair[1]
+                stamp_ns = join_ns(*stamp_ns_or_pair)
             else:
                 stamp_ns = stamp_ns_or_pair
                 set_stamp(msg.header.stamp, stamp_ns)

@@ -8,6 +8,7 @@ from clutch_msgs.msg import ClutchContact, ClutchTemperatures
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from clutch_common.stamps import join_ns
 from clutch_thermal.network import ThermalNetwork
 
 from conftest import executable
@@ -58,7 +59,7 @@ def bench():
 
 
 def stamp_ns(msg):
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    return join_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
 
 
 def take_off(k):

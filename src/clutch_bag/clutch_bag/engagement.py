@@ -12,6 +12,7 @@ from array import array
 import numpy as np
 
 from clutch_bag.bag_reader import BagReader, DecodeError, MessageDecoder
+from clutch_common.stamps import join_ns
 from clutch_dynamics.engagement_metrics import DISC, FLYWHEEL, SERIES_FIELDS, Series
 
 TYPES = {'clutch_msgs/msg/DrivelineState': 'driveline_state',
@@ -20,7 +21,7 @@ TYPES = {'clutch_msgs/msg/DrivelineState': 'driveline_state',
 
 
 def _stamp_ns(msg):
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    return join_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
 
 
 def _append(columns, values):

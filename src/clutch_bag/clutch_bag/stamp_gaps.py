@@ -19,6 +19,8 @@ No rclpy here.
 """
 import struct
 
+from clutch_common.stamps import join_ns
+
 _STAMP = struct.Struct('<iI')       # std_msgs/Header.stamp right after the CDR header
 
 
@@ -52,7 +54,7 @@ class StampGrid:
         except struct.error:
             self.on_grid = False
             return
-        stamp = sec * 1_000_000_000 + nanosec
+        stamp = join_ns(sec, nanosec)
         self.messages += 1
         if self.last_ns is None:
             self.first_ns = self.last_ns = stamp

@@ -22,7 +22,7 @@ import functools
 import struct
 from typing import NamedTuple
 
-from clutch_common.stamps import split_ns
+from clutch_common.stamps import NS_PER_S, split_ns
 
 ENCAPSULATION = b'\x00\x01\x00\x00'      # CDR_LE, no options
 
@@ -249,7 +249,7 @@ class CdrReader:
         sec = self.int32()
         nanosec = self.uint32()
         self.string()
-        return sec * 1_000_000_000 + nanosec
+        return sec * NS_PER_S + nanosec
 
 
 class _Canonical:
@@ -307,7 +307,7 @@ def read_clamp_load(data):
     canonical = _CLAMP_LOAD.read(data)
     if canonical is not None:
         (sec, nanosec, _, load, pedal, commanded, demand, brake), source = canonical
-        return ClampLoadCommand(sec * 1_000_000_000 + nanosec, load, pedal, source,
+        return ClampLoadCommand(sec * NS_PER_S + nanosec, load, pedal, source,
                                 demand if commanded else None, brake)
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
@@ -332,7 +332,7 @@ def read_clutch_contact(data):
     canonical = _CONTACT.read(data)
     if canonical is not None:
         (sec, nanosec, _, state, *values), lining = canonical
-        return ContactReading(sec * 1_000_000_000 + nanosec, state, tuple(values), lining)
+        return ContactReading(sec * NS_PER_S + nanosec, state, tuple(values), lining)
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     state = reader.uint8()
@@ -350,7 +350,7 @@ def read_clutch_temperatures(data):
     canonical = _TEMPERATURES.read(data)
     if canonical is not None:
         (sec, nanosec, _, *values), lining = canonical
-        return TemperaturesReading(sec * 1_000_000_000 + nanosec, tuple(values), lining)
+        return TemperaturesReading(sec * NS_PER_S + nanosec, tuple(values), lining)
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     values = reader.float64s(len(TEMPERATURE_FIELDS))
@@ -378,4 +378,4 @@ def read_clock(data):
     """Stamp [ns] of rosgraph_msgs/Clock bytes."""
     reader = CdrReader(data)
     sec = reader.int32()
-    return sec * 1_000_000_000 + reader.uint32()
+    return sec * NS_PER_S + reader.uint32()
