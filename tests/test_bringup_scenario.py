@@ -49,6 +49,22 @@ def test_mapping_is_one_source_for_nodes_and_offline(tmp_path):
     assert len(scn.clamp_loads(s)) == s.periods == 125
 
 
+
+def test_a_plain_offline_run_is_the_default_scenarios_run(tmp_path):
+    """The offline API's defaults are the nodes': coupled.simulate given only the commands
+    is the run of a default scenario (thermal coupling every 10 ms, the nodes' thermal
+    overrides), message for message, and a default lockstep bag equals that run byte for
+    byte (test_bringup_suite)."""
+    from clutch_bringup import coupled
+    from clutch_bringup.suite_messages import expected_bytes
+    from clutch_common.time_base import THERMAL_COUPLING_PERIOD_S
+    s = scn.load_scenario(write(tmp_path, 'scenario:\n  duration_s: 0.3\n'))
+    assert s.thermal_coupling_period_s == THERMAL_COUPLING_PERIOD_S and s.coupling_periods == 10
+    commands = dict(clamp_loads_N=scn.clamp_loads(s), **scn.driver_inputs(s))
+    plain = coupled.simulate(**commands)
+    assert plain.coupling_periods == 10
+    assert expected_bytes(plain) == expected_bytes(coupled.simulate(**commands, **scn.simulate_arguments(s)))
+
 def test_the_recorder_block_splits_the_bag_through_run_suite_and_launch(tmp_path):
     """max_bag_duration_s / max_bag_size_bytes reach the recorder in the params file that
     run_suite and the launch file both give the nodes (write_run_files), duration as a float
@@ -109,7 +125,7 @@ def test_the_foxglove_port_reaches_the_bridge(tmp_path):
 
 @pytest.mark.parametrize('text, key, problem', [
     ('scenario:\n  lining: old\n', 'lining', 'must be new, worn'),
-    ('scenario:\n  time_mode: fast\n', 'time_mode', 'must be one of lockstep, realtime'),
+    ('scenario:\n  time_mode: fast\n', 'time_mode', 'must be one of realtime, lockstep'),
     ('scenario:\n  duration_s: -1\n', 'duration_s', 'must be in'),
     ('scenario:\n  duration_s: soon\n', 'duration_s', 'must be a number'),
     ('scenario:\n  publish_rate_hz: 3000\n', 'publish_rate_hz', 'whole number of nanoseconds'),

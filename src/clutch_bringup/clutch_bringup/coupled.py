@@ -22,6 +22,7 @@ from clutch_bringup import coupled_loop
 from clutch_bringup.profile_periods import (profile_driver_inputs, profile_loads,  # noqa: F401
                                             profile_times_s)
 from clutch_common.cdr import TEMPERATURE_FIELDS
+from clutch_common.time_base import THERMAL_COUPLING_PERIOD_S, Period
 from clutch_dynamics import kernel
 from clutch_dynamics.input_guard import ClampLoadGuard, GuardSettings
 from clutch_dynamics.period_protocol import (CouplingSettings, Divergence, LockstepCoupling,
@@ -102,7 +103,7 @@ def commands_in_force(guard, stamps_ns, clamp_loads_N, demands_Nm, brakes_Nm, me
 
 def simulate(clamp_loads_N, *, engine_torque_demands_Nm=None, brake_torques_Nm=None,
              lining='new', period_ns=1_000_000, thermal_coupling=True,
-             coupling_periods=1, topology=None, dynamics_parameters=None,
+             coupling_periods=None, topology=None, dynamics_parameters=None,
              dynamics_overrides=None, thermal_parameters=None, thermal_overrides=None,
              lining_temperature_C=20.0, simulator=None, network=None, compiled=True):
     """Run len(clamp_loads_N) coupled periods (module doc) and return a CoupledResult.
@@ -120,7 +121,9 @@ def simulate(clamp_loads_N, *, engine_torque_demands_Nm=None, brake_torques_Nm=N
                     torque above its maximum is clamped.
     coupling_periods : the thermal coupling period in periods (the node's
                     thermal_coupling_period_s / period): the lining temperature is held
-                    over blocks of this many periods.
+                    over blocks of this many periods; None: the node's default,
+                    time_base.THERMAL_COUPLING_PERIOD_S (10 periods at 1 kHz), so a plain
+                    simulate() is a default lockstep run (1: the paper's every period).
     lining_temperature_C : the temperature used for mu while thermal_coupling is off, and
                     the initial temperature otherwise (from the thermal parameters).
     simulator, network : continue from existing models instead of building new ones
@@ -133,7 +136,7 @@ def simulate(clamp_loads_N, *, engine_torque_demands_Nm=None, brake_torques_Nm=N
     """
     sim = simulator or DrivelineSimulator.from_config(
         topology=topology, parameters=dynamics_parameters, lining=lining,
-        period_s=int(period_ns) / 1e9, **(dynamics_overrides or {}))
+        period_s=Period(int(period_ns)).s, **(dynamics_overrides or {}))
     net = network
     if thermal_coupling and net is None:
         net = ThermalNetwork.from_config(parameters=thermal_parameters, lining=lining,
@@ -146,6 +149,8 @@ def simulate(clamp_loads_N, *, engine_torque_demands_Nm=None, brake_torques_Nm=N
     if commanded.ndim != 1 or demands.shape != commanded.shape or brakes.shape != commanded.shape:
         raise ValueError('clamp loads, engine torque demands and brake torques: 1-D, one per period')
     period_ns = int(period_ns)
+    if coupling_periods is None:
+        coupling_periods = Period(period_ns).whole_periods(THERMAL_COUPLING_PERIOD_S)
     first_period = round(sim.t * 1e9 / period_ns)
     stamps = (np.arange(periods + 1, dtype=np.int64) + first_period) * period_ns
     dynamics = np.empty((periods + 1, kernel.record_width(len(sim.names))))

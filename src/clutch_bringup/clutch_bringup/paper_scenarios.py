@@ -25,6 +25,8 @@ from clutch_driver_input.profiles import load_profile, shipped
 from clutch_thermal.network import ThermalNetwork
 
 PERIOD_NS = 1_000_000
+#: the paper's scenarios couple the thermal network every period (the nodes: every 10 ms)
+PAPER_COUPLING_PERIODS = 1
 ENGAGEMENT_S, COUPLED_S = 0.5, 1.0
 SERIES_PROFILE = 'gkinis2019_fig8_consecutive'
 SERIES_CYCLES = 20              # the engagements of the shipped series
@@ -41,7 +43,8 @@ def engagement_loads():
 def single_engagement(lining, loads=None, **thermal_overrides):
     """CoupledResult of one take-off (Fig. 7)."""
     return simulate(engagement_loads() if loads is None else loads, lining=lining,
-                    period_ns=PERIOD_NS, thermal_overrides=thermal_overrides)
+                    period_ns=PERIOD_NS, coupling_periods=PAPER_COUPLING_PERIODS,
+                    thermal_overrides=thermal_overrides)
 
 
 def temperatures_at(result, t_s):
@@ -71,7 +74,8 @@ def consecutive_series(lining, cycles=20, **thermal_overrides):
     periods = int(round(cycles * series_cycle_s(profile) * 1e9 / PERIOD_NS))
     return simulate(profile_loads(profile, periods, PERIOD_NS),
                     **profile_driver_inputs(profile, periods, PERIOD_NS), lining=lining,
-                    period_ns=PERIOD_NS, thermal_overrides=thermal_overrides)
+                    period_ns=PERIOD_NS, coupling_periods=PAPER_COUPLING_PERIODS,
+                    thermal_overrides=thermal_overrides)
 
 
 def series_cycle_s(profile):

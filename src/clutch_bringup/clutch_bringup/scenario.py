@@ -46,10 +46,9 @@ from pathlib import Path
 import yaml
 
 from clutch_common.lining_state import LiningStateError, lining_state, lining_state_name
+from clutch_common.time_base import THERMAL_COUPLING_PERIOD_S, TIME_MODES, Period
 
-NS_PER_S = 1_000_000_000
 NAMESPACE = re.compile(r'(/?[A-Za-z][A-Za-z0-9_]*)*/?')
-TIME_MODES = ('lockstep', 'realtime')
 CONTROLLERS = ('profile_player', 'external')
 LININGS = ('new', 'worn')
 #: dynamics_node physics parameters (DrivelineParameters fields) and the two model files
@@ -112,7 +111,7 @@ class Scenario:
     controller: str = 'profile_player'
     controller_source_id: str = 'profile_player'
     thermal_coupling: bool = True
-    thermal_coupling_period_s: float = 0.01
+    thermal_coupling_period_s: float = THERMAL_COUPLING_PERIOD_S
     lining_temperature_C: float = 20.0
     peer_timeout_s: float = 60.0
     composed: bool = True
@@ -125,22 +124,27 @@ class Scenario:
     recorder: dict = field(default_factory=dict)
 
     @property
+    def period(self):
+        """The period of the time grid (clutch_common.time_base.Period)."""
+        return Period.from_rate(self.publish_rate_hz)
+
+    @property
     def period_ns(self):
-        return round(NS_PER_S / self.publish_rate_hz)
+        return self.period.ns
 
     @property
     def period_s(self):
-        return self.period_ns / NS_PER_S
+        return self.period.s
 
     @property
     def coupling_periods(self):
         """The thermal coupling period in publish periods (0 s: one)."""
-        return max(1, round(self.thermal_coupling_period_s * NS_PER_S / self.period_ns))
+        return self.period.whole_periods(self.thermal_coupling_period_s)
 
     @property
     def periods(self):
         """Number of periods the dynamics node computes (it stops at t >= duration_s)."""
-        return -(-round(self.duration_s * NS_PER_S) // self.period_ns)
+        return self.period.periods_in(self.duration_s)
 
     def replace(self, **changes):
         """A copy with some fields changed (e.g. lining='worn'), validated again."""
@@ -264,15 +268,18 @@ def validate(s):
     _choice(p, 'controller', s.controller, CONTROLLERS)
     _number(p, 'duration_s', s.duration_s, 1e-6, 1e6)
     _number(p, 'publish_rate_hz', s.publish_rate_hz, 1.0, 100000.0)
-    if abs(s.period_ns * s.publish_rate_hz - NS_PER_S) > 1e-3:
+    try:
+        period = Period.from_rate(s.publish_rate_hz)
+    except ValueError:
         raise ScenarioError(p, 'publish_rate_hz', f'{s.publish_rate_hz} Hz gives no whole number of '
-                            'nanoseconds per period')
+                            'nanoseconds per period') from None
     _number(p, 'lookahead_periods', s.lookahead_periods, 1, 1000, integer=True)
     _number(p, 'thermal_coupling_period_s', s.thermal_coupling_period_s, 0.0, 10.0)
-    if s.thermal_coupling_period_s and abs(
-            s.coupling_periods * s.period_ns - s.thermal_coupling_period_s * NS_PER_S) > 1.0:
+    try:
+        period.whole_periods(s.thermal_coupling_period_s)
+    except ValueError:
         raise ScenarioError(p, 'thermal_coupling_period_s', f'{s.thermal_coupling_period_s!r} s is '
-                            f'not a whole number of periods ({s.period_s!r} s)')
+                            f'not a whole number of periods ({s.period_s!r} s)') from None
     if s.time_mode == 'lockstep' and s.controller == 'profile_player' \
             and s.lookahead_periods < s.coupling_periods:
         raise ScenarioError(p, 'lookahead_periods', f'{s.lookahead_periods} is shorter than the thermal '

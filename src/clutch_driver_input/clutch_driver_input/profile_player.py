@@ -45,11 +45,11 @@ from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
 from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS, SUITE_WRITER_QOS
 from clutch_common.stamps import NS_PER_S, split_ns
+from clutch_common.time_base import TIME_MODES
 from clutch_driver_input.interval_stats import IntervalStats
 from clutch_driver_input.playhead import Playhead, PlayerState
 from clutch_driver_input.profiles import ProfileError, find_profile, load_profile, shipped_names
 
-TIME_MODES = ('realtime', 'lockstep')
 ON_SHUTDOWN = ('release', 'hold')
 ON_END = ('exit', 'hold')
 LOOKAHEAD_RETRY_S = 0.01     # lockstep: how often a blocked look-ahead is retried [s]

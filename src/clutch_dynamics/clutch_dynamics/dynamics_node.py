@@ -44,6 +44,7 @@ from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
 from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS, SUITE_WRITER_QOS
 from clutch_common.stamps import NS_PER_S, period_ns_of, split_ns
+from clutch_common.time_base import THERMAL_COUPLING_PERIOD_S, TIME_MODES
 from clutch_dynamics import kernel
 from clutch_dynamics.dynamics_messages import SampleWriters
 from clutch_dynamics.friction import FrictionMode
@@ -55,7 +56,6 @@ from clutch_dynamics.period_protocol import (CouplingSettings, Divergence, Locks
 from clutch_dynamics.simulator import DrivelineSimulator
 from clutch_dynamics.stability import StepStabilityWarning
 
-TIME_MODES = ('realtime', 'lockstep')
 CLOCK_REPEAT_S = 0.5        # lockstep: repeat /clock this often [s, wall] while clamp_load is missing
 #                             (a player that missed /clock 0, whose subscription matched late, or
 #                             a restarted one picks the run up)
@@ -99,7 +99,7 @@ PARAMETERS = ParameterTable(
               'system clock (HIL); lockstep: a period when its inputs are there, simulated '
               'time on /clock (deterministic)', choices=TIME_MODES),
     Parameter('publish_rate_hz', 1000.0, 'periods per second [Hz]: the time grid', 1.0, 100000.0),
-    Parameter('thermal_coupling_period_s', 0.01, 'the lining temperature is held over blocks '
+    Parameter('thermal_coupling_period_s', THERMAL_COUPLING_PERIOD_S, 'the lining temperature is held over blocks '
               'of this many seconds, a whole number of periods (0 = one period); lockstep '
               "waits for the temperature stamped at each block's start. 10 ms changes the "
               "paper's engagement by < 0.1 % (judder) and < 1e-4 degC against one period, and "
