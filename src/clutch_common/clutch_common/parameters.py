@@ -22,9 +22,20 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 from rclpy.parameter import Parameter as RosParameter
 
+from clutch_common.time_base import Period
+
 
 class StartupError(Exception):
     """Parameters (or files they name) a node cannot start with; str() is one line."""
+
+
+def period_parameter(values, name):
+    """The time_base.Period of the period parameter `name` [s] of values (declare()'s
+    dict); StartupError naming it unless it is a whole number of nanoseconds."""
+    try:
+        return Period.from_seconds(values[name])
+    except ValueError as error:
+        raise StartupError(f'{name}: {error}') from None
 
 
 @dataclass(frozen=True)

@@ -42,7 +42,7 @@ from std_srvs.srv import Trigger
 
 from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
-from clutch_common.parameters import Parameter, ParameterTable, StartupError
+from clutch_common.parameters import Parameter, ParameterTable, StartupError, period_parameter
 from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS, SUITE_WRITER_QOS
 from clutch_common.stamps import NS_PER_S, split_ns
 from clutch_common.time_base import TIME_MODES
@@ -97,7 +97,7 @@ class ProfilePlayer(SuiteNode):
         self._on_shutdown = p['on_shutdown']
         self._on_end = p['on_end']
         self._source_id = p['source_id']
-        self._period_ns = round(p['period_s'] * NS_PER_S)
+        self._period_ns = period_parameter(p, 'period_s').ns
         self._lookahead_ns = p['lookahead_periods'] * self._period_ns
         self._wait_for = [name.strip() for name in p['wait_for_subscriber'].split(',') if name.strip()]
         try:

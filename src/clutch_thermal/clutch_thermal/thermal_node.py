@@ -31,7 +31,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
-from clutch_common.parameters import Parameter, ParameterTable, StartupError
+from clutch_common.parameters import Parameter, ParameterTable, StartupError, period_parameter
 from clutch_common.qos import DIAGNOSTICS_QOS, STREAM_READER_QOS, SUITE_WRITER_QOS
 from clutch_common.stamps import NS_PER_S, split_ns
 from clutch_thermal.contact_books import DROPPED, HELD, ContactBooks
@@ -80,7 +80,7 @@ class ThermalNode(SuiteNode):
         except ThermalParameterError as error:
             raise StartupError(str(error)) from None
         self.network.load_compiled()      # not at the first contact, which would wait for it
-        self.period_ns = round(p['period_s'] * NS_PER_S)
+        self.period_ns = period_parameter(p, 'period_s').ns
         self.books = ContactBooks(self.period_ns)
         self.writer = cdr.ClutchTemperaturesWriter(self.network.lining)
         self.last_receive_ns = None       # steady clock
