@@ -31,7 +31,8 @@ def main():
     simulated_s = cycles * ps.series_cycle_s(profile)
     periods = int(round(simulated_s * 1e9 / PERIOD_NS))
     series = dict(clamp_loads_N=profile_loads(profile, periods, PERIOD_NS),
-                  **profile_driver_inputs(profile, periods, PERIOD_NS), lining='new')
+                  **profile_driver_inputs(profile, periods, PERIOD_NS), lining='new',
+                  coupling_periods=ps.PAPER_COUPLING_PERIODS)      # the README's figure: every period
     two_s = profile_loads(load_profile(shipped('gkinis2019_fig2')), 2000, PERIOD_NS)
     for compiled in (True, False):                        # compile / load the numba caches
         simulate(two_s[:100], compiled=compiled)
