@@ -2,6 +2,7 @@
 import os
 import re
 
+import pytest
 from ament_index_python.packages import get_package_prefix, get_resource
 
 from conftest import REPO
@@ -32,6 +33,7 @@ def test_every_promised_executable_resolves_like_ros2_run():
         assert os.access(path, os.X_OK), f'ros2 run {package} {name}: {path} not executable'
 
 
+@pytest.mark.ros
 def test_the_pypi_tools_run_by_name_from_any_directory(tmp_path):
     """`source scripts/env.sh` (by its absolute path, from elsewhere) and run_suite / inspect
     work as the README writes them, in a directory that is not the repository: a short
