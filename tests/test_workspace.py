@@ -49,3 +49,12 @@ def test_the_pypi_tools_run_by_name_from_any_directory(tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     assert (tmp_path / 'bags' / 'here' / 'metadata.yaml').is_file()
     assert 'Topic: /clutch_contact' in done.stdout
+
+
+def test_every_link_of_the_readme_and_the_docs_names_a_file_of_the_repository():
+    documents = [REPO / 'README.md', *sorted((REPO / 'docs').glob('*.md'))]
+    for document in documents:
+        for target in re.findall(r'\]\(([^)#\s]+)(?:#[^)]*)?\)', document.read_text()):
+            if '://' in target:
+                continue
+            assert (document.parent / target).exists(), f'{document.name}: link to {target} missing'
