@@ -79,7 +79,10 @@ def live_run(tmp_path_factory):
     (tmp / 'live.yaml').write_text(yaml.safe_dump(scenario))
     processes = ProcessGroup(tmp)
     try:
-        bridge, url = start_bridge(processes)
+        # deep enough for a 10 s stall of the bridge or the reading client on a busy machine:
+        # this test is about what a client decodes; losing the oldest when a client is slower
+        # than the data is the documented behaviour (the stalled client's test)
+        bridge, url = start_bridge(processes, 'queue_depth:=10000', 'message_backlog_size:=40000')
         reading = start_client(processes, 'client', url, 14, TOPICS)
         stalled = start_client(processes, 'stalled_client', url, 120, TOPICS, '--stall-after', 50)
         suite = processes.start('clutch_bringup', 'run_suite', tmp / 'live.yaml',
