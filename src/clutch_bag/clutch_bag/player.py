@@ -28,6 +28,7 @@ from clutch_bag.graph_topics import message_class
 from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
+from clutch_common.start_gate import StartGate
 from clutch_common.stamps import NS_PER_S
 
 PARAMETERS = ParameterTable(
@@ -77,6 +78,7 @@ class Player(SuiteNode):
         self.skipped_topics = {}
         for topic, type_name, metadata in topics:
             self._publisher(topic, type_name, metadata)
+        self.start_gate = StartGate(self, self.publishers_by_topic.values())
         self.wait_deadline_ns = time.monotonic_ns() + round(p['wait_for_subscribers_s'] * NS_PER_S)
         self.waiting = p['wait_for_subscribers_s'] > 0
         self.pass_ = None           # (message iterator, reader) of the pass being played
@@ -105,29 +107,18 @@ class Player(SuiteNode):
         self.publishers_by_topic[topic] = publisher
         return publisher
 
-    def unmatched_subscriptions(self):
-        """(subscriptions the graph knows of on the played topics, how many are not matched)."""
-        known = unmatched = 0
-        for publisher in self.publishers_by_topic.values():
-            if publisher is None:
-                continue
-            count = len(self.get_subscriptions_info_by_topic(publisher.topic_name))
-            known += count
-            unmatched += max(0, count - publisher.get_subscription_count())
-        return known, unmatched
-
     def still_waiting(self, now_ns):
         """wait_for_subscribers_s: True until every known subscription has matched (bounded)."""
         if not self.waiting:
             return False
-        known, unmatched = self.unmatched_subscriptions()
-        if known and not unmatched:
+        unmatched = self.start_gate.unmatched()
+        if self.start_gate.any_subscribed() and not unmatched:
             self.waiting = False
         elif now_ns >= self.wait_deadline_ns:
             self.waiting = False
             self.get_logger().warning(
                 f"wait_for_subscribers_s = {self.get_parameter('wait_for_subscribers_s').value} s "
-                f'passed with {unmatched} of {known} subscriptions not matched; playing')
+                f"passed with {', '.join(unmatched) or 'no subscriber'}; playing")
         return self.waiting
 
     def _next_message(self):

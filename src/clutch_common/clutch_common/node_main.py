@@ -48,7 +48,6 @@ from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSCompatibility, qos_check_compatible
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
@@ -56,6 +55,7 @@ from clutch_common import middleware
 from clutch_common.entry import stop_request
 from clutch_common.local_delivery import LocalDelivery
 from clutch_common.parameters import StartupError
+from clutch_common.qos import compatible
 from clutch_common.stamps import NS_PER_S
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -86,10 +86,6 @@ class Housekeeping:
         self.due_ns = max(self.due_ns + self.period_ns, now_ns)
 
 
-def _qos_compatible(publisher_qos, subscription_qos):
-    return qos_check_compatible(publisher_qos, subscription_qos)[0] is not QoSCompatibility.ERROR
-
-
 #: the in-process delivery of each rclpy context (one DDS participant) of the process
 _DELIVERIES = weakref.WeakKeyDictionary()
 
@@ -98,7 +94,7 @@ def local_delivery(context):
     """The LocalDelivery of an rclpy context (made on first use)."""
     delivery = _DELIVERIES.get(context)
     if delivery is None:
-        delivery = _DELIVERIES[context] = LocalDelivery(_qos_compatible)
+        delivery = _DELIVERIES[context] = LocalDelivery(compatible)
     return delivery
 
 

@@ -30,3 +30,17 @@ STREAM_READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=WRITER_DEP
 DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.VOLATILE)
+
+
+def compatible(publisher_qos, subscription_qos):
+    """False when a subscription of subscription_qos can never match a publisher of
+    publisher_qos: it asks for RELIABLE from a BEST_EFFORT publisher, or for TRANSIENT_LOCAL
+    from a VOLATILE one (DDS's request-offered rule for the two policies the suite and ROS
+    tools set). Not rclpy's qos_check_compatible: on a profile from the graph
+    (get_subscriptions_info_by_topic) it reads the infinite deadline and liveliness lease as
+    set and calls every default subscriber incompatible with a default publisher."""
+    if (subscription_qos.reliability == ReliabilityPolicy.RELIABLE
+            and publisher_qos.reliability == ReliabilityPolicy.BEST_EFFORT):
+        return False
+    return not (subscription_qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                and publisher_qos.durability == DurabilityPolicy.VOLATILE)

@@ -44,6 +44,7 @@ from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError, period_parameter
 from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS, SUITE_WRITER_QOS
+from clutch_common.start_gate import StartGate, node_names
 from clutch_common.stamps import NS_PER_S, split_ns
 from clutch_common.time_base import TIME_MODES
 from clutch_driver_input.interval_stats import IntervalStats
@@ -99,7 +100,7 @@ class ProfilePlayer(SuiteNode):
         self._source_id = p['source_id']
         self._period_ns = period_parameter(p, 'period_s').ns
         self._lookahead_ns = p['lookahead_periods'] * self._period_ns
-        self._wait_for = [name.strip() for name in p['wait_for_subscriber'].split(',') if name.strip()]
+        self._wait_for = node_names(p['wait_for_subscriber'])
         try:
             self._profile_name = p['profile']
             self._profile = load_profile(find_profile(self._profile_name), p['profile_source_id'])
@@ -116,7 +117,6 @@ class ProfilePlayer(SuiteNode):
         self._resync_to_clock = False      # lockstep: started again, skip to the clock
         self._sessions = 1                 # lockstep: sessions of the dynamics (/clock went back)
         self._start_wall_ns = None         # realtime: steady clock of the first grid stamp
-        self._matched_since_ns = None      # steady clock since which the subscribers matched
         self._subscribers_ready = False    # the first command may go out
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -125,6 +125,7 @@ class ProfilePlayer(SuiteNode):
             # sees that publisher, and this subscription must already be there to receive it
             self.create_suite_subscription(ClockMsg, '/clock', self.clock_callback, SUITE_QOS)
         self._clamp_load_publisher = self.create_suite_publisher(ClampLoad, 'clamp_load', SUITE_WRITER_QOS)
+        self._start_gate = StartGate(self, [self._clamp_load_publisher], self._wait_for)
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                             DIAGNOSTICS_QOS)
         for name, callback in (('start', self.start_callback), ('stop', self.stop_callback),
@@ -175,21 +176,12 @@ class ProfilePlayer(SuiteNode):
         passed since (then for good)."""
         if self._subscribers_ready or (not self._wait_for and self._time_mode == 'realtime'):
             return True       # realtime with no node to wait for: at once
-        infos = self.get_subscriptions_info_by_topic(self._clamp_load_publisher.topic_name)
-        own = self.get_namespace().rstrip('/')
-        names = {info.node_name for info in infos if info.node_namespace.rstrip('/') == own}
-        names |= {f"{info.node_namespace.rstrip('/')}/{info.node_name}" for info in infos}
-        matched = self._clamp_load_publisher.get_subscription_count()
-        now = time.monotonic_ns()
-        if not (set(self._wait_for) <= names and matched >= len(infos) and matched > 0):
-            self._matched_since_ns = None
-            return False
-        if self._matched_since_ns is None:
-            self._matched_since_ns = now
-        settle_ns = self.get_parameter('start_settle_s').value * NS_PER_S
-        self._subscribers_ready = now - self._matched_since_ns >= settle_ns
+        gate = self._start_gate
+        self._subscribers_ready = gate.held(gate.subscribed() and not gate.unmatched(),
+                                            self.get_parameter('start_settle_s').value)
         if self._subscribers_ready:
-            self.get_logger().info(f'{matched} subscriber(s) of clamp_load matched: publishing')
+            self.get_logger().info(f'{self._clamp_load_publisher.get_subscription_count()} '
+                                   'subscriber(s) of clamp_load matched: publishing')
         return self._subscribers_ready
 
     # realtime ------------------------------------------------------------------------
@@ -239,7 +231,8 @@ class ProfilePlayer(SuiteNode):
             'new session of the dynamics (restarted?); playing the profile from its start on the '
             'new clock')
         self._grid_origin_ns, self._next_stamp_ns, self._resync_to_clock = None, None, False
-        self._subscribers_ready, self._matched_since_ns = False, None
+        self._subscribers_ready = False
+        self._start_gate.reset()
         if self._playhead.state is not PlayerState.STOPPED:
             self._playhead.restart()
 

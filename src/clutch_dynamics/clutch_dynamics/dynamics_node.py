@@ -36,13 +36,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.qos import QoSCompatibility, qos_check_compatible
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from clutch_common import cdr, realtime
 from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError
 from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS, SUITE_WRITER_QOS
+from clutch_common.start_gate import StartGate, node_names
 from clutch_common.stamps import NS_PER_S, period_ns_of, split_ns
 from clutch_common.time_base import THERMAL_COUPLING_PERIOD_S, TIME_MODES
 from clutch_dynamics import kernel
@@ -220,8 +220,6 @@ class DynamicsNode(SuiteNode):
                                              -(-self.duration_ns // self.period_ns) or None)
         else:
             self.coupling = LockstepCoupling(settings, self.guard)
-        self.waited_nodes = [name.strip() for name in p['wait_for_subscribers'].split(',')
-                             if name.strip()]
         if self.time_mode == 'realtime':
             realtime.apply(p['realtime_priority'], self.get_logger())
         self.get_logger().info('compiling the driveline kernel (numba; cached on disk after '
@@ -239,7 +237,6 @@ class DynamicsNode(SuiteNode):
         self.malformed = 0
         self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self.phase_since_ns = time.monotonic_ns()
-        self.matched_since_ns = None
         self.last_clock_repeat_ns = 0
         self.last_clock = b''         # the /clock message published last (CDR), for repeats
         self.last_thermal_return = ''            # when the thermal node came back last
@@ -248,6 +245,8 @@ class DynamicsNode(SuiteNode):
         self.contact_publisher = self.create_suite_publisher(ClutchContact, 'clutch_contact', SUITE_WRITER_QOS)
         self.clock_publisher = (self.create_suite_publisher(ClockMsg, '/clock', SUITE_WRITER_QOS)
                                 if self.time_mode == 'lockstep' else None)
+        self.start_gate = StartGate(self, self.output_publishers(),
+                                    node_names(p['wait_for_subscribers']))
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                            DIAGNOSTICS_QOS)
         self.temperatures_subscription = self.create_suite_subscription(
@@ -410,22 +409,6 @@ class DynamicsNode(SuiteNode):
         return [pub for pub in (self.state_publisher, self.contact_publisher, self.clock_publisher)
                 if pub is not None]
 
-    def unmatched_subscribers(self):
-        """What keeps t = 0 from reaching every subscriber: output topics with a subscriber
-        the graph knows of (QoS-compatible) that has not matched yet, and nodes of
-        wait_for_subscribers with no subscription to any output."""
-        unmatched, seen = [], set()
-        for publisher in self.output_publishers():
-            known = [info for info in self.get_subscriptions_info_by_topic(publisher.topic_name)
-                     if qos_check_compatible(publisher.qos_profile, info.qos_profile)[0]
-                     is not QoSCompatibility.ERROR]
-            seen |= {info.node_name for info in known}
-            seen |= {f"{info.node_namespace.rstrip('/')}/{info.node_name}" for info in known}
-            if publisher.get_subscription_count() < len(known):
-                unmatched.append(f'{publisher.topic_name} (not matched yet)')
-        unmatched += [f'{name} (not subscribed)' for name in self.waited_nodes if name not in seen]
-        return unmatched
-
     def missing_peers(self):
         """lockstep: the input peers not there yet."""
         missing = []
@@ -441,13 +424,7 @@ class DynamicsNode(SuiteNode):
 
     def held_for_start_settle(self, condition):
         """True once condition has held for start_settle_s."""
-        now = time.monotonic_ns()
-        if not condition:
-            self.matched_since_ns = None
-            return False
-        if self.matched_since_ns is None:
-            self.matched_since_ns = now
-        return now - self.matched_since_ns >= self.get_parameter('start_settle_s').value * NS_PER_S
+        return self.start_gate.held(condition, self.get_parameter('start_settle_s').value)
 
     def start_timer_callback(self):
         """The start sequence of the module doc, one condition at a time."""
@@ -468,9 +445,8 @@ class DynamicsNode(SuiteNode):
                 self.start_realtime(self.system_now_ns(), 'controller_wait_s')
 
     def realtime_match_check(self, waited_s):
-        outputs = (self.state_publisher, self.contact_publisher)
-        subscribed = all(pub.get_subscription_count() >= 1 for pub in outputs)
-        unmatched = self.unmatched_subscribers()
+        subscribed = self.start_gate.subscribed()
+        unmatched = self.start_gate.unmatched()
         timed_out = waited_s >= self.get_parameter('start_wait_s').value
         if self.held_for_start_settle(subscribed and not unmatched) or timed_out:
             if timed_out and (unmatched or not subscribed):
@@ -496,7 +472,7 @@ class DynamicsNode(SuiteNode):
 
     def lockstep_start_check(self, waited_s):
         missing = self.missing_peers()
-        unmatched = [] if missing else self.unmatched_subscribers()
+        unmatched = [] if missing else self.start_gate.unmatched()
         timed_out = waited_s > self.get_parameter('peer_timeout_s').value
         if self.held_for_start_settle(not missing and (not unmatched or timed_out)):
             if unmatched:
