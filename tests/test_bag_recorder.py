@@ -349,10 +349,13 @@ def test_a_flood_of_lost_samples_does_not_freeze_the_recorder(processes, tmp_pat
 
 
 def test_a_starved_recorder_counts_every_message_that_never_reached_it(node, processes, tmp_path):
-    """The recorder's process stopped (SIGSTOP) for 2.5 s under a 1 kHz grid-stamped topic
-    whose publisher keeps 1000 samples: what the publisher dropped meanwhile never reaches
-    the bag, and the recorder counts it: written + missing = published from the first
-    message it received on, to the message."""
+    """The recorder's process stopped (SIGSTOP) for 0.8 s under a 2 kHz stream of
+    grid-stamped messages (1 ms stamps) whose publisher keeps 1000 samples: what the publisher
+    dropped meanwhile (about 600) never reaches the bag, and the recorder counts it: written +
+    missing = published from the first message it received on, to the message. The stop
+    stays under a second: a Fast DDS writer judges a shared-memory listener that showed no
+    activity for 1 s as dead and replaces its port, and the stopped reader then hears nothing
+    again (the deafness of the restart benchmark, not what this test is about)."""
     from clutch_bag.bag_reader import BagReader
     from clutch_common import cdr
     from clutch_common.qos import SUITE_QOS
@@ -362,8 +365,8 @@ def test_a_starved_recorder_counts_every_message_that_never_reached_it(node, pro
     wait_for(lambda: publisher.get_subscription_count() > 0, what='recorder on /clamp_load')
     # the subscriber's side of a DDS match lags the publisher's (2.3 and 3.0 s on a busy
     # machine in CI): what is sent before it is not the recorder's to count, so it is
-    # stopped 6 s into the stream, and the books start at the first message in the bag
-    published, stopped, resumed = 9500, 6000, 8500
+    # stopped 4.5 s into the stream, and the books start at the first message in the bag
+    published, stopped, resumed = 11500, 9000, 10600        # 2 kHz: stopped for 0.8 s
     start = time.monotonic()
     for k in range(published):
         if k == stopped:
@@ -371,7 +374,7 @@ def test_a_starved_recorder_counts_every_message_that_never_reached_it(node, pro
         if k == resumed:
             os.killpg(recorder.pid, signal.SIGCONT)
         publisher.publish(cdr.write_clamp_load(k * 1_000_000, 100.0, 0.0, 'grid_publisher'))
-        time.sleep(max(0.0, start + (k + 1) * 0.001 - time.monotonic()))
+        time.sleep(max(0.0, start + (k + 1) * 0.0005 - time.monotonic()))
     output = stop(processes, recorder)
     node.destroy_publisher(publisher)
     written = recorded_topics(bag)['/clamp_load']
@@ -406,12 +409,15 @@ def test_a_namespaced_recorder_keeps_its_own_rigs_statuses_and_log_lines(node, p
         depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     wait_for(lambda: diagnostics.get_subscription_count() >= 2 and rosout.get_subscription_count() >= 2,
              timeout_s=60.0, what='both recorders on /diagnostics and /rosout')
-    time.sleep(1.0)
+    # the subscriber's side of a match lags the publisher's: the same messages in rounds, so
+    # that a round sent before a recorder's side has matched costs nothing
     names = ('/rigA/dynamics_node: driveline', '/rigB/dynamics_node: driveline', 'my_ecu: link')
-    for name in names:
-        diagnostics.publish(DiagnosticArray(status=[DiagnosticStatus(name=name)]))
-    for logger in ('rigA.thermal_node', 'rigB.thermal_node', 'rigA.sub.player'):
-        rosout.publish(Log(name=logger, msg='hello'))
+    for _ in range(6):
+        for name in names:
+            diagnostics.publish(DiagnosticArray(status=[DiagnosticStatus(name=name)]))
+        for logger in ('rigA.thermal_node', 'rigB.thermal_node', 'rigA.sub.player'):
+            rosout.publish(Log(name=logger, msg='hello'))
+        time.sleep(0.5)
     outputs = [stop(processes, recorder) for recorder in recorders]
     decoder = MessageDecoder()
 
@@ -422,11 +428,13 @@ def test_a_namespaced_recorder_keeps_its_own_rigs_statuses_and_log_lines(node, p
             seen[raw.channel.topic].append(msg.status[0].name if raw.channel.topic == '/diagnostics'
                                            else msg.name)
         published = set(names) | {'rigA.thermal_node', 'rigB.thermal_node', 'rigA.sub.player'}
-        return {topic: [n for n in found if n in published] for topic, found in seen.items()}
+        return {topic: list(dict.fromkeys(n for n in found if n in published))
+                for topic, found in seen.items()}
 
     assert recorded(own) == {'/diagnostics': ['/rigA/dynamics_node: driveline', 'my_ecu: link'],
                              '/rosout': ['rigA.thermal_node', 'rigA.sub.player']}, outputs[0]
-    assert '/diagnostics 1, /rosout 1' in outputs[0] and 'of other rigs not recorded' in outputs[0]
+    assert re.search(r'/diagnostics [1-6], /rosout [1-6]', outputs[0]), outputs[0]
+    assert 'of other rigs not recorded' in outputs[0]
     assert ' lost 0 ' in outputs[0], outputs[0]
     assert recorded(everything) == {'/diagnostics': list(names),
                                     '/rosout': ['rigA.thermal_node', 'rigB.thermal_node', 'rigA.sub.player']}
