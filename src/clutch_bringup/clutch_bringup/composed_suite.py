@@ -20,6 +20,7 @@ import sys
 from clutch_bag.foxglove_bridge import FoxgloveBridge
 from clutch_bag.recorder import Recorder
 from clutch_common.node_main import run_nodes
+from clutch_common.start_gate import node_names
 from clutch_driver_input.profile_player import ProfilePlayer
 from clutch_dynamics.dynamics_node import DynamicsNode
 from clutch_thermal.thermal_node import ThermalNode
@@ -35,7 +36,7 @@ DEFAULT_NODES = ','.join(name for name in NODE_CLASSES if name != FoxgloveBridge
 
 def node_classes(names):
     """The node classes of a comma-separated list of node names (ValueError if unknown)."""
-    wanted = [name.strip() for name in names.split(',') if name.strip()]
+    wanted = node_names(names)
     unknown = [name for name in wanted if name not in NODE_CLASSES]
     if unknown or not wanted:
         raise ValueError(f"unknown node(s) {', '.join(unknown) or '(none given)'}; "
