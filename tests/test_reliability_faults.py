@@ -68,8 +68,10 @@ def start_suite(processes, bag, time_mode):
 
 
 def start_dynamics(processes, time_mode):
+    # t = 0 once the recorder has subscribed: the bag holds the run from its start
     return processes.start(
         'clutch_dynamics', 'dynamics_node', '--ros-args', '-p', f'time_mode:={time_mode}',
+        '-p', 'wait_for_subscribers:=recorder',
         '-p', f'default_lining_temperature_C:={DEFAULT_LINING_C}', '-p', 'temperature_timeout_s:=0.2',
         '-p', 'thermal_wait_timeout_s:=0.5')
 

@@ -362,7 +362,9 @@ def dynamics_parameters(s):
 
 def thermal_parameters(s):
     """ROS parameters of thermal_node."""
-    params = {'lining': thermal_lining(s), 'period_s': s.period_s}
+    # the recorder subscribes clutch_temperatures when it sees the topic: the thermal node
+    # takes contacts (and the dynamics node, waiting for it, starts) only after that
+    params = {'lining': thermal_lining(s), 'period_s': s.period_s, 'wait_for_subscribers': 'recorder'}
     params.update({k: float(v) for k, v in thermal_overrides(s).items()})
     if s.thermal.get('parameters_file'):
         params['parameters_file'] = s.thermal['parameters_file']

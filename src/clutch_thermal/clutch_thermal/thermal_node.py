@@ -22,6 +22,12 @@ silence of clutch_contact longer than input_timeout_s is a WARN on /diagnostics
 (temperatures are held: a dynamics that stopped, or lockstep waiting for its input).
 Contacts missing from the period grid are counted ('missed contacts') and a WARN line
 (throttled) names them: they get no temperatures.
+
+Start: with wait_for_subscribers (e.g. recorder) the node subscribes clutch_contact only
+once those nodes subscribe to clutch_temperatures and every subscriber the graph knows of
+has matched (clutch_common.start_gate; at most start_wait_s). A dynamics node that waits
+for this node (its own wait_for_subscribers) so holds t = 0 until then: a recorder that
+discovers clutch_temperatures late misses none of the answers.
 """
 import sys
 import time
@@ -34,6 +40,7 @@ from clutch_common.node_main import SuiteNode, run_nodes
 from clutch_common.parameters import Parameter, ParameterTable, StartupError, period_parameter
 from clutch_common.qos import DIAGNOSTICS_QOS, STREAM_READER_QOS, SUITE_WRITER_QOS
 from clutch_common.stamps import NS_PER_S, split_ns
+from clutch_common.start_gate import StartGate, node_names
 from clutch_thermal.contact_books import DROPPED, HELD, ContactBooks
 from clutch_thermal.network import ThermalNetwork
 from clutch_thermal.parameters import DEFAULT_PARAMETERS, ThermalParameterError
@@ -56,6 +63,11 @@ PARAMETERS = ParameterTable(
               'plate [degC]', -60.0, 400.0),
     Parameter('period_s', 0.001, 'contact period [s]: larger stamp gaps count as missed contacts',
               1e-5, 1.0),
+    Parameter('wait_for_subscribers', '', 'comma-separated node names (e.g. recorder) that must '
+              "subscribe to clutch_temperatures before this node subscribes clutch_contact; '' = "
+              'none (subscribe at once)'),
+    Parameter('start_wait_s', 10.0, 'wait at most this long [s, wall] for wait_for_subscribers; '
+              'then subscribe clutch_contact anyway (WARN)', 0.0, 600.0),
     Parameter('input_timeout_s', 0.5, 'a clutch_contact silence longer than this [s, wall] is a '
               'WARN on /diagnostics', 1e-3, 3600.0, read_only=False),
 )
@@ -95,14 +107,38 @@ class ThermalNode(SuiteNode):
             ClutchTemperatures, 'clutch_temperatures', SUITE_WRITER_QOS)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                            DIAGNOSTICS_QOS)
-        self.contact_subscription = self.create_suite_subscription(
-            ClutchContact, 'clutch_contact', self.clutch_contact_callback, STREAM_READER_QOS)
+        self.contact_subscription = None
+        self.start_gate = StartGate(self, [self.temperatures_publisher],
+                                    node_names(p['wait_for_subscribers']))
+        self.start_deadline_ns = time.monotonic_ns() + round(p['start_wait_s'] * NS_PER_S)
+        if self.start_gate.wait_for:
+            self.get_logger().info('subscribing clutch_contact once clutch_temperatures has these '
+                                   f"subscribers: {', '.join(self.start_gate.wait_for)}")
+            self.create_housekeeping(0.02, self.start_gate_callback)
+        else:
+            self.subscribe_contacts()
         self.create_housekeeping(1.0, self.diagnostics_timer_callback)
         self.get_logger().info(
             f'thermal network ready: lining {self.lining!r}, lining heat share '
             f'{self.network.lining_share:.4f}, heat capacities disc/flywheel/pressure plate '
             f'{self.network.capacity_disc_J_K:.0f}/{self.network.capacity_flywheel_J_K:.0f}/'
             f'{self.network.capacity_pressure_plate_J_K:.0f} J/K')
+
+    def start_gate_callback(self):
+        """Subscribe clutch_contact once the start gate opens (module doc), or at start_wait_s."""
+        if self.contact_subscription is not None:
+            return
+        unmatched = self.start_gate.unmatched()
+        if unmatched and time.monotonic_ns() < self.start_deadline_ns:
+            return
+        if unmatched:
+            self.get_logger().warn(f"{', '.join(unmatched)} after start_wait_s; subscribing "
+                                   'clutch_contact anyway')
+        self.subscribe_contacts()
+
+    def subscribe_contacts(self):
+        self.contact_subscription = self.create_suite_subscription(
+            ClutchContact, 'clutch_contact', self.clutch_contact_callback, STREAM_READER_QOS)
 
     def clutch_contact_callback(self, data):
         self.counts['received'] += 1
@@ -168,7 +204,10 @@ class ThermalNode(SuiteNode):
         silence_s = self.silence_s()
         timeout_s = self.get_parameter('input_timeout_s').value
         status.level, status.message = DiagnosticStatus.OK, 'ok'
-        if not self.books.started:
+        if self.contact_subscription is None:
+            status.message = ('waiting for these subscribers of clutch_temperatures: '
+                              f"{', '.join(self.start_gate.wait_for)}")
+        elif not self.books.started:
             status.message = 'waiting for clutch_contact'
         elif self.books.sessions > max(self.reported_sessions, 1):
             status.level = DiagnosticStatus.WARN
