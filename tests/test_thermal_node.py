@@ -226,3 +226,28 @@ def test_node_comes_up_with_the_installed_params_file(processes, bench):
     assert bench.spin_until(lambda: bench.temperatures, 10.0), processes.output(node)
     assert bench.temperatures[0].disc_temperature == 20.0          # initial_temperature_C
     assert processes.interrupt(node) == 0
+
+
+def test_with_wait_for_subscribers_contacts_are_taken_once_the_named_node_subscribed(processes, bench):
+    """A recorder that finds clutch_temperatures late must still get the first answer: the
+    thermal node subscribes clutch_contact (and the dynamics node, waiting for it, starts)
+    only once the named node subscribes to clutch_temperatures."""
+    node = processes.start('clutch_thermal', 'thermal_node', '--ros-args',
+                           '-p', 'wait_for_subscribers:=late_recorder')
+    assert bench.spin_until(lambda: any('waiting for these subscribers of clutch_temperatures: '
+                                        'late_recorder' in s.message for s in bench.diagnostics), 20.0), \
+        processes.output(node)
+    assert bench.publisher.get_subscription_count() == 0, 'clutch_contact subscribed before the gate'
+    recorder = TestNode('late_recorder')
+    try:
+        answers = []
+        recorder.node.create_subscription(ClutchTemperatures, 'clutch_temperatures', answers.append, QOS)
+        bench.connect()
+        recorder.settle_matches()
+        bench.publish(0, 0.0, 0.0)
+        assert bench.spin_until(lambda: bench.temperatures, 10.0), processes.output(node)
+        assert recorder.spin_until(lambda: answers, 10.0), 'the named subscriber missed the first answer'
+        assert stamp_ns(answers[0]) == 0
+    finally:
+        recorder.close()
+    assert processes.interrupt(node) == 0
