@@ -7,4 +7,6 @@ thermal_node:
     engine_compartment_temperature_C: 20.0    # engine-side air and crankshaft temperature [degC]
     initial_temperature_C: 20.0    # initial temperature of disc, flywheel and pressure plate [degC]
     period_s: 0.001    # contact period [s]: larger stamp gaps count as missed contacts
+    wait_for_subscribers: ''    # comma-separated node names (e.g. recorder) that must subscribe to clutch_temperatures before this node subscribes clutch_contact; '' = none (subscribe at once)
+    start_wait_s: 10.0    # wait at most this long [s, wall] for wait_for_subscribers; then subscribe clutch_contact anyway (WARN)
     input_timeout_s: 0.5    # a clutch_contact silence longer than this [s, wall] is a WARN on /diagnostics
