@@ -7,7 +7,7 @@ one can fail with another: a complex linear solve at h lambda = -3e4 raised
 gave an error instead of the StepStabilityWarning. Each kernel is forced here with
 OPENBLAS_CORETYPE in a subprocess (checked by asking OpenBLAS which core it runs), the pure
 tests that reach numpy's and scipy's linear algebra pass under each, and the stability limit
-of the paper's driveline is the same under all of them.
+of the paper's driveline is the same under all of them. The subprocesses of a kind run side by side.
 """
 import json
 import os
@@ -47,20 +47,40 @@ print(json.dumps({
 '''
 
 
-def run_under(core, argv):
-    env = {**os.environ, 'OPENBLAS_CORETYPE': core, 'OPENBLAS_NUM_THREADS': '1'}
-    return subprocess.run([sys.executable, *argv], cwd=REPO, env=env, capture_output=True,
-                          text=True, timeout=600)
+def run_under(cores, argv):
+    """{core: CompletedProcess} of argv run under each OPENBLAS_CORETYPE, all at once (the
+    test process only waits meanwhile)."""
+    running = {}
+    for core in cores:
+        env = {**os.environ, 'OPENBLAS_CORETYPE': core, 'OPENBLAS_NUM_THREADS': '1'}
+        running[core] = subprocess.Popen([sys.executable, *argv], cwd=REPO, env=env, text=True,
+                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    done = {}
+    for core, process in running.items():
+        try:
+            stdout, stderr = process.communicate(timeout=600)
+        finally:
+            process.kill()
+        done[core] = subprocess.CompletedProcess(process.args, process.returncode, stdout, stderr)
+    return done
 
 
 @pytest.fixture(scope='module')
 def figures():
     found = {}
-    for core in KERNELS:
-        done = run_under(core, ['-c', FIGURES])
+    for core, done in run_under(KERNELS, ['-c', FIGURES]).items():
         assert done.returncode == 0, f'OPENBLAS_CORETYPE={core}:\n{done.stderr}'
         found[core] = json.loads(done.stdout.splitlines()[-1])
     return found
+
+
+@pytest.fixture(scope='module')
+def linear_algebra_runs():
+    """The linear algebra tests under each distinct kernel: Zen's kernels are Haswell's
+    (test_each_kernel_is_really_the_one_forced), so a third run would repeat the first."""
+    return run_under(sorted(set(KERNELS.values())),
+                     ['-m', 'pytest', '-q', '-p', 'no:cacheprovider', '-o', 'addopts=',
+                      *LINEAR_ALGEBRA_TESTS])
 
 
 def test_each_kernel_is_really_the_one_forced(figures):
@@ -80,8 +100,7 @@ def test_the_stability_limit_and_the_warning_are_the_same_under_every_kernel(fig
         assert f['frequencies'] == pytest.approx(first['frequencies'], rel=1e-12), core
 
 
-@pytest.mark.parametrize('core', KERNELS)
-def test_the_pure_linear_algebra_tests_pass_under_the_kernel(core):
-    done = run_under(core, ['-m', 'pytest', '-q', '-p', 'no:cacheprovider', '-o', 'addopts=',
-                            *LINEAR_ALGEBRA_TESTS])
+@pytest.mark.parametrize('core', sorted(set(KERNELS.values())))
+def test_the_pure_linear_algebra_tests_pass_under_the_kernel(linear_algebra_runs, core):
+    done = linear_algebra_runs[core]
     assert done.returncode == 0, f'OPENBLAS_CORETYPE={core}:\n{done.stdout[-4000:]}'
