@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-SWEEP = [sys.executable, '-m', 'clutch_bringup.sweep_cli']
+SWEEP = [sys.executable, '-m', 'clutch_bringup.sweep.cli']
 
 
 def sweep_file(directory, points):

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from clutch_bringup import scenario as scn
-from clutch_bringup import sweep_axes, sweep_cli
-from clutch_bringup.sweep import SweepError, load_sweep
+from clutch_bringup.sweep import axes, cli
+from clutch_bringup.sweep.file import SweepError, load_sweep
 
 from conftest import executable
 
@@ -54,17 +54,17 @@ def test_samples_cover_the_ranges_and_repeat_for_the_same_seed(tmp_path, samplin
 
 def test_a_point_is_the_base_scenario_with_the_named_changes():
     base = scn.load_scenario('engagement_new')
-    config = sweep_axes.configure(base, {'lining_state': 0.25, 'engine_mean_torque_Nm': 300.0,
-                                         'initial_temperature_C': 40.0, 'duration_s': 0.3,
-                                         'engagement_time_s': 1.0, 'clamp_load_peak_N': 5000.0})
+    config = axes.configure(base, {'lining_state': 0.25, 'engine_mean_torque_Nm': 300.0,
+                                   'initial_temperature_C': 40.0, 'duration_s': 0.3,
+                                   'engagement_time_s': 1.0, 'clamp_load_peak_N': 5000.0})
     arguments = config.simulate_arguments()
     assert arguments['lining'] == 'state:0.25' and config.thermal_lining == 'state:0.25'
     assert arguments['dynamics_overrides']['engine_mean_torque_Nm'] == 300.0
     assert arguments['thermal_overrides']['initial_temperature_C'] == 40.0
-    loads = sweep_axes.clamp_loads(config)
+    loads = axes.clamp_loads(config)
     assert len(loads) == 300
     # Fig. 2 stretched to 1 s and scaled to 5 kN: at 0.25 s it is the original's 0.125 s, halved
-    original = sweep_axes.profile_of(config.scenario)
+    original = axes.profile_of(config.scenario)
     assert loads[250] == original.clamp_load(0.125) * 0.5
 
 
@@ -103,7 +103,7 @@ def test_bad_input_is_one_line_naming_file_axis_and_problem_before_any_point_run
     assert str(error.value).startswith(f'{path}: ') and message in str(error.value)
     assert '\n' not in str(error.value)
     out = tmp_path / 'results'
-    assert sweep_cli.main(['run', str(path), '-o', str(out), '--serial', '--no-progress']) == 2
+    assert cli.main(['run', str(path), '-o', str(out), '--serial', '--no-progress']) == 2
     stderr = capsys.readouterr().err.strip().splitlines()
     assert stderr == [f'sweep: error: {error.value}']
     assert not out.exists()                                     # no point ran, nothing written

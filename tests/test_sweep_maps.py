@@ -7,10 +7,10 @@ import pytest
 from matplotlib.image import imread
 from PIL import Image
 
-from clutch_bringup import sweep_cli
-from clutch_bringup.sweep import MapSpec
-from clutch_bringup.sweep_maps import REGION_COLOUR, draw_maps
-from clutch_bringup.sweep_region import map_data, region_lines
+from clutch_bringup.sweep import cli
+from clutch_bringup.sweep.file import MapSpec
+from clutch_bringup.sweep.maps import REGION_COLOUR, draw_maps
+from clutch_bringup.sweep.region import map_data, region_lines
 
 COLUMNS = {   # a 3 x 2 grid (a, b) with a third axis c of two values; one failed row
     'a': [1.0, 1.0, 2.0, 2.0, 3.0, 3.0] * 2,
@@ -74,14 +74,14 @@ def grid_results(tmp_path_factory):
           limits: {judder_index_rad_s2: 350.0}
     ''')
     out = tmp_path / 'results'
-    assert sweep_cli.main(['run', str(path), '-o', str(out), '--serial', '--no-progress', '--csv',
-                           '--no-maps']) == 0
+    assert cli.main(['run', str(path), '-o', str(out), '--serial', '--no-progress', '--csv',
+                     '--no-maps']) == 0
     return out
 
 
 def test_each_outputs_map_shows_the_region_and_its_ranges_are_printed(grid_results, capsys):
     out = grid_results
-    assert sweep_cli.main(['map', str(out)]) == 0             # the sweep file's map block
+    assert cli.main(['map', str(out)]) == 0                   # the sweep file's map block
     printed = capsys.readouterr().out.splitlines()
     maps = sorted((out / 'maps').glob('*.png'))
     assert [p.name for p in maps] == ['map_judder_index_rad_s2_lining_state_vs_engagement_time_s.png',
@@ -98,19 +98,19 @@ def test_each_outputs_map_shows_the_region_and_its_ranges_are_printed(grid_resul
 def test_map_redraws_over_other_axes_fixed_or_without_limits(grid_results, capsys):
     out = grid_results
     fixed_dir, plain_dir = out / 'fixed', out / 'plain'
-    assert sweep_cli.main(['map', str(out), '--x', 'lining_state', '--y', 'engine_mean_torque_Nm',
-                           '--fix', 'engagement_time_s=0.5', '--limit', 'peak_disc_temperature_C=20.8',
+    assert cli.main(['map', str(out), '--x', 'lining_state', '--y', 'engine_mean_torque_Nm',
+                     '--fix', 'engagement_time_s=0.5', '--limit', 'peak_disc_temperature_C=20.8',
                            '-o', str(fixed_dir)]) == 0
     printed = capsys.readouterr().out.splitlines()
     assert printed[0].startswith('operating region (peak_disc_temperature_C <= 20.8; max over the other axes, '
                                  'engagement_time_s = 0.5): ')
     assert all(region_pixels(p) > 0 for p in fixed_dir.glob('*.png'))
-    assert sweep_cli.main(['map', str(out), '--limit', 'judder_index_rad_s2=1e9', '-o', str(plain_dir)]) == 0
+    assert cli.main(['map', str(out), '--limit', 'judder_index_rad_s2=1e9', '-o', str(plain_dir)]) == 0
     assert '9 of 9' in capsys.readouterr().out                  # every cell inside a huge limit
-    assert sweep_cli.main(['map', str(out), '--x', 'lining_state', '--y', 'nosuch']) == 2
+    assert cli.main(['map', str(out), '--x', 'lining_state', '--y', 'nosuch']) == 2
     assert f"sweep: error: {out}: y: 'nosuch' is not an axis of the sweep" in capsys.readouterr().err
-    assert sweep_cli.main(['map', str(out), '--fix', 'lining_state=0.3', '--x', 'engagement_time_s',
-                           '--y', 'engine_mean_torque_Nm']) == 2
+    assert cli.main(['map', str(out), '--fix', 'lining_state=0.3', '--x', 'engagement_time_s',
+                     '--y', 'engine_mean_torque_Nm']) == 2
     assert 'no row has lining_state = 0.3' in capsys.readouterr().err
 
 
@@ -126,13 +126,13 @@ def test_a_sampled_sweep_is_mapped_through_its_points(tmp_path, capsys):
         outputs: [judder_index_rad_s2]
         map: {x: engagement_time_s, y: lining_state, limits: {judder_index_rad_s2: 400.0}}
     ''')
-    assert sweep_cli.main(['run', str(path), '-o', str(tmp_path / 'out'), '--serial', '--no-progress']) == 0
+    assert cli.main(['run', str(path), '-o', str(tmp_path / 'out'), '--serial', '--no-progress']) == 0
     printed = capsys.readouterr().out.splitlines()
     assert printed[0].startswith('operating region (judder_index_rad_s2 <= 400; each point): ')
     inside = int(printed[0].split(': ')[-1].split(' of ')[0])
     assert 0 < inside < 8
     (png,) = (tmp_path / 'out' / 'maps').glob('*.png')
-    assert sweep_cli.main(['map', str(tmp_path / 'out'), '--limit', 'judder_index_rad_s2=-1',
-                           '-o', str(tmp_path / 'none')]) == 0    # no point inside: the legend alone
+    assert cli.main(['map', str(tmp_path / 'out'), '--limit', 'judder_index_rad_s2=-1',
+                     '-o', str(tmp_path / 'none')]) == 0    # no point inside: the legend alone
     (legend_only,) = (tmp_path / 'none').glob('*.png')
     assert region_pixels(png) > region_pixels(legend_only) + 20 * inside     # a ring per point inside

@@ -15,12 +15,12 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from clutch_bringup import coupled, coupled_metrics, sweep_axes, sweep_point
+from clutch_bringup import coupled, coupled_metrics
 from clutch_bringup import scenario as scn
-from clutch_bringup.sweep import load_sweep
-from clutch_bringup import sweep_run
-from clutch_bringup.sweep_run import POINTS_PER_TASK, chunks, run_sweep
-from clutch_bringup.sweep_store import StoreError, SweepStore
+from clutch_bringup.sweep import axes, point, run
+from clutch_bringup.sweep.file import load_sweep
+from clutch_bringup.sweep.run import POINTS_PER_TASK, chunks, run_sweep
+from clutch_bringup.sweep.store import StoreError, SweepStore
 
 from conftest import executable
 
@@ -88,8 +88,8 @@ def test_a_real_dask_cluster_gives_the_serial_rows_to_the_last_bit(tmp_path, das
     assert all(r['stick_slip_transitions'] == 1 for r in rows if not r['error'])
     # both are the model's own numbers: point 0 is the base scenario at the new lining
     base = scn.load_scenario('engagement_new', duration_s=0.4)
-    config = sweep_axes.configure(base, {'lining_state': 0.0, 'engagement_time_s': 0.3, 'step_s': 1e-4})
-    direct = coupled_metrics.report(coupled.simulate(sweep_axes.clamp_loads(config), **config.simulate_arguments()))
+    config = axes.configure(base, {'lining_state': 0.0, 'engagement_time_s': 0.3, 'step_s': 1e-4})
+    direct = coupled_metrics.report(coupled.simulate(axes.clamp_loads(config), **config.simulate_arguments()))
     assert bits(pq.read_table(tmp_path / 'dask' / 'results.parquet').slice(0, 1)) == bits_of_report(
         rows[0], direct, sweep.outputs)
 
@@ -123,11 +123,11 @@ def test_a_task_the_cluster_fails_costs_only_the_point_that_failed_it(monkeypatc
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=False,
                                dashboard_address=None, silence_logs=logging.CRITICAL)
         return Client(cluster), cluster
-    monkeypatch.setattr(sweep_run, 'run_point', run_point)
-    monkeypatch.setattr(sweep_run, '_client', in_process_cluster)
+    monkeypatch.setattr(run, 'run_point', run_point)
+    monkeypatch.setattr(run, '_client', in_process_cluster)
     rows = []
-    sweep_run._run_on_dask([sweep_run.PointTask(i, {'x': float(i)}, {}, None, ('y',)) for i in range(20)],
-                           rows.extend, None, 2)
+    run._run_on_dask([run.PointTask(i, {'x': float(i)}, {}, None, ('y',)) for i in range(20)],
+                     rows.extend, None, 2)
     assert sorted(r['point'] for r in rows) == list(range(20))
     assert [r['point'] for r in rows if r['error']] == [3]
     assert rows[[r['point'] for r in rows].index(3)]['error'] == 'RuntimeError: worker lost'
@@ -136,10 +136,10 @@ def test_a_task_the_cluster_fails_costs_only_the_point_that_failed_it(monkeypatc
 
 def test_a_point_on_a_reused_simulator_equals_a_fresh_run():
     base = scn.load_scenario('engagement_new', duration_s=0.3)
-    config = sweep_axes.configure(base, {'lining_state': 0.7, 'engine_mean_torque_Nm': 280.0})
-    fresh = coupled.simulate(sweep_axes.clamp_loads(config), **config.simulate_arguments())
-    first = sweep_point.run(config)
-    again = sweep_point.run(config)
+    config = axes.configure(base, {'lining_state': 0.7, 'engine_mean_torque_Nm': 280.0})
+    fresh = coupled.simulate(axes.clamp_loads(config), **config.simulate_arguments())
+    first = point.run(config)
+    again = point.run(config)
     assert again.simulator is first.simulator                      # built once, restarted
     for result in (first, again):
         assert result.dynamics.tobytes() == fresh.dynamics.tobytes()

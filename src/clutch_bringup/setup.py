@@ -29,7 +29,7 @@ setup(
             'composed_suite = clutch_bringup.executables:composed_suite',
             'resimulate = clutch_bringup.resimulate:main',
             'paper_scenarios = clutch_bringup.paper_scenarios:main',
-            'sweep = clutch_bringup.sweep_cli:main',
+            'sweep = clutch_bringup.sweep.cli:main',
         ],
     },
 )

@@ -1,4 +1,4 @@
-"""Dask worker preload of the sweeps (``preload=['clutch_bringup.sweep_worker']``): a
+"""Dask worker preload of the sweeps (``preload=['clutch_bringup.sweep.worker']``): a
 worker that starts loads the sweep code and numba's compiled kernels (the step generated
 for the paper's driveline, the thermal network's step, the coupled loop) from the disk
 cache before it takes its first point, and never compiles them (scripts/setup.sh did).
@@ -7,5 +7,5 @@ A worker of an existing cluster that was started without it loads them at its fi
 
 
 def dask_setup(worker):
-    from clutch_bringup.sweep_point import warm_up
+    from clutch_bringup.sweep.point import warm_up
     warm_up()

@@ -1,9 +1,9 @@
 """Operating maps of a sweep as PNG figures (matplotlib, Agg backend).
 
 One figure per output: ``map_<output>_<y>_vs_<x>.png``. A grid sweep is a heat map of the
-cells (sweep_region: the output aggregated over the other axes or at their fixed values)
+cells (region.py: the output aggregated over the other axes or at their fixed values)
 with contour lines; a random / Latin-hypercube sweep is a filled contour through its
-points with the points on it. The operating region (sweep_region) is drawn on every map:
+points with the points on it. The operating region (region.py) is drawn on every map:
 its boundary in REGION_COLOUR along the edges of the cells inside (grid) or those points
 ringed in it (sample), the cells outside hatched; the region's ranges are written into the
 PNG's Description text as well. Text and bool axes are placed at equal steps with their
@@ -20,8 +20,8 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from clutch_bringup.sweep_region import MapInputError, map_data, region_lines  # noqa: E402
-from clutch_bringup.sweep_store import read_manifest, read_rows  # noqa: E402
+from clutch_bringup.sweep.region import MapInputError, map_data, region_lines  # noqa: E402
+from clutch_bringup.sweep.store import read_manifest, read_rows  # noqa: E402
 
 REGION_COLOUR = '#ff00ff'
 REGION_WIDTH = 3.0
@@ -100,7 +100,7 @@ def _draw_points(ax, data, z, inside):
 
 
 def draw_maps(data, spec, out_dir):
-    """One PNG per output of data (sweep_region.MapData) under spec (sweep.MapSpec) in
+    """One PNG per output of data (region.MapData) under spec (file.MapSpec) in
     out_dir; returns the paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -131,7 +131,7 @@ def draw_maps(data, spec, out_dir):
 
 
 def maps_of_results(directory, spec, out_dir=None):
-    """Draw the maps of a results directory under spec (sweep.MapSpec) into out_dir
+    """Draw the maps of a results directory under spec (file.MapSpec) into out_dir
     (default DIRECTORY/maps); returns (paths, region lines or [])."""
     manifest = read_manifest(directory)
     table = read_rows(directory)

@@ -3,9 +3,9 @@ as it arrives.
 
 Where the points run:
 - default: the long-lived local cluster of `sweep cluster start` while it runs
-  (clutch_bringup.sweep_cluster), else a LocalCluster started here (worker processes, one
+  (clutch_bringup.sweep.cluster), else a LocalCluster started here (worker processes, one
   thread each, no dashboard, forked from this process once it has loaded the kernels:
-  sweep_cluster.local_cluster), as many workers as this process may use cores (or
+  cluster.local_cluster), as many workers as this process may use cores (or
   ``workers``: always a cluster of its own); closed at the end;
 - ``scheduler='tcp://HOST:PORT'``: an existing Dask cluster, used as it is (its workers
   must have clutch-hil installed and see the same files: shipped data always, user
@@ -17,7 +17,7 @@ Points are independent; a Dask task (pure=False) runs a few of them one after th
 so the client's and the scheduler's cost per task, paid in this process on the cores the
 workers need, is spread over several points. At most WINDOW tasks per worker thread are in
 flight, so a large sweep does not queue all its points on the scheduler at once. Only this
-process writes results (sweep_store), the rows of a task as one part as soon as it is done:
+process writes results (store.py), the rows of a task as one part as soon as it is done:
 a killed sweep loses no written row (the points of a task still running are run again on resume).
 When the cluster itself fails a task (a worker killed, say), its points are run again one
 task each, and only a point whose own task fails becomes a row with that error.
@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from tqdm import tqdm
 
 from clutch_bringup import scenario as scn
-from clutch_bringup import sweep_cluster
+from clutch_bringup.sweep import cluster
 
 #: tasks in flight per worker thread
 WINDOW = 4
@@ -76,15 +76,15 @@ def _client(scheduler, workers):
         except (OSError, TimeoutError) as error:
             raise ClusterError(f'cannot reach the Dask scheduler at {scheduler}: {error}') from None
     if workers is None:
-        state = sweep_cluster.running()
+        state = cluster.running()
         if state is not None:
             try:
                 return Client(state['address'], timeout='10s'), None
             except (OSError, TimeoutError):     # its server's pid taken by another process
                 pass
     # a task the cluster fails is handled by _run_on_dask
-    cluster = sweep_cluster.local_cluster(workers or available_cores())
-    return Client(cluster), cluster
+    own_cluster = cluster.local_cluster(workers or available_cores())
+    return Client(own_cluster), own_cluster
 
 
 def _failed_row(task, error):
@@ -94,9 +94,9 @@ def _failed_row(task, error):
 
 
 def run_point(task):
-    """The row of one point (sweep_point.run_point, which loads the models: it is imported
+    """The row of one point (point.run_point, which loads the models: it is imported
     where the points run, so the sweep process itself loads none with a cluster)."""
-    from clutch_bringup.sweep_point import run_point as run_one
+    from clutch_bringup.sweep.point import run_point as run_one
     return run_one(task)
 
 
@@ -114,7 +114,7 @@ def chunks(point_tasks, threads):
 
 def _run_on_dask(pending, deliver, scheduler, workers):
     from distributed import as_completed
-    client, cluster = _client(scheduler, workers)
+    client, own_cluster = _client(scheduler, workers)
     try:
         threads = sum(client.nthreads().values())
         if not threads:
@@ -144,8 +144,8 @@ def _run_on_dask(pending, deliver, scheduler, workers):
                 submit(next_chunk)
     finally:
         client.close()
-        if cluster is not None:
-            cluster.close()
+        if own_cluster is not None:
+            own_cluster.close()
 
 
 def run_points(sweep, store, *, scheduler=None, workers=None, serial=False, progress=True):
@@ -172,7 +172,7 @@ def run_points(sweep, store, *, scheduler=None, workers=None, serial=False, prog
 
 def run_sweep(sweep, store, *, resume=False, scheduler=None, workers=None, serial=False,
               csv=False, progress=True):
-    """Open store (a sweep_store.SweepStore), run the points it lacks, consolidate (also
+    """Open store (a store.SweepStore), run the points it lacks, consolidate (also
     when interrupted: KeyboardInterrupt is re-raised after); returns (rows Table, points run)."""
     store.open(resume)
     try:

@@ -6,7 +6,7 @@ DrivelineSimulator of a (topology, parameters, lining, overrides) configuration 
 (per thread, the last SIMULATORS_PER_THREAD) and DrivelineSimulator.restart(0) before the
 next point, which gives the numbers of a fresh one bit for bit (tested); the thermal
 network, which cannot be rewound, is built new from its cached parameter set (about
-20 us); profiles are read once (sweep_axes.profile_of). The numba kernel compiles once per process and is
+20 us); profiles are read once (axes.profile_of). The numba kernel compiles once per process and is
 cached on disk (cache=True).
 
 A point that fails (a value the model rejects, a divergence) returns its row with the
@@ -19,7 +19,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from clutch_bringup import coupled, coupled_metrics, sweep_axes
+from clutch_bringup import coupled, coupled_metrics
+from clutch_bringup.sweep import axes
 from clutch_dynamics.simulator import DrivelineSimulator
 from clutch_thermal.network import ThermalNetwork
 from clutch_thermal.parameters import load_parameters
@@ -58,17 +59,17 @@ def _thermal_parameters(path, lining, overrides):
 
 
 def run(config):
-    """The coupled run (CoupledResult) of a sweep_axes.PointConfiguration."""
+    """The coupled run (CoupledResult) of an axes.PointConfiguration."""
     arguments = config.simulate_arguments()
     simulator = simulator_for(arguments)
     network = None
     if arguments['thermal_coupling']:
         network = ThermalNetwork(_thermal_parameters(
             arguments['thermal_parameters'], config.thermal_lining, _frozen(arguments['thermal_overrides'])))
-    sweep_axes.check_models(config, simulator.params, simulator.lining,
-                            network.params if network is not None else None)
-    loads = sweep_axes.clamp_loads(config)
-    result = coupled.simulate(loads, **sweep_axes.driver_inputs(config),
+    axes.check_models(config, simulator.params, simulator.lining,
+                      network.params if network is not None else None)
+    loads = axes.clamp_loads(config)
+    result = coupled.simulate(loads, **axes.driver_inputs(config),
                               period_ns=arguments['period_ns'],
                               thermal_coupling=arguments['thermal_coupling'],
                               coupling_periods=arguments['coupling_periods'],
@@ -93,7 +94,7 @@ def run_point(task):
     start = time.perf_counter()
     row = {'point': task.index, **task.values}
     try:
-        report = coupled_metrics.report(run(sweep_axes.configure(task.base, {**task.fixed, **task.values})))
+        report = coupled_metrics.report(run(axes.configure(task.base, {**task.fixed, **task.values})))
         row.update({name: report[name] for name in task.outputs}, error='')
     except Exception as error:      # noqa: BLE001 -- a failed point is a row, never the sweep's end
         row.update(dict.fromkeys(task.outputs), error=f'{type(error).__name__}: {error}')

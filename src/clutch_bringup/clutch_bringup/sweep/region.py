@@ -7,7 +7,7 @@ With max the region is the worst case over the other axes: a cell is inside when
 limit holds for every combination of them. A random or Latin-hypercube sweep stays as its
 points. The operating region is where every output named in the limits is at or below
 its limit; a cell or point without a value of such an output (failed, never locked) is
-outside. Rows with an error are left out. No plotting here (sweep_maps draws).
+outside. Rows with an error are left out. No plotting here (maps.py draws).
 """
 from dataclasses import dataclass
 
@@ -70,7 +70,7 @@ def _aggregate(cells, values, shape, how):
 
 
 def map_data(columns, spec, outputs, grid):
-    """MapData of rows (columns: {name: list}) for spec (sweep.MapSpec); grid: the sweep was
+    """MapData of rows (columns: {name: list}) for spec (file.MapSpec); grid: the sweep was
     sampled on a grid (cells) rather than at random (points)."""
     rows = _selected(columns, spec)
     x = [columns[spec.x][i] for i in rows]

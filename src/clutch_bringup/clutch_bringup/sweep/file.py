@@ -17,13 +17,13 @@ engagement_map.yaml)::
       points: 20                     # random / latin_hypercube: how many points
       seed: 0                        # random / latin_hypercube (default 0)
       outputs: [final_lockup_s, judder_index_rad_s2]   # default DEFAULT_OUTPUTS
-      map:                           # optional: drawn when the sweep is done (sweep_maps)
+      map:                           # optional: drawn when the sweep is done (maps.py)
         x: engagement_time_s
         y: lining_state
         aggregate: max               # over the other axes: max | min | mean
         limits: {judder_index_rad_s2: 300.0, peak_disc_temperature_C: 21.0}
 
-Axis names and what they change: sweep_axes. A grid point takes one value of every axis
+Axis names and what they change: axes.py. A grid point takes one value of every axis
 (a range: count values from `from` to `to`, both included); a random or Latin-hypercube
 point takes a range axis anywhere in [from, to] and a list axis at one of its values
 (a Latin hypercube is stratified over the range, or over the list's indices). Points are numbered in order (the grid
@@ -41,7 +41,8 @@ from pathlib import Path
 import numpy as np
 
 from clutch_bringup import scenario as scn
-from clutch_bringup import sweep_axes
+from clutch_bringup.sweep.axes import (LINING_STATE, AxisError, check, clamp_loads, configure, kind,
+                                         unknown_name_problem, value_problem)
 from clutch_bringup.coupled_metrics import OUTPUTS
 
 SAMPLINGS = ('grid', 'random', 'latin_hypercube')
@@ -208,8 +209,8 @@ def _integer(path, key, value, low, high):
 
 def _axis(path, name, spec, sampling):
     """An Axis from its file entry (a list of values or a {from, to, count} range)."""
-    if sweep_axes.kind(name) is None:
-        raise SweepError(path, name, sweep_axes.unknown_name_problem(name))
+    if kind(name) is None:
+        raise SweepError(path, name, unknown_name_problem(name))
     if isinstance(spec, dict):
         return _range_axis(path, name, spec, sampling)
     if not isinstance(spec, list):
@@ -217,7 +218,7 @@ def _axis(path, name, spec, sampling):
     if not spec:
         raise SweepError(path, name, 'the axis has no values')
     for value in spec:
-        problem = sweep_axes.value_problem(name, value)
+        problem = value_problem(name, value)
         if problem:
             raise SweepError(path, name, problem)
     if len(set(map(repr, spec))) != len(spec):
@@ -231,7 +232,7 @@ def _range_axis(path, name, spec, sampling):
         raise SweepError(path, name, f'a range is {{from: a, to: b, count: n}}, got {spec!r}')
     low, high = spec['from'], spec['to']
     for bound in (low, high):
-        problem = sweep_axes.value_problem(name, bound)
+        problem = value_problem(name, bound)
         if problem or isinstance(bound, (str, bool)):
             raise SweepError(path, name, problem or f'a range needs numbers, got {bound!r}')
     if not low < high:
@@ -259,10 +260,10 @@ def _check_point(sweep, values, key_of):
     """Configure, check and load the profile of one point (runs nothing); an AxisError
     becomes the SweepError of key_of(error)."""
     try:
-        config = sweep_axes.configure(sweep.base, {**sweep.fixed, **values})
-        sweep_axes.check(config)
-        sweep_axes.clamp_loads(config)
-    except sweep_axes.AxisError as error:
+        config = configure(sweep.base, {**sweep.fixed, **values})
+        check(config)
+        clamp_loads(config)
+    except AxisError as error:
         key = key_of(error)
         problem = error.problem.removeprefix(f'{error.axis}: ')      # the loaders name the field too
         raise SweepError(sweep.path, key, problem) from None
@@ -304,8 +305,8 @@ def load_sweep(path):
     if not isinstance(fixed, dict):
         raise SweepError(path, 'fixed', f'must be a mapping of names to values, got {fixed!r}')
     for name, value in fixed.items():
-        problem = (sweep_axes.unknown_name_problem(name) if sweep_axes.kind(name) is None
-                   else sweep_axes.value_problem(name, value))
+        problem = (unknown_name_problem(name) if kind(name) is None
+                   else value_problem(name, value))
         if problem:
             raise SweepError(path, f'fixed.{name}', problem)
     axes_spec = values.get('axes')
@@ -320,8 +321,8 @@ def load_sweep(path):
             raise SweepError(path, name, 'is both an axis and fixed')
         axes.append(_axis(path, str(name), spec, sampling))
     names = {axis.name for axis in axes} | set(fixed)
-    if {sweep_axes.LINING_STATE, 'lining'} <= names:
-        raise SweepError(path, sweep_axes.LINING_STATE, 'lining_state and lining both set the lining: use one')
+    if {LINING_STATE, 'lining'} <= names:
+        raise SweepError(path, LINING_STATE, 'lining_state and lining both set the lining: use one')
     if sampling == 'grid':
         points = math.prod(len(axis.values) for axis in axes)
         if points > MAX_POINTS:

@@ -28,11 +28,11 @@ from pathlib import Path
 
 import yaml
 
-from clutch_bringup import sweep_cluster, sweep_run
 from clutch_bringup.coupled_metrics import OUTPUTS
-from clutch_bringup.sweep import AGGREGATES, MapSpec, SweepError, load_sweep, shipped_sweeps
-from clutch_bringup.sweep_region import MapInputError
-from clutch_bringup.sweep_store import StoreError, SweepStore, read_manifest
+from clutch_bringup.sweep import cluster, run
+from clutch_bringup.sweep.file import AGGREGATES, MapSpec, SweepError, load_sweep, shipped_sweeps
+from clutch_bringup.sweep.region import MapInputError
+from clutch_bringup.sweep.store import StoreError, SweepStore, read_manifest
 
 SWEEP_FILE_HELP = """sweep file (YAML):
   sweep:
@@ -133,10 +133,10 @@ def _where(args):
         return 'in this process'
     if args.scheduler:
         return f'on the Dask cluster at {args.scheduler}'
-    state = sweep_cluster.running() if args.workers is None else None
+    state = cluster.running() if args.workers is None else None
     if state is not None:
         return f"on the sweep cluster of {state['workers']} workers at {state['address']}"
-    return f'on a local Dask cluster of {args.workers or sweep_run.available_cores()} workers'
+    return f'on a local Dask cluster of {args.workers or run.available_cores()} workers'
 
 
 def run_main(*, args):
@@ -149,9 +149,9 @@ def run_main(*, args):
     store = SweepStore(directory, sweep)
     start = time.monotonic()
     try:
-        table, ran = sweep_run.run_sweep(sweep, store, resume=args.resume, scheduler=args.scheduler,
-                                         workers=args.workers, serial=args.serial, csv=args.csv,
-                                         progress=args.progress)
+        table, ran = run.run_sweep(sweep, store, resume=args.resume, scheduler=args.scheduler,
+                                   workers=args.workers, serial=args.serial, csv=args.csv,
+                                   progress=args.progress)
     except KeyboardInterrupt:                  # Ctrl-C, or SIGTERM (main)
         print(f'sweep: interrupted: {len(store.done())} of {sweep.points} points done, kept in {directory}; '
               f'continue with: sweep run {args.sweep_file} -o {directory} --resume', file=sys.stderr)
@@ -162,7 +162,7 @@ def run_main(*, args):
     print(f'sweep {sweep.name}: {table.num_rows} rows ({ran} run now in {elapsed:.1f} s{rate}; '
           f'{failed} failed: see the error column) -> {store.results}', file=sys.stderr)
     if args.maps and sweep.map is not None:
-        from clutch_bringup.sweep_maps import maps_of_results     # matplotlib: only to draw
+        from clutch_bringup.sweep.maps import maps_of_results     # matplotlib: only to draw
         _print_region(*maps_of_results(directory, sweep.map))
     return 0
 
@@ -175,18 +175,18 @@ def map_main(*, args):
     problem = spec.problem(manifest['axes'], manifest['outputs'])
     if problem:
         raise SweepError(args.directory, problem[0], problem[1])
-    from clutch_bringup.sweep_maps import maps_of_results
+    from clutch_bringup.sweep.maps import maps_of_results
     _print_region(*maps_of_results(args.directory, spec, args.output))
     return 0
 
 
 def cluster_main(*, args):
     if args.action == 'start':
-        state = sweep_cluster.start(args.workers or sweep_run.available_cores())
+        state = cluster.start(args.workers or run.available_cores())
         print(f"sweep cluster: {state['workers']} workers at {state['address']} (pid {state['pid']}); "
               '`sweep run` uses it until `sweep cluster stop`')
         return 0
-    state = sweep_cluster.stop()
+    state = cluster.stop()
     print('sweep cluster: stopped' if state else 'sweep cluster: none was running')
     return 0
 
@@ -201,21 +201,21 @@ def build_parser():
     parser = argparse.ArgumentParser(prog='sweep', description=__doc__, epilog=SWEEP_FILE_HELP,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     verbs = parser.add_subparsers(dest='verb', required=True, metavar='{run,map,cluster}')
-    run = verbs.add_parser('run', help='run a sweep file', description=__doc__, epilog=SWEEP_FILE_HELP,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_run_arguments(run)
-    run.set_defaults(main=run_main)
+    run_verb = verbs.add_parser('run', help='run a sweep file', description=__doc__, epilog=SWEEP_FILE_HELP,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_run_arguments(run_verb)
+    run_verb.set_defaults(main=run_main)
     draw = verbs.add_parser('map', help='draw the maps of a results directory',
                             description='Heat maps of every output of a sweep over two axes, the '
                                         'other axes fixed (--fix) or aggregated (--aggregate), '
                                         'and the operating region inside the limits (--limit).')
     add_map_arguments(draw)
     draw.set_defaults(main=map_main)
-    cluster = verbs.add_parser('cluster', help='start or stop the long-lived local cluster',
-                               description=sweep_cluster.__doc__,
-                               formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_cluster_arguments(cluster)
-    cluster.set_defaults(main=cluster_main)
+    cluster_verb = verbs.add_parser('cluster', help='start or stop the long-lived local cluster',
+                                    description=cluster.__doc__,
+                                    formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_cluster_arguments(cluster_verb)
+    cluster_verb.set_defaults(main=cluster_main)
     return parser
 
 
@@ -227,7 +227,7 @@ def main(argv=None):
     except (SweepError, StoreError, MapInputError) as error:
         print(f'sweep: error: {error}', file=sys.stderr)
         return 2
-    except (sweep_run.ClusterError, sweep_cluster.ClusterStateError) as error:
+    except (run.ClusterError, cluster.ClusterStateError) as error:
         print(f'sweep: error: {error}', file=sys.stderr)
         return 1
 

@@ -32,7 +32,7 @@ import pyarrow as pa
 import pyarrow.csv as pa_csv
 import pyarrow.parquet as pq
 
-from clutch_bringup import sweep_axes
+from clutch_bringup.sweep.axes import BOOL_KEYS, TEXT_KEYS
 
 PART = re.compile(r'point-(\d+)\.parquet')
 INTEGER_OUTPUTS = ('stick_slip_transitions',)
@@ -44,9 +44,9 @@ class StoreError(RuntimeError):
 
 
 def _axis_type(axis):
-    if axis.name in sweep_axes.BOOL_KEYS:
+    if axis.name in BOOL_KEYS:
         return pa.bool_()
-    return pa.string() if axis.name in sweep_axes.TEXT_KEYS else pa.float64()
+    return pa.string() if axis.name in TEXT_KEYS else pa.float64()
 
 
 def schema(sweep):

@@ -2,7 +2,7 @@
 
 For a user who runs many sweeps: ``sweep cluster start [--workers N]`` starts a scheduler and
 N single-threaded worker processes (default: the cores available) in the background, each
-worker with the compiled kernels loaded (clutch_bringup.sweep_worker), and returns once they
+worker with the compiled kernels loaded (clutch_bringup.sweep.worker), and returns once they
 are up. While it runs, ``sweep run`` without --scheduler, --workers or --serial uses it
 instead of starting a cluster of its own, so a sweep starts in about a second.
 ``sweep cluster stop`` ends it. The server is one process in a session of its own (it
@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 #: modules every spawned worker of the sweeps' local clusters preloads
-WORKER_PRELOAD = ['clutch_bringup.sweep_worker']
+WORKER_PRELOAD = ['clutch_bringup.sweep.worker']
 START_TIMEOUT_S = 120.0
 
 
@@ -69,7 +69,7 @@ def start(workers, timeout_s=START_TIMEOUT_S):
     path.unlink(missing_ok=True)
     log = path.with_suffix('.log')
     with open(log, 'w') as out:
-        server = subprocess.Popen([sys.executable, '-m', 'clutch_bringup.sweep_cluster', '--serve',
+        server = subprocess.Popen([sys.executable, '-m', 'clutch_bringup.sweep.cluster', '--serve',
                                    '--workers', str(workers), '--state', str(path)],
                                   stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT,
                                   start_new_session=True)
@@ -104,7 +104,7 @@ def stop(timeout_s=30.0):
 def local_cluster(workers):
     """A LocalCluster of `workers` single-threaded worker processes (no dashboard, quiet logs:
     a worker's heartbeat racing the shutdown logs a traceback) with the sweep code and the
-    compiled kernels loaded. Where fork exists this process loads them (sweep_point.warm_up)
+    compiled kernels loaded. Where fork exists this process loads them (point.warm_up)
     and the workers are forked from it, so they start with everything loaded: about 0.5 s for
     two, and closing takes 0.05 s, where spawned workers took about 3 s of CPU each to import
     and load (on the cores the sweep needs) and closing 0.7 s. Elsewhere spawned workers
@@ -115,7 +115,7 @@ def local_cluster(workers):
                    dashboard_address=None, silence_logs=logging.CRITICAL)
     if 'fork' not in multiprocessing.get_all_start_methods():
         return LocalCluster(**options, preload=WORKER_PRELOAD)
-    from clutch_bringup.sweep_point import warm_up
+    from clutch_bringup.sweep.point import warm_up
     warm_up()
     # for the nannies' restarts too, so not only while the cluster is made
     dask.config.set({'distributed.worker.multiprocessing-method': 'fork'})
