@@ -13,14 +13,15 @@ A parameter's type is its default's. ROS users type integers: an integer given f
 parameter (``-p duration_s:=1``, ``duration_s: 1`` in a --params-file, ``ros2 param set ...
 duration_s 1``) is taken as that double, before ROS checks the type and the range, so the
 parameter stays statically a double (what the node reads and ``ros2 param get`` shows).
+
+Importing this module (and a node's table, e.g. clutch_dynamics.node_parameters) does not
+import rclpy: the scenario loader, sweep workers and the offline simulation read the
+tables; the ROS types are imported where a node declares or sets its parameters.
 """
 from dataclasses import dataclass
 from typing import Optional
 
 import yaml
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
-from rclpy.parameter import Parameter as RosParameter
 
 from clutch_common.time_base import Period
 
@@ -50,6 +51,7 @@ class Parameter:
     default_text: Optional[str] = None   # --help's default when it is computed (e.g. from a file)
 
     def descriptor(self):
+        from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
         descriptor = ParameterDescriptor(description=self.description, read_only=self.read_only)
         if self.low is not None:
             if isinstance(self.default, int) and not isinstance(self.default, bool):
@@ -65,6 +67,7 @@ class Parameter:
     def as_declared(self, given):
         """given (an rclpy Parameter of this name) with an integer for a float parameter
         made that double; anything else as it is, for ROS to check."""
+        from rclpy.parameter import Parameter as RosParameter
         if isinstance(self.default, float) and given.type_ == RosParameter.Type.INTEGER:
             return RosParameter(given.name, RosParameter.Type.DOUBLE, float(given.value))
         return given
@@ -120,6 +123,7 @@ class ParameterTable:
 
     def set_parameters_callback(self, parameters):
         """Reject run-time changes outside the choices (ROS checks read_only and ranges)."""
+        from rcl_interfaces.msg import SetParametersResult
         for parameter in parameters:
             if parameter.name in self.parameters:
                 problem = self.parameters[parameter.name].problem(parameter.value)
