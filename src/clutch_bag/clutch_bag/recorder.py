@@ -53,9 +53,10 @@ from rclpy.serialization import deserialize_message
 from clutch_bag import qos_ros, qos_yaml, rig_nodes, schemas
 from clutch_bag.graph_topics import NewTopics, TopicFilter, compile_regex, own_topics_regex
 from clutch_bag.stamp_gaps import StampGrid, has_header_first
-from clutch_bag.bag_writer import COMPRESSIONS, BagWriteError, BagWriter
+from clutch_bag.bag_writer import BagWriteError, BagWriter
+from clutch_bag.recorder_parameters import PARAMETERS
 from clutch_common.node_main import SuiteNode, run_nodes
-from clutch_common.parameters import Parameter, ParameterTable, StartupError
+from clutch_common.parameters import StartupError
 from clutch_common.qos import DIAGNOSTICS_QOS
 
 WRITE_PERIOD_S = 0.005      # received messages are written this often [s] (housekeeping)
@@ -63,34 +64,6 @@ DRAIN_QUIET_S = 0.3         # at the end: the backlog is taken until nothing cam
 DRAIN_MAX_S = 3.0           # and for this long at most [s]
 #: middlewares whose MESSAGE_LOST event can deadlock the process (module doc)
 MESSAGE_LOST_DEADLOCKS = ('rmw_fastrtps_cpp', 'rmw_fastrtps_dynamic_cpp')
-PARAMETERS = ParameterTable(
-    Parameter('output', '', 'bag directory to create (must not exist); empty = '
-              'bags/rosbag2_<timestamp> relative to the working directory'),
-    Parameter('include_regex', '', 'record topics whose full name fully matches this regex; '
-              "empty = the topics of this node's namespace and below, and /diagnostics, /rosout, "
-              '/parameter_events (in the root namespace: every topic)', read_only=False),
-    Parameter('exclude_regex', '', 'do not record topics in which this regex is found (empty: none)',
-              read_only=False),
-    Parameter('shared_topics', 'own', "in a namespace: 'own' keeps of /diagnostics, /rosout and "
-              "/parameter_events only the statuses, log lines and parameter events of this "
-              "namespace's nodes (another rig's are not recorded, and counted); 'all' records "
-              'every message of them', choices=('own', 'all')),
-    Parameter('discovery_period_s', 0.5, 'period of the graph polling for new topics [s]', 0.05, 60.0),
-    Parameter('queue_depth', 0, 'subscription history depth per topic [messages]; 0 = keep all '
-              '(bounded by the middleware resource limits): a starved moment drops nothing', 0, 100000),
-    Parameter('chunk_size_bytes', 16384, 'MCAP chunk size [bytes]: a full chunk is written to '
-              'disk (finishing one costs about 0.1 ms per 16 KiB); it bounds what a hard kill '
-              'loses', 4096, 64 * 1024 * 1024),
-    Parameter('flush_period_s', 1.0, 'write the chunk in progress at least this often [s]; bounds '
-              'what a hard kill loses at low data rates', 0.05, 3600.0),
-    Parameter('compression', 'none', 'MCAP chunk compression', choices=tuple(sorted(COMPRESSIONS))),
-    Parameter('max_bag_duration_s', 0.0, 'split the bag: a file closes and the next one opens '
-              'before a message more than this after the file\'s first one [s, log time]; '
-              '0 = no split by duration', 0.0, 1e9),
-    Parameter('max_bag_size_bytes', 0, 'split the bag: a file closes and the next one opens once '
-              'it has this many bytes on disk (at least chunk_size_bytes; it ends up larger by '
-              'its last chunk and its summary); 0 = no split by size', 0, 2**62),
-)
 
 
 def default_output(now=None):

@@ -42,49 +42,19 @@ from std_srvs.srv import Trigger
 
 from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
-from clutch_common.parameters import Parameter, ParameterTable, StartupError, period_parameter
+from clutch_common.parameters import StartupError, period_parameter
 from clutch_common.qos import DIAGNOSTICS_QOS, SUITE_QOS, SUITE_WRITER_QOS
 from clutch_common.start_gate import StartGate, node_names
 from clutch_common.stamps import NS_PER_S, split_ns
-from clutch_common.time_base import TIME_MODES
 from clutch_driver_input.interval_stats import IntervalStats
+from clutch_driver_input.node_parameters import PARAMETERS
 from clutch_driver_input.playhead import Playhead, PlayerState
 from clutch_driver_input.profiles import ProfileError, find_profile, load_profile, shipped_names
 
-ON_SHUTDOWN = ('release', 'hold')
-ON_END = ('exit', 'hold')
 LOOKAHEAD_RETRY_S = 0.01     # lockstep: how often a blocked look-ahead is retried [s]
 START_POLL_S = 0.02          # realtime: how often the start condition is looked at [s]
 DIAGNOSTICS_PERIOD_S = 1.0   # /diagnostics on the steady clock [s]
 RATE_WARN_FRACTION = 0.9     # realtime: WARN when the achieved rate is below this x 1/period_s
-
-PARAMETERS = ParameterTable(
-    Parameter('profile', 'gkinis2019_fig2', 'profile to play: a shipped profile name, a '
-              '.csv/.yaml path, or a recorded bag (its clamp_load); setting it at run time loads '
-              'and plays the new profile from its t = 0', read_only=False),
-    Parameter('profile_source_id', '', 'a bag profile: the clamp_load source_id replayed; '
-              "'' = the one the recorded dynamics node accepted (its /diagnostics; else the bag's "
-              'most frequent); at run time it applies to the next profile set', read_only=False),
-    Parameter('time_mode', 'realtime', "'realtime' (system-clock stamps, steady-clock deadlines) "
-              "or 'lockstep' (publish ahead of /clock)", choices=TIME_MODES),
-    Parameter('period_s', 0.001, "publish period and grid spacing [s] (0.001 = 1 kHz), equal to "
-              "the dynamics node's period", 1e-5, 1.0),
-    Parameter('lookahead_periods', 50, 'lockstep: commands published ahead of /clock [periods] '
-              "(>= the dynamics node's thermal coupling period in periods, <= the QoS depth 1000)",
-              1, 1000),
-    Parameter('source_id', 'profile_player', 'ClampLoad.source_id of every message', read_only=False),
-    Parameter('on_shutdown', 'release', "last message on stop / Ctrl-C / SIGTERM: 'release' (0 N, "
-              "pedal 1) or 'hold' (the last value again)", choices=ON_SHUTDOWN, read_only=False),
-    Parameter('on_end', 'exit', "when the profile has ended: 'exit' (publish the on_shutdown "
-              "message at the next period, then exit 0) or 'hold' (keep publishing its last value "
-              'until stopped)', choices=ON_END, read_only=False),
-    Parameter('autostart', True, 'start playing at once (otherwise wait for ~/start)'),
-    Parameter('wait_for_subscriber', 'dynamics_node', "the first command waits until these "
-              "nodes (comma-separated; names in this node's namespace, or /fully/qualified) "
-              "subscribe to clamp_load and every known subscriber has matched; '' = no node"),
-    Parameter('start_settle_s', 0.3, "after those subscribers have matched, wait this long [s] "
-              "before the first command (the subscriber's side of a DDS match lags)", 0.0, 10.0),
-)
 
 
 class ProfilePlayer(SuiteNode):

@@ -37,40 +37,19 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from clutch_common import cdr
 from clutch_common.node_main import SuiteNode, run_nodes
-from clutch_common.parameters import Parameter, ParameterTable, StartupError, period_parameter
+from clutch_common.parameters import StartupError, period_parameter
 from clutch_common.qos import DIAGNOSTICS_QOS, STREAM_READER_QOS, SUITE_WRITER_QOS
 from clutch_common.stamps import NS_PER_S, split_ns
 from clutch_common.start_gate import StartGate, node_names
 from clutch_thermal.contact_books import DROPPED, HELD, ContactBooks
 from clutch_thermal.network import ThermalNetwork
-from clutch_thermal.parameters import DEFAULT_PARAMETERS, ThermalParameterError
+from clutch_thermal.node_parameters import NETWORK_OVERRIDES, PARAMETERS
+from clutch_thermal.parameters import ThermalParameterError
 
 WORK = cdr.CONTACT_FIELDS.index('friction_work')
 POWER = cdr.CONTACT_FIELDS.index('friction_power')
 FLYWHEEL = cdr.CONTACT_FIELDS.index('flywheel_speed')
 DISC = cdr.CONTACT_FIELDS.index('disc_speed')
-
-PARAMETERS = ParameterTable(
-    Parameter('lining', 'new', "lining of the network, a key of the parameter file's linings "
-              "('new' / 'worn') or a lining state between them ('state:0.3'); must equal "
-              'ClutchContact.lining of the dynamics'),
-    Parameter('parameters_file', '', f'thermal parameter YAML; empty = shipped {DEFAULT_PARAMETERS.name}'),
-    Parameter('ambient_temperature_C', 20.0, 'air temperature around the clutch housing [degC]',
-              -60.0, 200.0),
-    Parameter('engine_compartment_temperature_C', 20.0, 'engine-side air and crankshaft '
-              'temperature [degC]', -60.0, 200.0),
-    Parameter('initial_temperature_C', 20.0, 'initial temperature of disc, flywheel and pressure '
-              'plate [degC]', -60.0, 400.0),
-    Parameter('period_s', 0.001, 'contact period [s]: larger stamp gaps count as missed contacts',
-              1e-5, 1.0),
-    Parameter('wait_for_subscribers', '', 'comma-separated node names (e.g. recorder) that must '
-              "subscribe to clutch_temperatures before this node subscribes clutch_contact; '' = "
-              'none (subscribe at once)'),
-    Parameter('start_wait_s', 10.0, 'wait at most this long [s, wall] for wait_for_subscribers; '
-              'then subscribe clutch_contact anyway (WARN)', 0.0, 600.0),
-    Parameter('input_timeout_s', 0.5, 'a clutch_contact silence longer than this [s, wall] is a '
-              'WARN on /diagnostics', 1e-3, 3600.0, read_only=False),
-)
 
 
 class ThermalNode(SuiteNode):
@@ -86,9 +65,7 @@ class ThermalNode(SuiteNode):
         try:
             self.network = ThermalNetwork.from_config(
                 p['parameters_file'] or None, self.lining,
-                ambient_temperature_C=p['ambient_temperature_C'],
-                engine_compartment_temperature_C=p['engine_compartment_temperature_C'],
-                initial_temperature_C=p['initial_temperature_C'])
+                **{name: p[name] for name in NETWORK_OVERRIDES})
         except ThermalParameterError as error:
             raise StartupError(str(error)) from None
         self.network.load_compiled()      # not at the first contact, which would wait for it
