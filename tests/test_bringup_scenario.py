@@ -5,6 +5,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+import yaml
 
 from clutch_bringup import scenario as scn
 
@@ -69,7 +70,6 @@ def test_the_recorder_block_splits_the_bag_through_run_suite_and_launch(tmp_path
     """max_bag_duration_s / max_bag_size_bytes reach the recorder in the params file that
     run_suite and the launch file both give the nodes (write_run_files), duration as a float
     (a YAML 600 is an integer, which the recorder's double parameter would refuse)."""
-    import yaml
     from clutch_bringup.suite import write_run_files
     s = scn.load_scenario(write(tmp_path, 'scenario:\n  recorder: {max_bag_duration_s: 600, '
                                           'max_bag_size_bytes: 1000000000, flush_period_s: 2}\n'))
@@ -137,6 +137,17 @@ def test_the_foxglove_port_reaches_the_bridge(tmp_path):
     ('scenario:\n  recorder: {max_bag_size_bytes: 1.5}\n', 'recorder.max_bag_size_bytes',
      'must be an integer'),
     ('scenario:\n  foxglove_port: 70000\n', 'foxglove_port', 'must be in [0, 65535]'),
+    ('scenario:\n  lookahead_periods: 2000\n', 'lookahead_periods',
+     'must be in [1, 1000] (the range of profile_player parameter lookahead_periods)'),
+    ('scenario:\n  dynamics: {integration_method: euler}\n', 'dynamics.integration_method',
+     'must be one of dop853, rk4'),
+    ('scenario:\n  dynamics: {realtime_priority: 2.0}\n', 'dynamics.realtime_priority',
+     'must be an integer'),
+    ('scenario:\n  dynamics: {wait_for_subscribers: 5}\n', 'dynamics.wait_for_subscribers',
+     'must be a string'),
+    ('scenario:\n  dynamics: {time_mode: lockstep}\n', 'dynamics.time_mode',
+     "set by the scenario's top-level keys"),
+    ('scenario:\n  recorder: {compression: gzip}\n', 'recorder.compression', 'must be one of lz4, none, zstd'),
     ('lining: new\n', 'scenario', 'top-level key "scenario"'),
     ('scenario: [1, 2\n', '', 'not valid YAML'),
 ])
@@ -147,6 +158,70 @@ def test_loader_errors_name_file_key_and_problem(tmp_path, text, key, problem):
     assert caught.value.key == key
     assert problem in str(caught.value)
     assert str(path) in str(caught.value)
+
+
+MAPPINGS = {'dynamics': scn.dynamics_parameters, 'thermal': scn.thermal_parameters,
+            'recorder': lambda s: scn.recorder_parameters(s, Path('bag'))}
+
+
+@pytest.mark.parametrize('block', sorted(scn.BLOCKS))
+def test_every_parameter_of_a_node_is_in_its_block_or_set_by_the_scenario(tmp_path, block):
+    """The block takes every parameter of the node's table but those the scenario sets
+    (so a new node parameter is a scenario parameter too), each typed as the node takes it;
+    what the scenario sets is a parameter the node has."""
+    node, table, set_above = scn.BLOCKS[block]
+    names = {p.name for p in table}
+    mapped = MAPPINGS[block](scn.load_scenario('short_test'))
+    assert set(set_above) <= set(mapped) <= names
+    assert set(scn.block_keys(block)) == names - set(set_above)
+    # every block parameter at a value of its range (its lower end) reaches the node, typed
+    values = {p.name: p.default if p.low is None else p.low
+              for p in table if p.name in scn.block_keys(block)}
+    s = scn.load_scenario(write(tmp_path, yaml.safe_dump({'scenario': {block: values}})))
+    mapped = MAPPINGS[block](s)
+    assert {name: mapped[name] for name in values} == values
+    assert all(type(mapped[name]) is type(table[name].default) for name in values)
+
+
+def test_the_profile_players_parameters_are_its_own():
+    from clutch_driver_input.node_parameters import PARAMETERS
+    s = scn.load_scenario('short_test')
+    assert set(scn.profile_player_parameters(s)) <= {p.name for p in PARAMETERS}
+
+
+def test_the_nodes_physics_parameters_are_the_offline_simulations(tmp_path):
+    """The node parameters that are model parameters (DrivelineParameters, ThermalParameters
+    fields) are exactly those the offline simulation gets from the scenario too, the thermal
+    ones with the thermal node's defaults; the dynamics block's others reach the node only."""
+    from dataclasses import fields
+    from clutch_dynamics.parameters import DrivelineParameters
+    from clutch_thermal.parameters import ThermalParameters
+    dynamics = {p.name for p in scn.BLOCKS['dynamics'][1]}
+    assert dynamics & {f.name for f in fields(DrivelineParameters)} == set(scn.DRIVELINE_OVERRIDES)
+    thermal_table = scn.BLOCKS['thermal'][1]
+    thermal = {p.name for p in thermal_table} - {'lining'}
+    assert thermal & {f.name for f in fields(ThermalParameters)} == set(scn.THERMAL_DEFAULTS)
+    assert scn.THERMAL_DEFAULTS == {name: thermal_table[name].default for name in scn.THERMAL_DEFAULTS}
+    s = scn.load_scenario(write(tmp_path, 'scenario:\n  dynamics: {integration_method: rk4, '
+                                          'max_catch_up_periods: 3, grade_rad: 0}\n'))
+    assert scn.simulate_arguments(s)['dynamics_overrides'] == {'integration_method': 'rk4', 'grade_rad': 0.0}
+    assert scn.dynamics_parameters(s)['max_catch_up_periods'] == 3
+
+
+RANGED = [(block, p) for block, (_, table, _) in sorted(scn.BLOCKS.items()) for p in table
+          if p.low is not None and p.name in scn.block_keys(block)]
+
+
+@pytest.mark.parametrize('block, parameter', RANGED, ids=[f'{b}.{p.name}' for b, p in RANGED])
+def test_a_block_value_the_node_would_refuse_is_refused_with_the_nodes_range(tmp_path, block, parameter):
+    node = scn.BLOCKS[block][0]
+    for value in (parameter.low - 1, parameter.high + 1):
+        path = write(tmp_path, yaml.safe_dump({'scenario': {block: {parameter.name: value}}}))
+        with pytest.raises(scn.ScenarioError) as caught:
+            scn.load_scenario(path)
+        assert caught.value.key == f'{block}.{parameter.name}'
+        assert (f'must be in [{parameter.low}, {parameter.high}] (the range of {node} parameter '
+                f'{parameter.name})') in str(caught.value)
 
 
 def test_unknown_scenario_name_lists_the_shipped_ones():

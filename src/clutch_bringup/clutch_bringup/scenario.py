@@ -29,10 +29,23 @@ A scenario file (see share/clutch_bringup/config/*.yaml)::
       foxglove_port: 8765          # its TCP port (0: any free one, in its log and run_suite's)
       namespace: ''                # ROS namespace of the rig ('' = the root), e.g. /rig1
       lining_temperature_C: 20.0   # mu(T) temperature while thermal_coupling is off [degC]
-      dynamics: {engine_mean_torque_Nm: 250.0}   # dynamics_node physics parameters
+      dynamics: {engine_mean_torque_Nm: 250.0}   # dynamics_node parameters
       thermal: {ambient_temperature_C: 20.0}     # thermal_node parameters
       recorder: {compression: none}              # recorder parameters; a shift-long
                                    # session splits its bag: max_bag_duration_s: 600
+
+A block takes every parameter of its node's own table (clutch_dynamics.node_parameters,
+clutch_thermal.node_parameters, clutch_bag.recorder_parameters) but those the keys above
+set (BLOCKS), checked as the node checks it: its type (an integer for a float is that
+float), range and choices. The dynamics' physics (the model files and the parameters that
+parameters_file gives the defaults of, DrivelineParameters) and the thermal node's
+NETWORK_OVERRIDES and parameters_file reach the offline simulation too; the other
+parameters (start, real-time scheduling, input guard, recording) change how a node runs,
+not what the run computes, and reach the nodes only. Some of those the mapping gives
+defaults of its own (wait_for_subscribers, the recorder's discovery_period_s), which the
+block replaces. The keys above that are a node's
+parameter take its range (profile_player's for lookahead_periods, dynamics_node's for the
+others) but duration_s: a scenario's run ends (the node's 0 runs until stopped).
 
 Relative paths of input files (profile, lining CSV, parameter files) are relative to the
 scenario file; output_dir is relative to the working directory.
@@ -45,34 +58,34 @@ from pathlib import Path
 
 import yaml
 
+from clutch_bag.recorder_parameters import PARAMETERS as RECORDER_TABLE
 from clutch_common.lining_state import LiningStateError, lining_state, lining_state_name
 from clutch_common.time_base import THERMAL_COUPLING_PERIOD_S, TIME_MODES, Period
+from clutch_driver_input.node_parameters import PARAMETERS as PLAYER_TABLE
+from clutch_dynamics.node_parameters import FILE_DEFAULTS as DRIVELINE_OVERRIDES
+from clutch_dynamics.node_parameters import PARAMETERS as DYNAMICS_TABLE
+from clutch_thermal.node_parameters import NETWORK_OVERRIDES
+from clutch_thermal.node_parameters import PARAMETERS as THERMAL_TABLE
 
 NAMESPACE = re.compile(r'(/?[A-Za-z][A-Za-z0-9_]*)*/?')
 CONTROLLERS = ('profile_player', 'external')
 LININGS = ('new', 'worn')
-#: dynamics_node physics parameters (DrivelineParameters fields) and the two model files
-DYNAMICS_KEYS = ('engine_mean_torque_Nm', 'initial_engine_speed_rad_s', 'max_clamp_load_N', 'max_brake_torque_Nm',
-                 'vehicle_mass_kg', 'grade_rad', 'step_s', 'damping_model',
-                 'topology_file', 'parameters_file')
+#: the node parameter blocks: key -> (node, its parameter table, the parameters that the
+#: scenario's top-level keys set, which the block cannot); the block takes all others
+BLOCKS = {
+    'dynamics': ('dynamics_node', DYNAMICS_TABLE,
+                 ('lining', 'time_mode', 'publish_rate_hz', 'duration_s', 'thermal_coupling',
+                  'thermal_coupling_period_s', 'default_lining_temperature_C',
+                  'accepted_source_id', 'peer_timeout_s')),
+    'thermal': ('thermal_node', THERMAL_TABLE, ('lining', 'period_s')),
+    'recorder': ('recorder', RECORDER_TABLE, ('output',)),
+}
+#: the dynamics block's model files (relative to the scenario file), which the offline
+#: simulation loads too, with the block's DRIVELINE_OVERRIDES
 DYNAMICS_FILE_KEYS = ('topology_file', 'parameters_file')
-#: dynamics_node parameters of the node alone (start, real-time scheduling, input guard):
-#: they change how the node runs, not the physics the offline simulation computes
-DYNAMICS_NODE_KEYS = ('realtime_priority', 'controller_wait_s', 'start_wait_s', 'start_settle_s',
-                      'max_catch_up_periods', 'temperature_timeout_s', 'thermal_wait_timeout_s',
-                      'input_timeout_s', 'safe_clamp_load_N', 'safe_ramp_rate_N_s',
-                      'stale_timeout_s', 'future_tolerance_s', 'wait_for_subscribers')
-INTEGER_KEYS = ('realtime_priority', 'max_catch_up_periods')
-#: thermal_node parameters that are ThermalParameters overrides, with the node's defaults
-#: (the node always passes them, so the offline run must too)
-THERMAL_DEFAULTS = {'ambient_temperature_C': 20.0, 'engine_compartment_temperature_C': 20.0,
-                    'initial_temperature_C': 20.0}
-THERMAL_KEYS = tuple(THERMAL_DEFAULTS) + ('parameters_file',)
-RECORDER_KEYS = ('compression', 'chunk_size_bytes', 'include_regex', 'exclude_regex',
-                 'discovery_period_s', 'queue_depth', 'flush_period_s', 'max_bag_duration_s',
-                 'max_bag_size_bytes')
-#: recorder parameters that are counts (integers); its other numbers are durations [s]
-RECORDER_INTEGER_KEYS = ('chunk_size_bytes', 'queue_depth', 'max_bag_size_bytes')
+#: the thermal node's defaults of the ThermalParameters overrides it always passes (the
+#: offline run must pass the same)
+THERMAL_DEFAULTS = {name: THERMAL_TABLE[name].default for name in NETWORK_OVERRIDES}
 TOP_KEYS = ('description', 'lining', 'profile', 'profile_source_id', 'time_mode', 'duration_s', 'publish_rate_hz',
             'lookahead_periods', 'output_dir', 'controller', 'controller_source_id',
             'thermal_coupling', 'thermal_coupling_period_s', 'lining_temperature_C',
@@ -213,12 +226,32 @@ def load_scenario(name_or_path, **changes):
     return validate(scenario)
 
 
-def _number(path, key, value, low, high, integer=False):
+def _number(path, key, value, low, high, integer=False, whose=''):
     kind = int if integer else (int, float)
     if isinstance(value, bool) or not isinstance(value, kind) or not math.isfinite(value):
         raise ScenarioError(path, key, f"must be {'an integer' if integer else 'a number'}, got {value!r}")
-    if not low <= value <= high:
-        raise ScenarioError(path, key, f'must be in [{low}, {high}], got {value!r}')
+    if low is not None and not low <= value <= high:
+        whose = f' ({whose})' if whose else ''
+        raise ScenarioError(path, key, f'must be in [{low}, {high}]{whose}, got {value!r}')
+    return value
+
+
+def _parameter(path, key, value, node, parameter):
+    """value as the node's parameter takes it (an integer for a float parameter as that
+    float); ScenarioError for a value the node would refuse: of another type, outside the
+    parameter's range or choices."""
+    default = parameter.default
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ScenarioError(path, key, f'must be true or false, got {value!r}')
+    elif isinstance(default, (int, float)):
+        value = _number(path, key, value, parameter.low, parameter.high, isinstance(default, int),
+                        f'the range of {node} parameter {parameter.name}')
+        value = type(default)(value)
+    elif not isinstance(value, str):
+        raise ScenarioError(path, key, f'must be a string, got {value!r}')
+    if parameter.choices:
+        _choice(path, key, value, parameter.choices)
     return value
 
 
@@ -228,15 +261,27 @@ def _choice(path, key, value, choices):
     return value
 
 
-def _section(path, key, value, known):
+def block_keys(key):
+    """The parameters the block key takes: every parameter of its node's table but those
+    the scenario's top-level keys set."""
+    _, table, set_above = BLOCKS[key]
+    return tuple(p.name for p in table if p.name not in set_above)
+
+
+def _block(path, key, value):
+    """The block key's parameters, each checked and typed as its node takes it."""
     if value is None:
         return {}
     if not isinstance(value, dict):
         raise ScenarioError(path, key, f'must be a mapping of parameter names to values, got {value!r}')
+    node, table, _ = BLOCKS[key]
+    known = block_keys(key)
     for name in value:
         if name not in known:
-            raise ScenarioError(path, f'{key}.{name}', f"unknown parameter (known: {', '.join(known)})")
-    return dict(value)
+            what = ("set by the scenario's top-level keys, not in the block" if name in table.parameters
+                    else 'unknown parameter')
+            raise ScenarioError(path, f'{key}.{name}', f"{what} (known: {', '.join(known)})")
+    return {name: _parameter(path, f'{key}.{name}', v, node, table[name]) for name, v in value.items()}
 
 
 def _relative(path, value):
@@ -267,14 +312,16 @@ def validate(s):
     _choice(p, 'time_mode', s.time_mode, TIME_MODES)
     _choice(p, 'controller', s.controller, CONTROLLERS)
     _number(p, 'duration_s', s.duration_s, 1e-6, 1e6)
-    _number(p, 'publish_rate_hz', s.publish_rate_hz, 1.0, 100000.0)
+    _parameter(p, 'publish_rate_hz', s.publish_rate_hz, 'dynamics_node', DYNAMICS_TABLE['publish_rate_hz'])
     try:
         period = Period.from_rate(s.publish_rate_hz)
     except ValueError:
         raise ScenarioError(p, 'publish_rate_hz', f'{s.publish_rate_hz} Hz gives no whole number of '
                             'nanoseconds per period') from None
-    _number(p, 'lookahead_periods', s.lookahead_periods, 1, 1000, integer=True)
-    _number(p, 'thermal_coupling_period_s', s.thermal_coupling_period_s, 0.0, 10.0)
+    _parameter(p, 'lookahead_periods', s.lookahead_periods, 'profile_player',
+               PLAYER_TABLE['lookahead_periods'])
+    _parameter(p, 'thermal_coupling_period_s', s.thermal_coupling_period_s, 'dynamics_node',
+               DYNAMICS_TABLE['thermal_coupling_period_s'])
     try:
         period.whole_periods(s.thermal_coupling_period_s)
     except ValueError:
@@ -285,8 +332,9 @@ def validate(s):
         raise ScenarioError(p, 'lookahead_periods', f'{s.lookahead_periods} is shorter than the thermal '
                             f'coupling period ({s.coupling_periods} periods): lockstep /clock comes '
                             'once per coupling period, so the player must publish at least that far ahead')
-    _number(p, 'lining_temperature_C', s.lining_temperature_C, -60.0, 400.0)
-    _number(p, 'peer_timeout_s', s.peer_timeout_s, 0.1, 3600.0)
+    _parameter(p, 'lining_temperature_C', s.lining_temperature_C, 'dynamics_node',
+               DYNAMICS_TABLE['default_lining_temperature_C'])
+    _parameter(p, 'peer_timeout_s', s.peer_timeout_s, 'dynamics_node', DYNAMICS_TABLE['peer_timeout_s'])
     _number(p, 'foxglove_port', s.foxglove_port, 0, 65535, integer=True)
     if not isinstance(s.namespace, str) or not NAMESPACE.fullmatch(s.namespace):
         raise ScenarioError(p, 'namespace', 'must be a ROS namespace such as /rig1 (letters, digits, '
@@ -307,28 +355,14 @@ def validate(s):
         if not Path(s.profile).exists():
             raise ScenarioError(p, 'profile', f'no such file or bag: {s.profile}')
     s.output_dir = Path(str(s.output_dir)).expanduser().absolute()
-    s.dynamics = _section(p, 'dynamics', s.dynamics, DYNAMICS_KEYS + DYNAMICS_NODE_KEYS)
-    s.thermal = _section(p, 'thermal', s.thermal, THERMAL_KEYS)
-    s.recorder = _section(p, 'recorder', s.recorder, RECORDER_KEYS)
-    for key, value in s.recorder.items():     # the recorder checks its own ranges
-        if key in RECORDER_INTEGER_KEYS:
-            _number(p, f'recorder.{key}', value, 0, 2**62, integer=True)
-        elif key.endswith('_s'):
-            _number(p, f'recorder.{key}', value, 0, 1e9)
+    s.dynamics = _block(p, 'dynamics', s.dynamics)
+    s.thermal = _block(p, 'thermal', s.thermal)
+    s.recorder = _block(p, 'recorder', s.recorder)
     for key in DYNAMICS_FILE_KEYS:
         if s.dynamics.get(key):
             s.dynamics[key] = str(_relative(p, s.dynamics[key]))
     if s.thermal.get('parameters_file'):
         s.thermal['parameters_file'] = str(_relative(p, s.thermal['parameters_file']))
-    waited = s.dynamics.get('wait_for_subscribers', '')
-    if not isinstance(waited, str):
-        raise ScenarioError(p, 'wait_for_subscribers', 'must be comma-separated node names (e.g. '
-                            f'recorder,thermal_node,recorder_a), got {waited!r}')
-    for key, value in {**s.dynamics, **s.thermal}.items():
-        if key in INTEGER_KEYS:
-            _number(p, key, value, 0, 1000, integer=True)
-        elif key.endswith(('_C', '_N', '_Nm', '_kg', '_rad', '_s', '_rad_s')):
-            _number(p, key, value, -1e9, 1e9)
     return s
 
 
@@ -355,19 +389,18 @@ def dynamics_parameters(s):
               'peer_timeout_s': float(s.peer_timeout_s),
               # the dynamics block may name more (a recorder on another host: its bag from t = 0)
               'wait_for_subscribers': 'recorder,thermal_node' if s.thermal_coupling else 'recorder'}
-    for key, value in s.dynamics.items():
-        params[key] = value if isinstance(value, str) or key in INTEGER_KEYS else float(value)
+    params.update(s.dynamics)
     return params
 
 
 def thermal_parameters(s):
     """ROS parameters of thermal_node."""
     # the recorder subscribes clutch_temperatures when it sees the topic: the thermal node
-    # takes contacts (and the dynamics node, waiting for it, starts) only after that
+    # takes contacts (and the dynamics node, waiting for it, starts) only after that (the
+    # thermal block may name other nodes)
     params = {'lining': thermal_lining(s), 'period_s': s.period_s, 'wait_for_subscribers': 'recorder'}
-    params.update({k: float(v) for k, v in thermal_overrides(s).items()})
-    if s.thermal.get('parameters_file'):
-        params['parameters_file'] = s.thermal['parameters_file']
+    params.update(thermal_overrides(s))
+    params.update(s.thermal)
     return params
 
 
@@ -397,9 +430,7 @@ def profile_player_parameters(s):
 
 def recorder_parameters(s, bag_dir):
     """ROS parameters of the recorder writing to bag_dir."""
-    params = {'output': str(bag_dir), 'discovery_period_s': 0.05}
-    params.update({k: float(v) if k.endswith('_s') else v for k, v in s.recorder.items()})
-    return params
+    return {'output': str(bag_dir), 'discovery_period_s': 0.05, **s.recorder}
 
 
 def node_parameters(s, bag_dir):
@@ -416,8 +447,7 @@ def node_parameters(s, bag_dir):
 
 def simulate_arguments(s):
     """Keyword arguments of clutch_bringup.coupled.simulate for scenario s (no loads)."""
-    overrides = {k: v for k, v in s.dynamics.items()
-                 if k not in DYNAMICS_FILE_KEYS + DYNAMICS_NODE_KEYS}
+    overrides = {k: v for k, v in s.dynamics.items() if k in DRIVELINE_OVERRIDES}
     return dict(lining=s.lining, period_ns=s.period_ns, thermal_coupling=s.thermal_coupling,
                 coupling_periods=s.coupling_periods,
                 topology=s.dynamics.get('topology_file') or None,
