@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 import pytest
-from clutch_msgs.msg import ClutchContact
+from clutch_msgs.msg import ClutchContact, ClutchTemperatures
 
 from clutch_bag.bag_reader import BagReader, MessageDecoder
 from clutch_bag.engagement import collect
@@ -67,24 +67,34 @@ def recorder(processes, bag):
 
 
 class ContactWatch(TestNode):
-    """Sees the dynamics node's clutch_contact (to start a node at a known simulated time)."""
+    """Sees the dynamics node's clutch_contact (to start a node at a known simulated time)
+    and counts the thermal node's answers."""
 
     def __init__(self):
         super().__init__('start_order_watch')
         self.last_ns = None
         self.first_ns = None
+        self.answers = 0
         self.node.create_subscription(ClutchContact, 'clutch_contact', self.callback, SUITE_QOS)
+        self.node.create_subscription(ClutchTemperatures, 'clutch_temperatures', self.answer_callback,
+                                      SUITE_QOS)
 
     def callback(self, msg):
         self.last_ns = stamp_ns(msg.header)
         self.first_ns = self.first_ns or self.last_ns
 
+    def answer_callback(self, msg):
+        self.answers += 1
+
     def simulated_s(self):
         return 0.0 if self.first_ns is None else (self.last_ns - self.first_ns) / 1e9
 
 
-def end_session(processes, nodes, dynamics_proc, timeout_s=60.0):
-    """Wait for the dynamics node's end (duration_s), then Ctrl-C the rest, recorder last."""
+def end_session(processes, nodes, dynamics_proc, timeout_s=60.0, stop_dynamics=False):
+    """Wait for the dynamics node's end (duration_s; stop_dynamics: Ctrl-C it now), then
+    Ctrl-C the rest, recorder last."""
+    if stop_dynamics:
+        assert processes.interrupt(dynamics_proc, 30.0) == 0, processes.output(dynamics_proc)
     try:
         assert dynamics_proc.wait(timeout_s) == 0, processes.output(dynamics_proc)
     except subprocess.TimeoutExpired:
@@ -176,17 +186,19 @@ def test_any_start_order_books_every_joule_and_starts_time_at_the_first_command(
 def test_a_thermal_node_started_during_the_run_books_the_earlier_work_and_says_so(processes, tmp_path):
     bag = tmp_path / 'bag'
     rec = recorder(processes, bag)
-    # 8 s: a thermal node started 0.3 s into the run took over 3.7 s to come up on a loaded
-    # CI machine, after the run's end, and the bag held no temperatures at all
-    dyn = dynamics(processes, 'wait_for_subscribers:=recorder', duration_s=8.0)
+    # the run goes on until the late thermal node has answered a second of contacts (0 =
+    # until stopped): on a loaded machine a thermal node started 0.3 s into the run took
+    # over 3.7 s, and once over 8 s, to come up
+    dyn = dynamics(processes, 'wait_for_subscribers:=recorder', duration_s=0.0)
     play = player(processes)
     watch = ContactWatch()
     try:
         assert watch.spin_until(lambda: watch.simulated_s() > 0.3, 30.0), processes.output(dyn)
         late = thermal(processes)
+        assert watch.spin_until(lambda: watch.answers >= 1000, 60.0), processes.output(late)
     finally:
         watch.close()
-    end_session(processes, [play, late, rec], dyn)
+    end_session(processes, [play, late, rec], dyn, stop_dynamics=True)
     messages, statuses = read_bag(bag)
     assert_every_joule_and_one_message_each(messages, late_expected=True)
     # booked late: the friction work carried by the first contact it heard (its WARN line
