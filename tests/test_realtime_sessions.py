@@ -52,8 +52,11 @@ def dynamics(processes, *parameters, duration_s=DURATION_S):
     return ros_run(processes, 'clutch_dynamics', 'dynamics_node', f'duration_s:={duration_s}', *parameters)
 
 
-def thermal(processes):
-    return ros_run(processes, 'clutch_thermal', 'thermal_node')
+def thermal(processes, *parameters):
+    # as run_suite sets it: contacts are taken (and t = 0 comes) once the recorder hears the
+    # answers, so the bag holds one from the first contact on
+    return ros_run(processes, 'clutch_thermal', 'thermal_node', 'wait_for_subscribers:=recorder',
+                   *parameters)
 
 
 def player(processes):
@@ -140,7 +143,8 @@ def assert_every_joule_and_one_message_each(messages, late_expected):
 
 
 #: start orders: (node, pause [s] after starting it); the dynamics node waits for the
-#: recorder and the thermal node to subscribe (wait_for_subscribers), as run_suite sets it
+#: recorder and the thermal node to subscribe, the thermal node for the recorder
+#: (wait_for_subscribers), as run_suite sets it
 ORDERS = {
     'thermal first, 3 s before the others': (('thermal', 3.0), ('recorder', 0.0), ('dynamics', 0.0),
                                               ('player', 0.0)),
@@ -363,7 +367,7 @@ def test_a_recorder_and_a_thermal_node_starved_for_seconds_lose_no_period(proces
     bag = tmp_path / 'bag'
     period = f'{STARVED_PERIOD_NS / 1e9!r}'
     rec = recorder(processes, bag)
-    therm = ros_run(processes, 'clutch_thermal', 'thermal_node', f'period_s:={period}')
+    therm = thermal(processes, f'period_s:={period}')
     processes.spawn('cli_subscriber', [sys.executable, '-c', CLI_LIKE_SUBSCRIBER, 'cli_subscriber'])
     dyn = dynamics(processes, 'wait_for_subscribers:=recorder,thermal_node',
                    f'publish_rate_hz:={1e9 / STARVED_PERIOD_NS!r}', 'thermal_coupling_period_s:=0.0',
