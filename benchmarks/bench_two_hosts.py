@@ -24,7 +24,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'tests'))   # the namespace rig
-from conftest import ProcessGroup        # noqa: E402
+from harness import ProcessGroup         # noqa: E402
 from netns_rig import Rig, RigUnavailable   # noqa: E402
 import two_hosts as th                   # noqa: E402
 from clutch_common.realtime import DEFAULT_PRIORITY   # noqa: E402

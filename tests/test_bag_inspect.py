@@ -277,7 +277,7 @@ def test_bag_written_by_rosbags_is_readable(tmp_path, capsys):
 
 def inspect_subprocess(*argv):
     """Run the installed CLI (time-bounded): returns (exit code, stderr)."""
-    from conftest import executable
+    from harness import executable
     proc = subprocess.run([str(executable('clutch_bag', 'inspect')), *map(str, argv)],
                           capture_output=True, text=True, timeout=60)
     return proc.returncode, proc.stderr

@@ -21,7 +21,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
-from conftest import ProcessGroup, js_command
+from harness import ProcessGroup, js_command
 from test_bag_recorder import (COUNT, QOS, TYPES, node, publish_all,  # noqa: F401 (node)
                                recorded_topics, start_recorder, stop, wait_for)
 

@@ -16,7 +16,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from clutch_bag.recorder import MESSAGE_LOST_DEADLOCKS
-from conftest import executable
+from harness import executable
 from ros_bench import TestNode
 
 pytestmark = pytest.mark.ros
@@ -132,7 +132,7 @@ def stop(processes, recorder):
 @pytest.fixture(scope='module')
 def recorded(node, tmp_path_factory):
     """One recording of the four clutch topics and a std_msgs topic, plus a late topic."""
-    from conftest import ProcessGroup
+    from harness import ProcessGroup
     tmp = tmp_path_factory.mktemp('recorded')
     group = ProcessGroup(tmp)
     bag = tmp / 'bag'

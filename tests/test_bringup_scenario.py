@@ -230,7 +230,7 @@ def test_unknown_scenario_name_lists_the_shipped_ones():
 
 
 def test_runner_reports_a_bad_scenario_without_traceback(tmp_path):
-    from conftest import executable
+    from harness import executable
     path = write(tmp_path, 'scenario:\n  time_mode: fast\n')
     done = subprocess.run([str(executable('clutch_bringup', 'run_suite')), str(path)],
                           capture_output=True, text=True, timeout=60)

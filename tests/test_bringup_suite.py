@@ -26,7 +26,7 @@ from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
 from clutch_common import cdr, middleware
-from conftest import executable, js_command
+from harness import executable, js_command
 from ros_bench import OrdinaryController
 
 pytestmark = pytest.mark.ros

@@ -11,7 +11,7 @@ import pytest
 from clutch_bag.bag_reader import BagReader, MessageDecoder
 from clutch_common.stamps import join_ns
 
-from conftest import executable
+from harness import executable
 
 pytestmark = pytest.mark.ros
 

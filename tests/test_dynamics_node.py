@@ -18,7 +18,7 @@ from clutch_common.qos import SUITE_QOS
 from clutch_common.stamps import join_ns
 from clutch_dynamics.simulator import DrivelineSimulator
 
-from conftest import executable
+from harness import executable
 from ros_bench import READER_QOS, TestNode, set_stamp, stamp_ns
 
 pytestmark = pytest.mark.ros

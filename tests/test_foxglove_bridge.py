@@ -20,7 +20,7 @@ import pytest
 from clutch_msgs.msg import ClutchContact
 
 from clutch_bag.foxglove_bridge import served_url
-from conftest import js_command
+from harness import js_command
 from clutch_common.qos import SUITE_QOS
 from ros_bench import TestNode
 
@@ -72,7 +72,7 @@ def live_run(tmp_path_factory):
     takes to discover the suite's topics, the clients see the run from its start."""
     import yaml
     from clutch_bringup import scenario as scn
-    from conftest import ProcessGroup
+    from harness import ProcessGroup
     tmp = tmp_path_factory.mktemp('live')
     scenario = yaml.safe_load(scn.resolve('engagement_realtime').read_text())
     scenario['scenario']['dynamics'] = {'wait_for_subscribers': 'recorder,thermal_node,foxglove_bridge'}

@@ -14,7 +14,7 @@ from clutch_dynamics.friction import LiningError, load_lining, state_lining, tab
 from clutch_thermal.network import ThermalNetwork
 from clutch_thermal.parameters import ThermalParameterError, ThermalParameters, load_parameters
 
-from conftest import executable
+from harness import executable
 from test_thermal_node import FIELDS, PERIOD_NS, ContactBench, stamp_ns
 
 

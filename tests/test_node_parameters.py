@@ -11,7 +11,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from conftest import executable
+from harness import executable
 from ros_bench import TestNode
 
 NODES = [('clutch_dynamics', 'dynamics_node', 'dynamics.yaml'),

@@ -1,4 +1,4 @@
-"""The test harness's process logs (conftest.ProcessGroup): reading a running process's
+"""The test harness's process logs (harness.ProcessGroup): reading a running process's
 output, as the node tests do while they wait for a line, loses none of it."""
 import sys
 

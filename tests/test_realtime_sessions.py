@@ -25,7 +25,7 @@ from clutch_bringup import coupled, coupled_metrics
 from clutch_common.qos import SUITE_QOS
 from clutch_driver_input.profiles import find_profile, load_profile
 
-from conftest import executable
+from harness import executable
 from ros_bench import TestNode, stamp_ns
 
 pytestmark = pytest.mark.ros
@@ -217,7 +217,7 @@ def sessions(tmp_path_factory):
     """Two realtime sessions at once, each in a namespace of its own: the dynamics node
     alone with the clutch open (no controller: it starts with the clutch open after
     controller_wait_s) and the consecutive-engagement profile through the composed suite."""
-    from conftest import ProcessGroup
+    from harness import ProcessGroup
     tmp = tmp_path_factory.mktemp('sessions')
     group = ProcessGroup(tmp)
     try:

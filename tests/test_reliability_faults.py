@@ -18,7 +18,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from clutch_bag.bag_reader import BagReader, MessageDecoder
 from clutch_common.qos import SUITE_QOS
 
-from conftest import executable
+from harness import executable
 from ros_bench import TestNode, stamp_ns
 
 pytestmark = pytest.mark.ros

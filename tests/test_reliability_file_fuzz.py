@@ -15,7 +15,7 @@ from clutch_dynamics.parameters import ParameterError, data_path, load_parameter
 from clutch_dynamics.topology import TopologyError, load_topology
 from clutch_thermal.parameters import ThermalParameterError, load_parameters as load_thermal
 
-from conftest import executable
+from harness import executable
 
 FUZZ = settings(max_examples=60, deadline=2000, derandomize=True, database=None)
 LOADERS = {   # name: (loader of a path, its error, a valid file to mangle)

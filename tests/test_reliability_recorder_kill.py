@@ -24,7 +24,7 @@ from rosbags.rosbag2 import Reader
 from clutch_bag.bag_reader import BagReader, split_order
 from clutch_common.qos import SUITE_QOS
 
-from conftest import executable
+from harness import executable
 from ros_bench import TestNode, set_stamp
 
 pytestmark = pytest.mark.ros

@@ -24,7 +24,7 @@ from clutch_common.qos import SUITE_QOS
 from clutch_dynamics.input_guard import ClampLoadGuard, GuardSettings
 from clutch_dynamics.period_protocol import CouplingSettings, LockstepCoupling
 from clutch_driver_input.profiles import load_profile
-from conftest import executable
+from harness import executable
 from test_bringup_suite import run_complete
 
 MODEL_TOPICS = {'/clock', '/driveline_state', '/clutch_contact', '/clutch_temperatures',

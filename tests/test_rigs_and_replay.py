@@ -20,7 +20,7 @@ from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
 from clutch_common import cdr
-from conftest import executable
+from harness import executable
 from test_bringup_suite import finish, raw_messages, start_runner, write_scenario
 
 pytestmark = pytest.mark.ros

@@ -10,7 +10,7 @@ from clutch_bringup import scenario as scn
 from clutch_bringup.sweep import axes, cli
 from clutch_bringup.sweep.file import SweepError, load_sweep
 
-from conftest import executable
+from harness import executable
 
 
 def sweep_file(tmp_path, body, name='s.yaml'):

@@ -22,7 +22,7 @@ from clutch_bringup.sweep.file import load_sweep
 from clutch_bringup.sweep.run import POINTS_PER_TASK, chunks, run_sweep
 from clutch_bringup.sweep.store import StoreError, SweepStore
 
-from conftest import executable
+from harness import executable
 
 DASK = Path(sys.executable).with_name('dask')
 
@@ -48,7 +48,7 @@ def free_port():
 @pytest.fixture
 def dask_cluster(tmp_path, processes):
     """A `dask scheduler` and two `dask worker` processes on localhost, each in its own
-    process group, all killed at the end (also when the test fails: conftest.processes)."""
+    process group, all killed at the end (also when the test fails: harness.processes)."""
     port = free_port()
     address = f'tcp://127.0.0.1:{port}'
     processes.spawn('scheduler', [DASK, 'scheduler', '--host', '127.0.0.1', '--port', port, '--no-dashboard'])

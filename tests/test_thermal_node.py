@@ -11,7 +11,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from clutch_common.stamps import join_ns
 from clutch_thermal.network import ThermalNetwork
 
-from conftest import executable
+from harness import executable
 from ros_bench import TestNode, set_stamp
 
 pytestmark = pytest.mark.ros

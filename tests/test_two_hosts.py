@@ -28,7 +28,7 @@ import pytest
 from clutch_bringup import coupled
 from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
-from conftest import ProcessGroup
+from harness import ProcessGroup
 from netns_rig import Rig, RigUnavailable
 from test_bringup_suite import raw_messages
 import two_hosts as th

@@ -5,7 +5,7 @@ import re
 import pytest
 from ament_index_python.packages import get_package_prefix, get_resource
 
-from conftest import REPO
+from harness import REPO
 
 PACKAGES = ['clutch_msgs', 'clutch_dynamics', 'clutch_thermal', 'clutch_driver_input',
             'clutch_bag', 'clutch_bringup']

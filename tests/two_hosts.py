@@ -14,7 +14,7 @@ import numpy as np
 
 from clutch_bag.bag_reader import BagReader, MessageDecoder
 from clutch_common import cdr
-from conftest import executable
+from harness import executable
 
 PERIOD_MS = 1.0
 RAMP_N_PER_S = 600.0        # realtime profile: a slow ramp, so every 1 ms command has its own value
