@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Run the whole test suite against the built workspace (make test), in two tiers: the
-# pure tier first (pytest -m "not ros": no DDS, about a minute), and only when it passes
-# the ros tier (every test that starts ROS 2 nodes). Arguments go to both runs, e.g.
+# pure tier first (pytest -m "not ros": no DDS, a few minutes), and only when it passes
+# the ros tier (every test that starts ROS 2 nodes). Both collect pytest.ini's testpaths:
+# tests/ and each package's tests beside it (src/*/test). Arguments go to both runs, e.g.
 # scripts/test.sh -x or scripts/test.sh -k lockstep.
 set -euo pipefail
 top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -13,7 +14,7 @@ tier() {            # tier NAME MARKER ARGS...: pytest on one tier; none selecte
     local name=$1 marker=$2 code=0
     shift 2
     echo "== $name tier: pytest -m '$marker'"
-    python -m pytest tests -m "$marker" "$@" || code=$?
+    python -m pytest -m "$marker" "$@" || code=$?
     if [ "$code" -ne 0 ] && [ "$code" -ne 5 ]; then      # 5: no test of this tier selected
         echo "== $name tier failed (exit $code)" >&2
         exit "$code"

@@ -21,8 +21,10 @@ REPO = Path(__file__).resolve().parents[1]
 #: OPENBLAS_CORETYPE -> the core OpenBLAS then reports (its Zen kernels are named Haswell)
 KERNELS = {'Haswell': 'Haswell', 'Zen': 'Haswell', 'Sandybridge': 'Sandybridge'}
 #: the pure test modules whose numbers pass through numpy.linalg, scipy.linalg or matmul
-LINEAR_ALGEBRA_TESTS = ('tests/test_dynamics_model.py', 'tests/test_thermal_model.py',
-                        'tests/test_paper_scenarios.py', 'tests/test_coupled_metrics.py')
+LINEAR_ALGEBRA_TESTS = ('src/clutch_dynamics/test/test_dynamics_model.py',
+                        'src/clutch_thermal/test/test_thermal_model.py',
+                        'src/clutch_bringup/test/test_paper_scenarios.py',
+                        'src/clutch_bringup/test/test_coupled_metrics.py')
 
 FIGURES = r'''
 import ctypes, glob, json, os, warnings

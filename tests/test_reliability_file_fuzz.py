@@ -2,7 +2,7 @@
 shipped topology / parameter / lining / thermal files give the loader's one error type (or
 a valid result), never another exception or a hang; broken bags (empty, not-a-bag,
 truncated, bit-flipped) give `inspect` and `player` a clear error or a best-effort read,
-never a traceback or a hang (subprocesses with a timeout). Profiles: tests/test_driver_input_profiles.py.
+never a traceback or a hang (subprocesses with a timeout). Profiles: src/clutch_driver_input/test/test_driver_input_profiles.py.
 """
 import subprocess
 

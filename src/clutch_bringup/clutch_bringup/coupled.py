@@ -8,7 +8,7 @@ thermal node does. By default the whole run is one compiled call (clutch_bringup
 coupled_loop: the dynamics, the thermal network's step, the coupling rule and the energy
 books; the guard's decisions, which do not depend on the model's state, are made before
 it); compiled=False takes the Python path, a round per period through the node's own
-objects, with the same numbers to the last bit (tests/test_coupled_loop.py). The offline
+objects, with the same numbers to the last bit (test/test_coupled_loop.py). The offline
 run, the re-simulation of a log, the lockstep-equivalence tests, the paper's thermal
 scenarios, the sweeps and the benchmarks call it. Row 0 of every result array is the
 initial state at t_0.

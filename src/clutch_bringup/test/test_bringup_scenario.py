@@ -9,7 +9,7 @@ import yaml
 
 from clutch_bringup import scenario as scn
 
-LAUNCH_FILE = Path(__file__).resolve().parents[1] / 'src/clutch_bringup/launch/engagement.launch.py'
+LAUNCH_FILE = Path(__file__).resolve().parents[1] / 'launch/engagement.launch.py'
 
 
 def write(tmp_path, text, name='s.yaml'):

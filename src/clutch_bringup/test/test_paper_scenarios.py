@@ -60,3 +60,24 @@ def test_loss_of_clamp_load_gives_stick_slip_with_the_new_lining_only(profile):
         r = simulate(loads, lining=lining)
         transitions[lining] = stick_slip_transitions([int(s.mode) for s in r.samples()])
     assert transitions == {'new': 3, 'worn': 1}
+
+
+def test_a_marginal_unlock_sticks_again_instead_of_driving_the_slip_it_opposes():
+    """Release with the throttle closed and the brake on (the Fig. 8 cycle): the clamp load
+    falls until the torque to stay locked exceeds the capacity by 0.1 N m, and within the
+    next step that torque falls back under it. The slip that starts must return through
+    zero and stick, never run the other way under a forward friction torque (which would
+    make friction power negative and the friction work decrease)."""
+    from clutch_bringup import coupled
+    from clutch_dynamics import kernel
+    from clutch_dynamics.friction import FrictionMode
+    profile = load_profile(shipped('gkinis2019_fig8_consecutive'))
+    periods = 1200
+    result = coupled.simulate(coupled.profile_loads(profile, periods),
+                              **coupled.profile_driver_inputs(profile, periods), lining='new',
+                              thermal_overrides={'heat_partition_to_lining': 0.1576})
+    power = result.dynamics[:, kernel.R_FRICTION_POWER]
+    work = result.dynamics[:, kernel.R_W_FRICTION]
+    assert power.min() >= 0.0 and np.diff(work).min() >= 0.0
+    modes = result.dynamics[1070:1080, kernel.R_MODE]
+    assert FrictionMode.LOCKED in modes[3:], 'the clutch sticks again after the marginal unlock'
