@@ -2,7 +2,7 @@
 shipped topology / parameter / lining / thermal files give the loader's one error type (or
 a valid result), never another exception or a hang; broken bags (empty, not-a-bag,
 truncated, bit-flipped) give `inspect` and `player` a clear error or a best-effort read,
-never a traceback or a hang (subprocesses with a timeout). Profiles: tests/test_driver_input_profiles.py.
+never a traceback or a hang (subprocesses with a timeout). Profiles: src/clutch_driver_input/test/test_driver_input_profiles.py.
 """
 import subprocess
 
@@ -15,7 +15,7 @@ from clutch_dynamics.parameters import ParameterError, data_path, load_parameter
 from clutch_dynamics.topology import TopologyError, load_topology
 from clutch_thermal.parameters import ThermalParameterError, load_parameters as load_thermal
 
-from conftest import executable
+from harness import executable
 
 FUZZ = settings(max_examples=60, deadline=2000, derandomize=True, database=None)
 LOADERS = {   # name: (loader of a path, its error, a valid file to mangle)
