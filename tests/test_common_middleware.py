@@ -84,6 +84,18 @@ def test_files_without_locks_are_stale_only_when_no_process_maps_them(tmp_path):
             mapping.close()
 
 
+
+def test_a_live_python_semaphore_is_never_stale():
+    """glibc's sem_open maps a temporary file and links it to the semaphore's name, so a
+    semaphore that only its creator holds (a dask worker's, before its child opened it) is
+    mapped under no process's name for it: the scan goes by inode."""
+    import multiprocessing
+    lock = multiprocessing.get_context('spawn').Lock()     # a named semaphore in /dev/shm
+    name = 'sem.' + lock._semlock.name.lstrip('/')
+    assert (middleware.SHM_DIR / name).exists()
+    assert name not in middleware.stale_files()
+
+
 CHILD = textwrap.dedent('''
     import os, time
     from clutch_common import middleware

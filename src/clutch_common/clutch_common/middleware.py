@@ -32,7 +32,9 @@ So every process of the suite (`prepare`):
 - removes what processes that died left in /dev/shm (`remove_stale`): Fast DDS's own
   segments and ports whose lock files no live process holds (what `fastdds shm clean`
   removes), ports without a lock file and port mutexes that no live process has mapped,
-  and Python's multiprocessing semaphores that no live process has mapped. Killed processes
+  and Python's multiprocessing semaphores that no live process has mapped (by inode: glibc's
+  sem_open maps a temporary file and links it to the semaphore's name, so a live
+  semaphore's name can be in no process's maps). Killed processes
   leave them (about 900 files after a run of the tests); Fast DDS takes a dead one's port
   over at the next start but never removes the rest.
 """
@@ -79,10 +81,10 @@ def _is_locked(path):
     return False
 
 
-def _mapped_names(shm_dir, exclude_pid=None):
-    """{name: pids} of the files of shm_dir that some process (but exclude_pid) has mapped
-    (/proc/*/maps)."""
-    prefix = f'{shm_dir}/'
+def _mapped_inodes(shm_dir, exclude_pid=None):
+    """{inode: pids} of the files of shm_dir that some process (but exclude_pid) has mapped
+    (/proc/*/maps; by inode, whatever name the file had when it was mapped)."""
+    prefix = f' {shm_dir}/'
     mapped = {}
     for entry in os.scandir('/proc'):
         if not entry.name.isdigit() or entry.name == str(exclude_pid):
@@ -90,11 +92,9 @@ def _mapped_names(shm_dir, exclude_pid=None):
         try:
             with open(f'/proc/{entry.name}/maps') as maps:
                 for line in maps:
-                    at = line.find(prefix)
-                    if at >= 0:
-                        name = line[at + len(prefix):].split(' (deleted)')[0].rstrip('\n')
-                        mapped.setdefault(name, set()).add(int(entry.name))
-        except OSError:            # gone meanwhile, or not ours to read
+                    if prefix in line:      # address perms offset device inode path
+                        mapped.setdefault(int(line.split()[4]), set()).add(int(entry.name))
+        except (OSError, ValueError, IndexError):      # gone meanwhile, or not ours to read
             continue
     return mapped
 
@@ -115,10 +115,11 @@ def _scan(shm_dir, unmapped, exiting):
     when the process ends, and the last process of a run would keep them for good).
     Returns (sorted stale names, pids of the other processes that map a lock-less file)."""
     try:
-        names = {entry.name for entry in os.scandir(shm_dir)
-                 if entry.is_file(follow_symlinks=False) and entry.stat().st_uid == os.getuid()}
+        inodes = {entry.name: entry.inode() for entry in os.scandir(shm_dir)
+                  if entry.is_file(follow_symlinks=False) and entry.stat().st_uid == os.getuid()}
     except OSError:
         return [], set()
+    names = set(inodes)
     locks = {}                     # segment or port -> its lock files
     for name in names:
         if (match := _LOCK.match(name)):
@@ -133,14 +134,15 @@ def _scan(shm_dir, unmapped, exiting):
                  or ((match := _PORT_MUTEX.match(name)) and match.group(1) not in names)]
     holders = set()
     if unmapped and unguarded:
-        mapped = _mapped_names(shm_dir, os.getpid() if exiting else None)
+        mapped = _mapped_inodes(shm_dir, os.getpid() if exiting else None)
         for name in unguarded:
-            if name not in mapped:
+            if inodes[name] not in mapped:
                 stale.add(name)
-                if f'sem.{name}_mutex' in names and f'sem.{name}_mutex' not in mapped:
-                    stale.add(f'sem.{name}_mutex')
+                mutex = f'sem.{name}_mutex'
+                if mutex in names and inodes[mutex] not in mapped:
+                    stale.add(mutex)
             else:
-                holders.update(mapped[name])
+                holders.update(mapped[inodes[name]])
     return sorted(stale), holders
 
 
