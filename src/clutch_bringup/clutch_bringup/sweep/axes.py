@@ -30,6 +30,7 @@ from clutch_bringup import profile_periods
 from clutch_bringup import scenario as scn
 from clutch_driver_input.profiles import ProfileError, load_profile
 from clutch_dynamics.friction import LiningError, load_lining
+from clutch_dynamics.node_parameters import PHYSICS as DYNAMICS_PHYSICS
 from clutch_dynamics.parameters import DrivelineParameters, ParameterError
 from clutch_dynamics.parameters import load_parameters as load_driveline_parameters
 from clutch_thermal.parameters import ThermalParameterError, ThermalParameters
@@ -50,7 +51,8 @@ BOOL_KEYS = ('thermal_coupling',)
 RANGES = {
     LINING_STATE: (0.0, 1.0, '0 = new, 1 = worn'),
     ENGAGEMENT_TIME: (1e-3, 600.0, 'the time the profile reaches its peak clamp load'),
-    'grade_rad': (-0.5, 0.5, 'road grade delta of Eq. 27, as dynamics_node accepts it'),
+    'grade_rad': (*DYNAMICS_PHYSICS['grade_rad'][1:], 'road grade delta of Eq. 27, as dynamics_node '
+                  'accepts it'),
 }
 
 
