@@ -118,14 +118,14 @@ class Scenario:
     profile_source_id: str = ''       # a bag profile: the source replayed ('' = as recorded)
     time_mode: str = 'lockstep'
     duration_s: float = 1.0
-    publish_rate_hz: float = 1000.0
-    lookahead_periods: int = 50
+    publish_rate_hz: float = DYNAMICS_TABLE['publish_rate_hz'].default
+    lookahead_periods: int = PLAYER_TABLE['lookahead_periods'].default
     output_dir: Path = Path('bags')
     controller: str = 'profile_player'
     controller_source_id: str = 'profile_player'
     thermal_coupling: bool = True
     thermal_coupling_period_s: float = THERMAL_COUPLING_PERIOD_S
-    lining_temperature_C: float = 20.0
+    lining_temperature_C: float = DYNAMICS_TABLE['default_lining_temperature_C'].default
     peer_timeout_s: float = 60.0
     composed: bool = True
     foxglove: bool = False           # also run the Foxglove bridge (clutch_bag foxglove_bridge)
