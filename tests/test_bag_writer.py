@@ -119,6 +119,34 @@ def test_a_file_closes_at_the_first_message_past_a_limit(tmp_path):
     assert spans[:-1] == [250 * STEP_NS] * (len(spans) - 1)     # 251 periods: 0 .. 250 ms
 
 
+@pytest.mark.parametrize('limits', [{}, {'max_bag_size_bytes': 16384}, {'max_bag_duration_s': 0.25}],
+                         ids=['unsplit', 'size', 'duration'])
+def test_write_many_writes_the_bag_write_writes_message_by_message(tmp_path, limits):
+    """The recorder's block write: blocks of 1 to 13 messages give the very files and
+    metadata.yaml of write() one by one (publish time = log time), splits included."""
+    bags = []
+    for way in ('one_by_one', 'blocks'):
+        writer = BagWriter(tmp_path / way / 'bag', chunk_size_bytes=4096, **limits)
+        chatter = writer.add_topic('/chatter', STRING, schemas.full_definition(STRING))
+        late = writer.add_topic('/late', STRING, schemas.full_definition(STRING))
+        stream = [(late if k % 3 == 0 else chatter, cdr(f'message {k}'), START_NS + k * STEP_NS // 2)
+                  for k in range(COUNT)]
+        if way == 'one_by_one':
+            for channel, data, log_ns in stream:
+                writer.write(channel, data, log_ns)
+        else:
+            start, size = 0, 1
+            while start < len(stream):
+                writer.write_many(stream[start:start + size])
+                start, size = start + size, size % 13 + 1
+        writer.close()
+        bags.append(tmp_path / way / 'bag')
+    files = [sorted(p.name for p in bag.iterdir()) for bag in bags]
+    assert files[0] == files[1] and (len(files[0]) > 3 or not limits)
+    for name in files[0]:
+        assert (bags[0] / name).read_bytes() == (bags[1] / name).read_bytes(), name
+
+
 def test_metadata_yaml_lists_the_closed_files_as_each_closes(tmp_path):
     bag = tmp_path / 'growing'
     writer = BagWriter(bag, chunk_size_bytes=4096, max_bag_duration_s=0.01)

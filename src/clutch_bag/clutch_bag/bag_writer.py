@@ -185,6 +185,19 @@ class BagWriter:
                          sequence=topic.message_count)
         topic.message_count += 1
 
+    def write_many(self, messages):
+        """Append messages [(channel id, CDR bytes, log time [ns]), ...] in order, each
+        published at its log time: the same bag as write() one by one, splitting where it
+        would, in one call for the block."""
+        limited = self._max_size_bytes or self._max_duration_ns
+        start, count = 0, len(messages)
+        while start < count:
+            if limited and self._split_due(messages[start][2]):
+                self.split()
+            block = messages if not start else messages[start:]
+            start += self._file.write_many(block, self._topics,
+                                           self._split_due if limited else None)
+
     def _split_due(self, log_time_ns):
         mcap = self._file
         return bool(mcap.message_count) and (

@@ -148,6 +148,45 @@ class McapFile:
         if len(chunk) > self._chunk_size:
             self._write_chunk()
 
+    def write_many(self, messages, topics, stop=None):
+        """Write messages [(channel id, CDR bytes, log time [ns]), ...] in order, each
+        published at its log time and numbered by its topic's message_count (topics: channel
+        id -> TopicRecord, counted here), the same bytes as write() one by one; stops before
+        the first message after the first for which stop(log time) is true. Returns how
+        many were written. One call for a block of messages: the recorder writes what a
+        few periods brought with one call instead of three per message."""
+        chunk, entries_of, counts = self._chunk, self._chunk_entries, self._channel_counts
+        pack, opcode, chunk_size = _MESSAGE.pack, Opcode.MESSAGE, self._chunk_size
+        written = 0
+        for channel_id, data, log_time_ns in messages:
+            if written and stop is not None and stop(log_time_ns):
+                break
+            topic = topics[channel_id]
+            entries = entries_of.get(channel_id)
+            if entries is None:
+                entries = entries_of[channel_id] = []
+            entries += (log_time_ns, len(chunk))
+            chunk += pack(opcode, _MESSAGE_FIELDS_BYTES + len(data), channel_id,
+                          topic.message_count, log_time_ns, log_time_ns)
+            chunk += data
+            topic.message_count += 1
+            if not self._chunk_messages or log_time_ns < self._chunk_start_ns:
+                self._chunk_start_ns = log_time_ns
+            if log_time_ns > self._chunk_end_ns:
+                self._chunk_end_ns = log_time_ns
+            self._chunk_messages += 1
+            counts[channel_id] = counts.get(channel_id, 0) + 1
+            self.message_count += 1
+            if self.start_ns is None or log_time_ns < self.start_ns:
+                self.start_ns = log_time_ns
+            if log_time_ns > self.end_ns:
+                self.end_ns = log_time_ns
+            written += 1
+            if len(chunk) > chunk_size:
+                self._write_chunk()
+                chunk, entries_of = self._chunk, self._chunk_entries
+        return written
+
     def _write_chunk(self):
         """The chunk in memory, then its message indexes, to the file (nothing without a
         message: the schemas and channels it holds are in the summary anyway)."""

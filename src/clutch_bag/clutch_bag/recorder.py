@@ -181,13 +181,17 @@ class Recorder(SuiteNode):
         MCAP chunk that fills up is finished here, and a file that reaches a split limit
         closed, not inside a subscription callback)."""
         pending, self.pending = self.pending, []
+        if not pending:
+            return
         grids, shared = self.grids, self.shared
-        for channel_id, data, log_time_ns in pending:
-            if channel_id in shared and not self.own_rig_message(*shared[channel_id], data):
-                continue
-            self.writer.write(channel_id, data, log_time_ns)
-            if channel_id in grids:
-                grids[channel_id][1].add(data)
+        if shared:
+            pending = [message for message in pending if message[0] not in shared
+                       or self.own_rig_message(*shared[message[0]], message[1])]
+        self.writer.write_many(pending)
+        for channel_id, data, _ in pending:
+            grid = grids.get(channel_id)
+            if grid is not None:
+                grid[1].add(data)
 
     def own_rig_message(self, topic, msg_type, data):
         """Whether a message of a shared topic belongs to this recorder's rig (counted if not)."""
