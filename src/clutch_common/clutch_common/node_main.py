@@ -238,41 +238,49 @@ def node_of_traceback(error, nodes):
 def _spin(executor, nodes, stop):
     tasks = [task for node in nodes for task in node.housekeeping] + garbage_collection()
     deliveries = list({id(node.local_delivery): node.local_delivery for node in nodes}.values())
+    queues = [delivery.queue for delivery in deliveries]   # any(queues): a message is queued
     timed = [node for node in nodes if type(node).deadline_ns is not SuiteNode.deadline_ns]
     clock = time.monotonic_ns
+    spin_once = executor.spin_once
     max_wait_ns = round(MAX_WAIT_S * NS_PER_S)
 
     def serve_local(budget_ns=None):
         for delivery in deliveries:
             delivery.drain(budget_ns, clock)
 
-    def local_pending():
-        return any(delivery.queue for delivery in deliveries)
-
+    # a wake-up runs a few hundred lines of Python with cold caches: this loop asks each
+    # node's deadline once where nothing ran since (it cannot have moved), and builds no
+    # generator, so that its own cost is a small part of a period
     next_task_ns = min(task.due_ns for task in tasks)
-    while stop.reason is None and not any(node.done for node in nodes):
+    while stop.reason is None:
+        if any([node.done for node in nodes]):
+            return
         now = clock()
+        deadlines, served = [], False
         for node in timed:
             deadline = node.deadline_ns()
             if deadline is not None and deadline <= now:
                 node.deadline_callback(now)
                 serve_local()          # the period's messages and their answers, in this wake-up
-                now = clock()
-        if local_pending():
+                now, served = clock(), True
+            deadlines.append(deadline)
+        if any(queues):
             serve_local(LOCAL_SLICE_NS)
-            now = clock()
-        # what was served may have started a deadline (a realtime t = 0)
-        deadlines = [d for d in (node.deadline_ns() for node in timed) if d is not None]
+            now, served = clock(), True
+        if served:     # what was served may have started or moved a deadline (a realtime t = 0)
+            deadlines = [node.deadline_ns() for node in timed]
+        deadlines = [deadline for deadline in deadlines if deadline is not None]
         next_deadline = min(deadlines) if deadlines else None
         if now >= next_task_ns:
+            slack_ns = HOUSEKEEPING_SLACK_NS if next_deadline is None else next_deadline - now
             for task in tasks:
-                if task.runnable(now, HOUSEKEEPING_SLACK_NS if next_deadline is None
-                                 else next_deadline - now):
+                if task.runnable(now, slack_ns):
                     task.run(now)
                     serve_local()
                     now = clock()
-            next_task_ns = min(task.due_ns for task in tasks)
-        if local_pending():
+                    slack_ns = HOUSEKEEPING_SLACK_NS if next_deadline is None else next_deadline - now
+            next_task_ns = min([task.due_ns for task in tasks])
+        if any(queues):
             timeout_ns = 0
         else:
             wake = min(now + max_wait_ns, _task_wake(next_task_ns, next_deadline),
@@ -281,7 +289,7 @@ def _spin(executor, nodes, stop):
         # one DDS event (another process's message, a service, a timer), or the timeout:
         # spin_once, because Jazzy's EventsExecutor leaks about 32 bytes per
         # spin_until_future_complete call (100 000 calls +3.1 MiB), spin_once none
-        executor.spin_once(timeout_sec=timeout_ns / NS_PER_S)
+        spin_once(timeout_sec=timeout_ns / NS_PER_S)
 
 
 def _task_wake(next_task_ns, next_deadline):
@@ -300,6 +308,8 @@ def _coalesced(deadlines, default):
     if not deadlines:
         return default
     wake = min(deadlines)
+    if len(deadlines) == 1:
+        return wake
     for deadline in sorted(deadlines):
         if wake < deadline <= wake + COALESCE_NS:
             wake = deadline
