@@ -173,7 +173,7 @@ class Recorder(SuiteNode):
         events = (SubscriptionEventCallbacks(message_lost=message_lost_callback)
                   if self.counts_dds_lost else None)
         self.subscriptions_by_topic[topic] = self.create_suite_subscription(
-            msg_type, topic, topic_callback, qos, event_callbacks=events)
+            msg_type, topic, topic_callback, qos, immediate=True, event_callbacks=events)
         self.get_logger().info(f'recording {topic} [{type_name}]')
 
     def write_pending(self):

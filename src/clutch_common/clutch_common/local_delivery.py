@@ -12,6 +12,10 @@ the process goes
   matched events and when a local subscription comes or goes, not at every publish): every
   other process still gets every message, and with no one outside a publish costs nothing
   but the local hand-over.
+A subscription that only stores what it gets (the recorder's: no publishing, no waiting)
+may take the bytes at the publish itself (`immediate`) instead of from the queue: the same
+messages in the same order (the queue is served in publication order), a queue round
+trip less per message.
 Each local subscription keeps its DDS subscription (the graph, `ros2 topic info` and the
 match counts are those of separate processes) and through it receives what other
 processes publish. When a local publisher also published to DDS, the copy that DDS then
@@ -31,11 +35,12 @@ MAX_EXPECTED = 1000
 class _Sink:
     """A local subscription: the callback of the node, and the DDS copies to drop."""
 
-    __slots__ = ('topic', 'msg_type', 'qos', 'callback', 'expected')
+    __slots__ = ('topic', 'msg_type', 'qos', 'callback', 'expected', 'immediate')
 
-    def __init__(self, topic, msg_type, qos, callback):
+    def __init__(self, topic, msg_type, qos, callback, immediate=False):
         self.topic, self.msg_type, self.qos, self.callback = topic, msg_type, qos, callback
         self.expected = deque(maxlen=MAX_EXPECTED)
+        self.immediate = immediate      # callback(bytes) at the publish, not from the queue
 
     def is_local_copy(self, data):
         """True (and forgotten) when data is the DDS copy of a message delivered locally."""
@@ -70,7 +75,10 @@ class LocalPublisher:
                 sink.expected.append(data)
         queue = self._delivery.queue
         for sink in sinks:
-            queue.append((sink.callback, data))
+            if sink.immediate:
+                sink.callback(data)
+            else:
+                queue.append((sink.callback, data))
 
     def recount(self, _matched_status=None):
         """Whether someone outside the process listens: the publisher's matched event, or a
@@ -111,10 +119,11 @@ class LocalDelivery:
     def remove_publisher(self, local):
         self._publishers.remove(local)
 
-    def subscribe(self, topic, msg_type, qos, callback):
-        """Serve callback(bytes) the local publications on topic (fully qualified name);
-        call recount(sink) once its DDS subscription exists."""
-        sink = _Sink(topic, msg_type, qos, callback)
+    def subscribe(self, topic, msg_type, qos, callback, immediate=False):
+        """Serve callback(bytes) the local publications on topic (fully qualified name), from
+        the queue, or with immediate at the publish (a callback that only stores the bytes:
+        it must not publish); call recount(sink) once its DDS subscription exists."""
+        sink = _Sink(topic, msg_type, qos, callback, immediate)
         self._sinks.append(sink)
         for local in self._publishers:
             if self._serves(local, sink):

@@ -130,11 +130,12 @@ class SuiteNode(Node):
         return self.local_delivery.publisher(lambda matched: self.create_publisher(
             msg_type, topic, qos, event_callbacks=PublisherEventCallbacks(matched=matched)))
 
-    def create_suite_subscription(self, msg_type, topic, callback, qos, **kwargs):
+    def create_suite_subscription(self, msg_type, topic, callback, qos, *, immediate=False, **kwargs):
         """A raw subscription (callback(bytes)) that also gets the process's own publications
-        in-process; what other processes publish comes over DDS as usual."""
+        in-process (immediate: at the publish, for a callback that only stores the bytes;
+        clutch_common.local_delivery); what other processes publish comes over DDS as usual."""
         resolved = self.resolve_topic_name(topic)
-        sink = self.local_delivery.subscribe(resolved, msg_type, qos, callback)
+        sink = self.local_delivery.subscribe(resolved, msg_type, qos, callback, immediate)
         subscription = self.create_subscription(msg_type, resolved, self.local_delivery.dds_callback(sink),
                                                 qos, raw=True, **kwargs)
         subscription.local_sink = sink
