@@ -177,13 +177,10 @@ class BagWriter:
     def write(self, channel_id, data, log_time_ns, publish_time_ns=None):
         """Append one message: the raw CDR bytes as received, times in ns since epoch. The
         open file is closed first when the message would take it past a split limit."""
-        topic = self._topics[channel_id]
         if self._split_due(log_time_ns):
             self.split()
-        self._file.write(channel_id, data, log_time_ns,
-                         log_time_ns if publish_time_ns is None else publish_time_ns,
-                         sequence=topic.message_count)
-        topic.message_count += 1
+        self._file.write_many(((channel_id, data, log_time_ns),), self._topics,
+                              publish_time_ns=publish_time_ns)
 
     def write_many(self, messages):
         """Append messages [(channel id, CDR bytes, log time [ns]), ...] in order, each

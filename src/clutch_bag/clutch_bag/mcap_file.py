@@ -68,6 +68,15 @@ def message_index_bytes(channel_id, entries):
                        channel_id, 8 * len(entries), *entries)
 
 
+class _Sequence:
+    """The sequence number of one message written alone (McapFile.write)."""
+
+    __slots__ = ('message_count',)
+
+    def __init__(self, sequence):
+        self.message_count = sequence
+
+
 class McapFile:
     """One MCAP file being written (module doc). Not thread safe.
 
@@ -125,33 +134,14 @@ class McapFile:
         return channel.id
 
     def write(self, channel_id, data, log_time_ns, publish_time_ns, sequence):
-        chunk = self._chunk
-        entries = self._chunk_entries.get(channel_id)
-        if entries is None:
-            entries = self._chunk_entries[channel_id] = []
-        entries += (log_time_ns, len(chunk))
-        chunk += _MESSAGE.pack(Opcode.MESSAGE, _MESSAGE_FIELDS_BYTES + len(data), channel_id,
-                               sequence, log_time_ns, publish_time_ns)
-        chunk += data
-        if not self._chunk_messages or log_time_ns < self._chunk_start_ns:
-            self._chunk_start_ns = log_time_ns
-        if log_time_ns > self._chunk_end_ns:
-            self._chunk_end_ns = log_time_ns
-        self._chunk_messages += 1
-        counts = self._channel_counts
-        counts[channel_id] = counts.get(channel_id, 0) + 1
-        self.message_count += 1
-        if self.start_ns is None or log_time_ns < self.start_ns:
-            self.start_ns = log_time_ns
-        if log_time_ns > self.end_ns:
-            self.end_ns = log_time_ns
-        if len(chunk) > self._chunk_size:
-            self._write_chunk()
+        """One message, its publish time and sequence number given."""
+        self.write_many(((channel_id, data, log_time_ns),), {channel_id: _Sequence(sequence)},
+                        publish_time_ns=publish_time_ns)
 
-    def write_many(self, messages, topics, stop=None):
+    def write_many(self, messages, topics, stop=None, publish_time_ns=None):
         """Write messages [(channel id, CDR bytes, log time [ns]), ...] in order, each
-        published at its log time and numbered by its topic's message_count (topics: channel
-        id -> TopicRecord, counted here), the same bytes as write() one by one; stops before
+        published at its log time (or at publish_time_ns) and numbered by its topic's
+        message_count (topics: channel id -> TopicRecord, counted here); stops before
         the first message after the first for which stop(log time) is true. Returns how
         many were written. One call for a block of messages: the recorder writes what a
         few periods brought with one call instead of three per message."""
@@ -166,8 +156,8 @@ class McapFile:
             if entries is None:
                 entries = entries_of[channel_id] = []
             entries += (log_time_ns, len(chunk))
-            chunk += pack(opcode, _MESSAGE_FIELDS_BYTES + len(data), channel_id,
-                          topic.message_count, log_time_ns, log_time_ns)
+            chunk += pack(opcode, _MESSAGE_FIELDS_BYTES + len(data), channel_id, topic.message_count,
+                          log_time_ns, log_time_ns if publish_time_ns is None else publish_time_ns)
             chunk += data
             topic.message_count += 1
             if not self._chunk_messages or log_time_ns < self._chunk_start_ns:
