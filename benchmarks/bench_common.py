@@ -20,7 +20,6 @@
 Run a benchmark from the repository with the workspace sourced:
     source scripts/env.sh && python benchmarks/<bench>.py --help
 """
-import ctypes
 import os
 import shutil
 import signal
@@ -31,7 +30,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-PR_SET_PDEATHSIG = 1
+from clutch_common.child_process import (ExecutableNotFound, executable_path, signal_group,
+                                         start_in_group, stop_group)
+
 DYNAMICS_HARDWARE_ID = 'clutch_dynamics'
 
 
@@ -111,23 +112,10 @@ def spin_for(executor, seconds, step_s=0.02):
 # ---- processes ----------------------------------------------------------------------------
 def executable(package, name):
     """install/<package>/lib/<package>/<name> through the ament index (like ros2 run)."""
-    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
     try:
-        path = Path(get_package_prefix(package)) / 'lib' / package / name
-    except PackageNotFoundError:
-        raise BenchError(f'package {package} is not installed: source scripts/env.sh '
-                         '(after make setup)') from None
-    if not os.access(path, os.X_OK):
-        raise BenchError(f'{package} has no executable {name} ({path})')
-    return path
-
-
-def die_with_parent():
-    """In the child: SIGTERM when the benchmark dies, even by SIGKILL (Linux)."""
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-    except (OSError, AttributeError):
-        pass
+        return executable_path(package, name)
+    except ExecutableNotFound as error:
+        raise BenchError(f'{error} (source scripts/env.sh after make setup)') from None
 
 
 class Children:
@@ -157,9 +145,7 @@ class Children:
         """Start command (a list) in a new process group, output to <log_dir>/<name>.log;
         stopping it waits stop_timeout_s [s] after SIGINT before SIGKILL."""
         with open(self.log_path(name), 'w') as log:
-            proc = subprocess.Popen([str(part) for part in command], stdout=log,
-                                    stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                    start_new_session=True, preexec_fn=die_with_parent, env=env)
+            proc = start_in_group(command, log, env=env)
         self.procs[name] = proc
         self.stop_timeouts[name] = stop_timeout_s
         return proc
@@ -181,17 +167,10 @@ class Children:
         """SIGINT the group, wait timeout_s (default: the one given to start), then
         SIGKILL; returns the exit code."""
         proc = self.procs[name]
-        timeout_s = self.stop_timeouts[name] if timeout_s is None else timeout_s
-        if proc.returncode is not None:     # reaped before: its group id is not ours any more
-            return proc.returncode
-        if proc.poll() is None:
-            _signal_group(proc, signal.SIGINT)
-        try:
-            code = proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            _signal_group(proc, signal.SIGKILL)
-            code = proc.wait()
-        _signal_group(proc, signal.SIGKILL)       # nothing of the group is left behind
+        reaped = proc.returncode is not None     # then its group id is not ours any more
+        code, _ = stop_group(proc, self.stop_timeouts[name] if timeout_s is None else timeout_s)
+        if not reaped:
+            signal_group(proc, signal.SIGKILL)   # nothing of the group is left behind
         return code
 
     def stop_all(self):
@@ -201,16 +180,9 @@ class Children:
                 self.stop(name)
             except KeyboardInterrupt:
                 for proc in self.procs.values():
-                    _signal_group(proc, signal.SIGKILL)
+                    signal_group(proc, signal.SIGKILL)
                     proc.wait()
                 raise
-
-
-def _signal_group(proc, signum):
-    try:
-        os.killpg(proc.pid, signum)
-    except (ProcessLookupError, PermissionError):
-        pass
 
 
 # ---- /proc ----------------------------------------------------------------------------------

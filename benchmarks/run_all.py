@@ -20,7 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from bench_common import die_with_parent
+from clutch_common.child_process import die_with_parent
 
 HERE = Path(__file__).resolve().parent
 #: scripts of benchmarks/ that are not benchmarks

@@ -31,6 +31,8 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
+from clutch_common.child_process import executable_path, signal_group, start_in_group
+
 # Property tests draw the same examples every run (a seed derived from the test), keep no
 # example database between runs, and so pass or fail the same way on every machine.
 settings.register_profile('clutch-hil', derandomize=True, database=None)
@@ -182,8 +184,7 @@ def js_command(script):
 
 def executable(package, name):
     """Path of an installed executable, resolved the way `ros2 run` resolves it."""
-    from ament_index_python.packages import get_package_prefix
-    return Path(get_package_prefix(package)) / 'lib' / package / name
+    return executable_path(package, name)
 
 
 class ProcessGroup:
@@ -203,12 +204,9 @@ class ProcessGroup:
         # append mode: the child shares this file's offset, and output() seeks to 0 to read;
         # without O_APPEND the child's next line would overwrite the log's beginning
         log = open(self.log_dir / f'{name}-{len(self.procs)}.log', 'a+')
-        proc = subprocess.Popen(
-            [str(a) for a in argv],
-            stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            start_new_session=True,
-            # a hung process dumps every thread's Python stack on SIGABRT (see interrupt)
-            env={**os.environ, 'PYTHONFAULTHANDLER': '1', **(env or {})})
+        # a hung process dumps every thread's Python stack on SIGABRT (see interrupt)
+        proc = start_in_group(argv, log, env={**os.environ, 'PYTHONFAULTHANDLER': '1', **(env or {})},
+                              orphan_signal=False)
         proc.log = log
         self.procs.append(proc)
         return proc
@@ -236,7 +234,7 @@ class ProcessGroup:
         its and its children's Python stacks are dumped into their outputs by SIGABRT, for
         the report)."""
         if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
+            signal_group(proc, signal.SIGINT)
         try:
             return proc.wait(timeout)
         except subprocess.TimeoutExpired:
@@ -260,20 +258,14 @@ class ProcessGroup:
     def close(self):
         for proc in self.procs:
             if proc.poll() is None:
-                try:
-                    os.killpg(proc.pid, signal.SIGINT)
-                except ProcessLookupError:
-                    pass
+                signal_group(proc, signal.SIGINT)
         deadline = time.monotonic() + 5.0
         for proc in self.procs:
             try:
                 proc.wait(max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 pass
-            try:
-                os.killpg(proc.pid, signal.SIGKILL)
-            except (ProcessLookupError, PermissionError):
-                pass
+            signal_group(proc, signal.SIGKILL)
             proc.wait()
             proc.log.close()
 

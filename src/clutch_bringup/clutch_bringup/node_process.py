@@ -1,53 +1,14 @@
-"""One node of the suite as an operating-system process: the installed executable, resolved
-like `ros2 run` does (ament index prefix / lib / package / executable), started in a
-process group of its own with a generated params file, its output in a log file.
+"""One node of the suite as an operating-system process: the installed executable
+(clutch_common.child_process: found as `ros2 run` finds it, in a process group of its own,
+SIGTERM when the runner dies) with a generated params file, its output in a log file.
 No rclpy here.
 """
-import ctypes
-import os
 import signal
 import subprocess
 from pathlib import Path
 
-PR_SET_PDEATHSIG = 1
-
-
-def _interrupt_when_orphaned():
-    """In the child: get SIGTERM when the runner dies, even by SIGKILL (Linux prctl), so a
-    killed runner leaves no nodes behind and the recorder still finalizes its bag."""
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-    except (OSError, AttributeError):
-        pass
-
-
-class ExecutableNotFound(RuntimeError):
-    """The package or its executable is not installed (message for the user)."""
-
-
-def executable_path(package, executable):
-    """install/<package>/lib/<package>/<executable>, found through the ament index."""
-    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
-    try:
-        prefix = get_package_prefix(package)
-    except PackageNotFoundError:
-        raise ExecutableNotFound(f'package {package} is not installed (AMENT_PREFIX_PATH: '
-                                 f"{os.environ.get('AMENT_PREFIX_PATH', '')!r}); build it "
-                                 'and source install/setup.bash') from None
-    path = Path(prefix) / 'lib' / package / executable
-    if not os.access(path, os.X_OK):
-        raise ExecutableNotFound(f'{package} has no executable {executable} ({path})')
-    return path
-
-
-def exit_description(code):
-    """'exit code 1' / 'killed by SIGKILL' for a Popen return code."""
-    if code is not None and code < 0:
-        try:
-            return f'killed by {signal.Signals(-code).name}'
-        except ValueError:
-            return f'killed by signal {-code}'
-    return f'exit code {code}'
+from clutch_common.child_process import (executable_path, signal_group, start_in_group,
+                                         stop_group)
 
 
 class NodeProcess:
@@ -57,12 +18,10 @@ class NodeProcess:
                  ros_args=()):
         self.name = name
         self.log_path = Path(log_dir) / f'{name}.log'
-        command = [str(executable_path(package, executable)), *extra_args,
-                   '--ros-args', '--params-file', str(params_file), *ros_args]
+        command = [executable_path(package, executable), *extra_args,
+                   '--ros-args', '--params-file', params_file, *ros_args]
         self._log = open(self.log_path, 'w')
-        self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT,
-                                        stdin=subprocess.DEVNULL, start_new_session=True,
-                                        preexec_fn=_interrupt_when_orphaned)
+        self.process = start_in_group(command, self._log)
         self.pid = self.process.pid
 
     def poll(self):
@@ -75,10 +34,7 @@ class NodeProcess:
     def signal(self, signum):
         """Send signum to the node's whole process group (if it still runs)."""
         if self.running:
-            try:
-                os.killpg(self.pid, signum)
-            except ProcessLookupError:
-                pass
+            signal_group(self.process, signum)
 
     def wait(self, timeout_s):
         """Wait for the exit; returns the code, or None on timeout."""
@@ -89,8 +45,7 @@ class NodeProcess:
 
     def stop(self, timeout_s):
         """SIGINT the group, wait, SIGKILL if it hangs; returns (code, killed)."""
-        self.signal(signal.SIGINT)
-        return self.wait_or_kill(timeout_s)
+        return stop_group(self.process, timeout_s)
 
     def wait_or_kill(self, timeout_s):
         """Wait for the exit, SIGKILL if it does not come; returns (code, killed)."""
@@ -102,10 +57,7 @@ class NodeProcess:
 
     def kill_group(self):
         """Make sure nothing of the group is left (children of the node included)."""
-        try:
-            os.killpg(self.pid, signal.SIGKILL)
-        except (ProcessLookupError, PermissionError):
-            pass
+        signal_group(self.process, signal.SIGKILL)
 
     def tail(self, lines=8):
         self._log.flush()

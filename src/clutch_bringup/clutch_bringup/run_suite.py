@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from clutch_bringup import scenario as scn
-from clutch_bringup.node_process import ExecutableNotFound
+from clutch_common.child_process import ExecutableNotFound
 from clutch_bringup.suite import IncompleteBag, Suite, SuiteFailure, run_names
 
 EXIT_INCOMPLETE_BAG = 3

@@ -19,7 +19,8 @@ import yaml
 from clutch_bringup import scenario as scn
 from clutch_common import middleware
 from clutch_common.entry import stop_request
-from clutch_bringup.node_process import NodeProcess, exit_description
+from clutch_bringup.node_process import NodeProcess
+from clutch_common.child_process import exit_description
 
 #: topics of which a lockstep bag holds one message per period (+ the initial state)
 PERIOD_TOPICS = ('/driveline_state', '/clutch_contact', '/clutch_temperatures')
