@@ -59,6 +59,7 @@ from pathlib import Path
 import yaml
 
 from clutch_bag.recorder_parameters import PARAMETERS as RECORDER_TABLE
+from clutch_common import yaml_cache
 from clutch_common.lining_state import LiningStateError, lining_state, lining_state_name
 from clutch_common.time_base import THERMAL_COUPLING_PERIOD_S, TIME_MODES, Period
 from clutch_driver_input.node_parameters import PARAMETERS as PLAYER_TABLE
@@ -199,15 +200,9 @@ def read_section(path, section, error):
     """The mapping under the top-level key `section` of the YAML file path; every problem
     raises error(path, key, problem) with a one-line problem (the YAML error's line)."""
     try:
-        data = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise error(path, '', f'cannot read: {exc.strerror}') from None
-    except UnicodeDecodeError as exc:
-        raise error(path, '', f'not UTF-8 text (byte {exc.start})') from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        line = f'line {mark.line + 1}: ' if mark else ''
-        raise error(path, '', f'{line}not valid YAML ({getattr(exc, "problem", exc)})') from None
+        data = yaml_cache.read(path)
+    except yaml_cache.YamlFileError as exc:
+        raise error(path, '', exc.problem) from None
     if not isinstance(data, dict) or not isinstance(data.get(section), dict):
         raise error(path, section, f'the file must hold a mapping under the top-level key "{section}"')
     return dict(data[section])

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .yaml_file import read_yaml
+from clutch_common import yaml_cache
 
 
 class ParameterError(ValueError):
@@ -176,7 +176,7 @@ def _validate(params):
 def load_parameters(path=None, **overrides):
     """Read a parameter file (default: the paper's) and apply overrides by field name."""
     path = Path(path) if path is not None else data_path(DEFAULT_PARAMETERS)
-    data = read_yaml(path, ParameterError)
+    data = yaml_cache.read(path, ParameterError)
     if not isinstance(data, dict):
         raise ParameterError(f'{path}: expected a mapping of sections')
     values = {}

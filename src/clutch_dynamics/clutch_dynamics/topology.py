@@ -20,9 +20,10 @@ so they are symmetric by construction. The printed Appendix A matrices deviate:
   - A5/A6 row 3, column 2 is printed +n1 c2 / +n1 k2: -n1 c2 / -n1 k2 from the energy.
 """
 from dataclasses import dataclass
+
 import numpy as np
 
-from .yaml_file import read_yaml
+from clutch_common import yaml_cache
 
 
 class TopologyError(ValueError):
@@ -195,7 +196,7 @@ def _check_connected(topology, where):
 
 def load_topology(path):
     """Read and validate a topology YAML file."""
-    return parse_topology(read_yaml(path, TopologyError), where=str(path))
+    return parse_topology(yaml_cache.read(path, TopologyError), where=str(path))
 
 
 @dataclass(frozen=True)

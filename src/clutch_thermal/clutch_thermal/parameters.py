@@ -16,10 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-import yaml
-
 from clutch_common import yaml_cache
-
 from clutch_common.lining_state import (LiningStateError, between_new_and_worn, lining_state,
                                         lining_state_name)
 
@@ -153,7 +150,7 @@ def load_parameters(path=None, lining='new', **overrides):
     """
     path = Path(path) if path else DEFAULT_PARAMETERS
     try:
-        data = yaml_cache.load_file(path)
+        data = yaml_cache.read(path, ThermalParameterError)
         name, lin = _lining_properties(path, data['linings'], lining)
         steel, geo = data['steel'], data['geometry']
         ass, cond = data['assumptions'], data['conditions']
@@ -189,12 +186,6 @@ def load_parameters(path=None, lining='new', **overrides):
             ambient_temperature_C=cond['ambient temperature [degC]'],
             engine_compartment_temperature_C=cond['engine compartment temperature [degC]'],
         )
-    except OSError as error:
-        raise ThermalParameterError(f'{path}: cannot read: {error.strerror}') from None
-    except UnicodeDecodeError as error:
-        raise ThermalParameterError(f'{path}: not UTF-8 text (byte {error.start})') from None
-    except yaml.YAMLError as error:
-        raise ThermalParameterError(f'{path}: not valid YAML: {error}') from None
     except (KeyError, TypeError) as error:
         raise ThermalParameterError(f'{path}: missing or malformed entry {error}') from None
     unknown = sorted(set(overrides) - set(values))
