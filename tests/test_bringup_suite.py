@@ -27,7 +27,7 @@ from clutch_bringup import scenario as scn
 from clutch_bringup.suite_messages import expected_bytes
 from clutch_common import cdr, middleware
 from harness import executable, js_command
-from ros_bench import OrdinaryController
+from ros_bench import OrdinaryController, stamp_ns
 
 pytestmark = pytest.mark.ros
 
@@ -293,9 +293,8 @@ def test_realtime_runs_at_wall_clock_pace_with_an_ordinary_controller(tmp_path):
                 for m in BagReader(tmp_path / 'rt', progress=False).messages({'/clutch_contact'})]
     assert len(contacts) == 3001, 'every period of the 3 s run is in the bag'
     (wall0, first), (wall1, last) = contacts[0], contacts[-1]
-    sim_span = (last.header.stamp.sec + last.header.stamp.nanosec * 1e-9) - (
-        first.header.stamp.sec + first.header.stamp.nanosec * 1e-9)
-    assert 0.8 < sim_span / ((wall1 - wall0) * 1e-9) < 1.25, 'realtime: simulated ~ wall time'
+    sim_span_ns = stamp_ns(last.header) - stamp_ns(first.header)
+    assert 0.8 < sim_span_ns / (wall1 - wall0) < 1.25, 'realtime: simulated ~ wall time'
     assert abs(first.header.stamp.sec - time.time()) < 60, 'stamps are on the system clock'
     assert last.clamp_load == 2500.0, "the controller's clamp load is in use"
 

@@ -74,6 +74,7 @@ def series_of(bag_dir):
     """{path: ([header stamp s], [value])} of every path of PANELS in the bag (rosbags
     decoding, like Foxglove's paths: field, then index)."""
     from clutch_bag.bag_reader import BagReader, MessageDecoder
+    from clutch_common.stamps import join_ns, seconds
     wanted = defaultdict(list)           # topic -> [(path, field, index)]
     for _, series in PANELS:
         for path, _ in series:
@@ -84,7 +85,7 @@ def series_of(bag_dir):
     for raw in BagReader(bag_dir, progress=False).messages(set(wanted)):
         message = decoder.decode(raw)
         stamp = message.header.stamp
-        t = stamp.sec + stamp.nanosec * 1e-9
+        t = seconds(join_ns(stamp.sec, stamp.nanosec))
         for path, field, index in wanted[raw.channel.topic]:
             value = getattr(message, field)
             out[path][0].append(t)
