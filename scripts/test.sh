@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Run the whole test suite against the built workspace (make test), in two tiers: the
-# pure tier first (pytest -m "not ros": no DDS, a few minutes), and only when it passes
-# the ros tier (every test that starts ROS 2 nodes). Both collect pytest.ini's testpaths:
+# quick tier first (pytest -m "not ros and not slow": pure tests, no DDS, about a minute),
+# and only when it passes the rest (-m "ros or slow": every test that starts ROS 2 nodes,
+# and the pure tests that run subprocesses or clusters for seconds). Both collect pytest.ini's testpaths:
 # tests/ and each package's tests beside it (src/*/test). Arguments go to both runs, e.g.
 # scripts/test.sh -x or scripts/test.sh -k lockstep.
 set -euo pipefail
@@ -21,5 +22,5 @@ tier() {            # tier NAME MARKER ARGS...: pytest on one tier; none selecte
     fi
 }
 
-tier pure 'not ros' "$@"
-tier ros ros "$@"
+tier quick 'not ros and not slow' "$@"
+tier second 'ros or slow' "$@"

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow        # subprocess test runs: the second tier
+
 REPO = Path(__file__).resolve().parents[1]
 #: OPENBLAS_CORETYPE -> the core OpenBLAS then reports (its Zen kernels are named Haswell)
 KERNELS = {'Haswell': 'Haswell', 'Zen': 'Haswell', 'Sandybridge': 'Sandybridge'}

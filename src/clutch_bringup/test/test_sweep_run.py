@@ -24,6 +24,8 @@ from clutch_bringup.sweep.store import StoreError, SweepStore
 
 from harness import executable
 
+pytestmark = pytest.mark.slow        # real dask clusters and killed sweeps: the second tier
+
 DASK = Path(sys.executable).with_name('dask')
 
 

@@ -77,6 +77,7 @@ def test_event_location_bisects_a_flat_secant():
     assert 0.0 < tau <= 1e-4 * 1e-13 and steps > 1
 
 
+@pytest.mark.slow
 def test_a_second_process_loads_the_compiled_step_from_the_cache(tmp_path):
     """A node starting up must not compile: the generated module and numba's cache of it
     (and of the kernel's loop compiled against it) are found on disk."""

@@ -196,6 +196,7 @@ print(np.array(rows).tobytes().hex())
 '''
 
 
+@pytest.mark.slow
 def test_the_compiled_step_is_the_same_arithmetic_as_its_source_run_by_cpython():
     """network_step.advance compiled (numba) against the same source run by CPython
     (NUMBA_DISABLE_JIT): every sample to the last bit, the convection's pow and sqrt over
