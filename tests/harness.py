@@ -15,9 +15,10 @@ process group.
 
 Two tiers: a test that starts DDS (rclpy.init, a node's process, a process that starts
 one) carries the `ros` marker (pytestmark for a whole module); `pytest -m "not ros"` is the
-pure tier (`make test` runs its `slow` tests, which take seconds each, with the ros ones). The tier is enforced: a test without the marker that starts DDS in this
-process, or starts a node with the `processes` fixture, fails naming the marker, and the
-processes it starts otherwise see a ROS_DOMAIN_ID that no rcl accepts (rclpy.init fails).
+pure tier (`make test` runs its `slow` tests, which take seconds each, with the ros ones).
+The tier is enforced: a test without the marker that starts DDS in this process, or starts
+a node with the `processes` fixture, fails naming the marker, and the processes it starts
+otherwise see a ROS_DOMAIN_ID that no rcl accepts (rclpy.init fails).
 """
 import fcntl
 import os

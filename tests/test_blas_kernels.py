@@ -7,7 +7,8 @@ one can fail with another: a complex linear solve at h lambda = -3e4 raised
 gave an error instead of the StepStabilityWarning. Each kernel is forced here with
 OPENBLAS_CORETYPE in a subprocess (checked by asking OpenBLAS which core it runs), the pure
 tests that reach numpy's and scipy's linear algebra pass under each, and the stability limit
-of the paper's driveline is the same under all of them. The subprocesses of a kind run side by side.
+of the paper's driveline is the same under all of them. The subprocesses of a kind run side
+by side.
 """
 import json
 import os
@@ -60,12 +61,13 @@ def run_under(cores, argv):
         running[core] = subprocess.Popen([sys.executable, *argv], cwd=REPO, env=env, text=True,
                                          stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     done = {}
-    for core, process in running.items():
-        try:
+    try:
+        for core, process in running.items():
             stdout, stderr = process.communicate(timeout=600)
-        finally:
+            done[core] = subprocess.CompletedProcess(process.args, process.returncode, stdout, stderr)
+    finally:                      # a time-out leaves none of them running
+        for process in running.values():
             process.kill()
-        done[core] = subprocess.CompletedProcess(process.args, process.returncode, stdout, stderr)
     return done
 
 

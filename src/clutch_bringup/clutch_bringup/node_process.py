@@ -8,7 +8,7 @@ import subprocess
 from pathlib import Path
 
 from clutch_common.child_process import (executable_path, signal_group, start_in_group,
-                                         stop_group)
+                                         stop_group, wait_or_kill)
 
 
 class NodeProcess:
@@ -49,11 +49,7 @@ class NodeProcess:
 
     def wait_or_kill(self, timeout_s):
         """Wait for the exit, SIGKILL if it does not come; returns (code, killed)."""
-        code = self.wait(timeout_s)
-        if code is None:
-            self.signal(signal.SIGKILL)
-            return self.process.wait(), True
-        return code, False
+        return wait_or_kill(self.process, timeout_s)
 
     def kill_group(self):
         """Make sure nothing of the group is left (children of the node included)."""

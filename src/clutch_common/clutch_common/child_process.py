@@ -56,17 +56,22 @@ def signal_group(proc, signum):
         pass
 
 
-def stop_group(proc, timeout_s):
-    """SIGINT the group, wait timeout_s [s], SIGKILL if it did not exit; (code, killed)."""
-    if proc.returncode is not None:      # reaped before: its group id is not ours any more
-        return proc.returncode, False
-    if proc.poll() is None:
-        signal_group(proc, signal.SIGINT)
+def wait_or_kill(proc, timeout_s):
+    """Wait timeout_s [s] for proc's exit, SIGKILL the group if it did not come; (code, killed)."""
     try:
         return proc.wait(timeout_s), False
     except subprocess.TimeoutExpired:
         signal_group(proc, signal.SIGKILL)
         return proc.wait(), True
+
+
+def stop_group(proc, timeout_s):
+    """SIGINT the group, then wait_or_kill; (code, killed)."""
+    if proc.returncode is not None:      # reaped before: its group id is not ours any more
+        return proc.returncode, False
+    if proc.poll() is None:
+        signal_group(proc, signal.SIGINT)
+    return wait_or_kill(proc, timeout_s)
 
 
 def exit_description(code):
