@@ -60,9 +60,11 @@ def thermal(processes, *parameters):
 
 
 def player(processes):
-    # the session outlasts the profile (1 s): its last value holds, as run_suite has it
+    # the session outlasts the profile (1 s): its last value holds; its first command waits
+    # for the recorder too (a recorder that found clamp_load late missed the first 43 in CI);
+    # both as run_suite has it
     return ros_run(processes, 'clutch_driver_input', 'profile_player', f'profile:={PROFILE}',
-                   'on_end:=hold')
+                   'on_end:=hold', 'wait_for_subscriber:=dynamics_node,recorder')
 
 
 def recorder(processes, bag):
