@@ -442,3 +442,31 @@ def test_a_namespaced_recorder_keeps_its_own_rigs_statuses_and_log_lines(node, p
                              capture_output=True, text=True, timeout=60)
     assert '  /rigA/dynamics_node (/diagnostics)' in inspect.stdout, inspect.stdout
     assert '  /rigA/thermal_node (/rosout)' in inspect.stdout and 'rigB' not in inspect.stdout
+
+
+def test_the_bag_ends_with_the_recorders_own_final_status(node, processes, tmp_path):
+    """A run shorter than the recorder's 1 Hz status (a 0.4 s lockstep rig in CI) left no
+    status of the recorder in its own bag, or one from before its last messages. At the stop
+    it records its final status, which accounts for every message before it."""
+    from clutch_bag.bag_reader import BagReader, MessageDecoder
+    bag = tmp_path / 'bag'
+    recorder = start_recorder(processes, bag)
+    publisher = node.create_publisher(String, 'short_run', QOS)
+    try:
+        wait_for(lambda: publisher.get_subscription_count() > 0, what='recorder on short_run')
+        for i in range(5):
+            publisher.publish(String(data=str(i)))
+        code = processes.interrupt(recorder)              # at once: no 1 Hz tick after these
+        output = processes.output(recorder)
+        assert code == 0, output
+    finally:
+        node.destroy_publisher(publisher)
+    decoder = MessageDecoder()
+    messages = list(BagReader(bag, progress=False).messages())
+    topic, last = messages[-1].channel.topic, decoder.decode(messages[-1])
+    assert topic == '/diagnostics' and last.status[0].name == '/recorder: bag recording', topic
+    values = {kv.key: kv.value for kv in last.status[0].values}
+    before = len(messages) - 1
+    assert (values['received'], values['written'], values['write_failed']) == (str(before), str(before), '0'), values
+    assert sum(m.channel.topic == '/short_run' for m in messages) == 5
+    assert last.status[0].message == 'recording, no loss'

@@ -14,7 +14,7 @@ bag directory; a file closes (finalized, metadata.yaml rewritten) when the next 
 take it past a limit, in the writes of the housekeeping (bag_writer.py), so a kill -9 leaves
 every closed file complete and memory holds the open file's chunk index only.
 
-Accounting (on /diagnostics at 1 Hz and at exit, never silent): ``received`` messages
+Accounting (on /diagnostics at 1 Hz and at exit, the last status in the bag too, never silent): ``received`` messages
 delivered to the callbacks, ``written`` messages in the bag, ``write_failed`` = received −
 written, ``missing`` messages that never arrived on topics stamped on a period grid
 (clutch_bag.stamp_gaps: the suite's periodic topics, named at exit), and ``dds_lost``
@@ -48,7 +48,7 @@ from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
 
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 
 from clutch_bag import qos_ros, qos_yaml, rig_nodes, schemas
 from clutch_bag.graph_topics import NewTopics, TopicFilter, compile_regex, own_topics_regex
@@ -107,6 +107,7 @@ class Recorder(SuiteNode):
         self.shared = {}            # channel id -> (topic, message class) filtered by rig
         self.other_rigs = {}        # topic -> messages of other rigs' nodes not recorded
         self.subscriptions_by_topic = {}
+        self.record_by_topic = {}   # topic -> the callback that records a message's bytes
         self.pending = []           # (channel id, CDR bytes, log time [ns]) not written yet
         self.written_at_last_flush = 0
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
@@ -168,6 +169,7 @@ class Recorder(SuiteNode):
         def message_lost_callback(status):
             self.dds_lost[topic] += status.total_count_change
 
+        self.record_by_topic[topic] = topic_callback
         qos = qos_ros.subscription_profile([p.qos_profile for p in publishers],
                                            self.queue_depth)
         events = (SubscriptionEventCallbacks(message_lost=message_lost_callback)
@@ -229,7 +231,8 @@ class Recorder(SuiteNode):
         dds_lost = counts['dds_lost'] if isinstance(counts['dds_lost'], int) else 0
         return counts['write_failed'] + max(counts['missing'], dds_lost)
 
-    def diagnostics_timer_callback(self):
+    def status(self):
+        """This recorder's status for /diagnostics: its accounting so far."""
         counts = self.accounting()
         lost = self.lost(counts)
         status = DiagnosticStatus(
@@ -242,7 +245,10 @@ class Recorder(SuiteNode):
                           KeyValue(key='files', value=str(self.writer.file_count))]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_publisher.publish(array)
+        return array
+
+    def diagnostics_timer_callback(self):
+        self.diagnostics_publisher.publish(self.status())
 
     def finish(self, reason):
         self.drain_backlog()
@@ -277,6 +283,17 @@ class Recorder(SuiteNode):
                 break
         self.drained = self.total_received() - at_stop
 
+    def record_final_status(self):
+        """Record this recorder's last status in its own bag, as if it had come back over
+        /diagnostics (a short run can end before the 1 Hz status is recorded; its copy over
+        DDS would come after the bag closed); returns it for publishing after the close."""
+        record = self.record_by_topic.get('/diagnostics')
+        if record is None:          # /diagnostics not recorded (filtered, or not seen yet)
+            return None
+        final_status = self.status()
+        record(serialize_message(final_status))
+        return final_status
+
     def total_received(self):
         return sum(self.received.values())
 
@@ -286,7 +303,11 @@ class Recorder(SuiteNode):
             return True
         self.closed = True
         self.write_pending()
+        final_status = self.record_final_status()
+        self.write_pending()
         self.writer.close()
+        if final_status is not None:
+            self.diagnostics_publisher.publish(final_status)
         counts = self.accounting()
         lost = self.lost(counts)
         missing = ', '.join(f'{topic} {n}' for topic, n in self.missing_by_topic().items())
