@@ -49,6 +49,23 @@ def test_help_lists_every_parameter_and_exits_0(package, name, config):
             assert f'  {parameter} (default' in done.stdout, parameter
 
 
+@pytest.mark.parametrize('package, name, config', NODES + [('clutch_bag', 'player', None),
+                                                            ('clutch_bringup', 'composed_suite', None)])
+def test_ros_arguments_rcl_cannot_parse_exit_2_with_one_line(package, name, config):
+    """`-p name:=` (no value) made every node print rclpy's RCLInvalidROSArgsError traceback."""
+    done = run(package, name, '--ros-args', '-p', 'wait_for_subscriber:=')
+    assert done.returncode == 2 and 'Traceback' not in done.stderr, done.stderr
+    assert done.stderr.strip() == (f"{name}: error: Failed to parse ROS arguments: Couldn't parse "
+                                   "parameter override rule: '-p wait_for_subscriber:='"), done.stderr
+
+
+def test_a_params_file_that_is_not_there_exits_2_with_one_line():
+    done = run('clutch_thermal', 'thermal_node', '--ros-args', '--params-file', '/nonexistent.yaml')
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert "Couldn't parse params file: '--params-file /nonexistent.yaml'" in done.stderr, done.stderr
+    assert ', at /' not in done.stderr
+
+
 def test_every_node_defaults_to_the_realtime_time_base():
     defaults = {}
     for package, name, config in NODES:

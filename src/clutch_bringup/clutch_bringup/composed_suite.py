@@ -19,12 +19,11 @@ import sys
 
 from clutch_bag.foxglove_bridge import FoxgloveBridge
 from clutch_bag.recorder import Recorder
-from clutch_common.node_main import run_nodes
+from clutch_common.node_main import non_ros_args, run_nodes
 from clutch_common.start_gate import node_names
 from clutch_driver_input.profile_player import ProfilePlayer
 from clutch_dynamics.dynamics_node import DynamicsNode
 from clutch_thermal.thermal_node import ThermalNode
-from rclpy.utilities import remove_ros_args
 
 #: the nodes a composed suite can hold, in the order they are created (the dynamics node
 #: last, like run_suite starts it: its peers exist when it looks for them)
@@ -48,7 +47,7 @@ def main(args=None):
     argv = list(sys.argv if args is None else args)
     parser = argparse.ArgumentParser(prog='composed_suite', add_help=False)
     parser.add_argument('--nodes', default=DEFAULT_NODES)
-    known, rest = parser.parse_known_args(remove_ros_args(argv)[1:])
+    known, rest = parser.parse_known_args(non_ros_args(argv, 'composed_suite')[1:])
     try:
         classes = node_classes(known.nodes)
     except ValueError as error:
