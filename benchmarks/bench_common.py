@@ -128,6 +128,7 @@ class Children:
     def __init__(self, log_dir=None):
         self._own_dir = log_dir is None
         self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix='bench-logs-'))
+        self.log_dir.mkdir(parents=True, exist_ok=True)     # --log-dir DIR need not exist
         self.procs = {}
         self.stop_timeouts = {}
 

@@ -25,7 +25,7 @@ restart that did not pass (with the graph as this process sees it).
 Run:  source scripts/env.sh
       python benchmarks/bench_restart.py [--cycles 100] [--node thermal|dynamics|both]
                                           [--time-mode realtime|lockstep] [--hogs 2]
-                                          [--transport default|udp]
+                                          [--transport default|udp] [--realtime-priority N]
 """
 import argparse
 import math
@@ -135,8 +135,9 @@ class Observer:
 class Suite:
     """The processes of the benchmark (module doc)."""
 
-    def __init__(self, children, time_mode, hogs):
+    def __init__(self, children, time_mode, hogs, realtime_priority=None):
         self.children, self.time_mode = children, time_mode
+        self.realtime_priority = realtime_priority
         for k in range(hogs):
             children.start(f'hog{k}', [sys.executable, '-c', 'while True: pass'])
         self.starts = {'thermal': 0, 'dynamics': 0}
@@ -156,6 +157,8 @@ class Suite:
                    '-p', f'default_lining_temperature_C:={DEFAULT_LINING_C}']
         if self.time_mode == 'realtime':
             command += ['-p', f'accepted_source_id:={SOURCE_ID}']
+        if self.realtime_priority is not None:
+            command += ['-p', f'realtime_priority:={self.realtime_priority}']
         return command
 
     def start(self, node):
@@ -268,7 +271,7 @@ def run(args):
     with Children(args.log_dir) as children:
         observer = Observer()
         try:
-            suite = Suite(children, args.time_mode, args.hogs)
+            suite = Suite(children, args.time_mode, args.hogs, args.realtime_priority)
             if not observer.spin_until(lambda: len(observer.temperatures) > 200, START_TIMEOUT_S):
                 raise BenchError('the suite did not start: ' + children.tail('dynamics-1'))
             print(f'bench_restart: {args.time_mode} suite running, user data {args.transport} (ROS_DOMAIN_ID '
@@ -318,6 +321,9 @@ def main():
     parser.add_argument('--transport', choices=('default', 'udp'), default='default',
                         help="the nodes' user data: rmw_fastrtps's default (shared memory on one "
                              'machine) or UDP (CLUTCH_USER_DATA_TRANSPORT=udp)')
+    parser.add_argument('--realtime-priority', type=int, metavar='N',
+                        help="the dynamics node's realtime_priority (default: the node's; 0: the "
+                             'normal scheduler, e.g. beside other measurements)')
     parser.add_argument('--verbose', action='store_true')
     parser.add_argument('--log-dir', help='keep the processes\' logs here')
     parser.add_argument('--role', choices=('bench', 'controller'), default='bench', help=argparse.SUPPRESS)
