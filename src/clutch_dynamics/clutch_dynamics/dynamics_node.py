@@ -125,8 +125,8 @@ class DynamicsNode(SuiteNode):
             self.coupling = LockstepCoupling(settings, self.guard)
         if self.time_mode == 'realtime':
             realtime.apply(p['realtime_priority'], self.get_logger())
-        self.get_logger().info('compiling the driveline kernel (numba; cached on disk after '
-                               'the first run, which can take a minute) ...')
+        self.get_logger().info('loading the driveline kernel (numba: compiled once and cached '
+                               'on disk; the first run can take a minute) ...')
         self.compile_kernel()
         self.add_on_set_parameters_callback(self.parameters_callback)
 
