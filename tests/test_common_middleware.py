@@ -85,6 +85,29 @@ def test_files_without_locks_are_stale_only_when_no_process_maps_them(tmp_path):
 
 
 
+def test_a_dead_readers_port_that_a_live_writer_maps_is_held_not_taken_over(tmp_path):
+    """A restarted participant took the dead one's port number (its lock file not held) and
+    listened on a new segment of that name while live writers pushed into the old one: the
+    restarted node heard nothing. Such a port now stays until nobody maps it, and the next
+    process holds its lock, so that Fast DDS takes the port for busy."""
+    dead = ['fastrtps_port7411', 'fastrtps_port7411_el', 'sem.fastrtps_port7411_mutex']
+    forgotten = ['fastrtps_port7001', 'fastrtps_port7001_el']     # dead, mapped by nobody
+    touch(tmp_path, *dead, *forgotten)
+    with open(tmp_path / 'fastrtps_port7411', 'r+b') as segment:
+        mapping = mmap.mmap(segment.fileno(), 4096)                  # a live writer's mapping
+        try:
+            stale, _, mapped_dead = middleware._scan(tmp_path, unmapped=False, exiting=False)
+            assert stale == sorted(forgotten) and mapped_dead == ['fastrtps_port7411']
+            assert middleware.hold_dead_ports(tmp_path, mapped_dead) == ['fastrtps_port7411']
+            with pytest.raises(OSError):                             # as Fast DDS tries it
+                hold(tmp_path / 'fastrtps_port7411_el')
+            assert middleware.remove_stale(tmp_path, unmapped=False) == sorted(forgotten)
+        finally:
+            mapping.close()
+    os.close(middleware._held_ports.pop('fastrtps_port7411'))        # this "process" ends
+    assert middleware.stale_files(tmp_path, unmapped=False) == sorted(dead)   # unmapped now
+
+
 def test_a_live_python_semaphore_is_never_stale():
     """glibc's sem_open maps a temporary file and links it to the semaphore's name, so a
     semaphore that only its creator holds (a dask worker's, before its child opened it) is
@@ -133,3 +156,71 @@ def test_with_user_data_over_udp_a_process_listens_on_no_shared_memory_port(tmp_
         assert 'fastrtps_port' in ports, result.stdout
     else:
         assert ports == 'PORTS []', result.stdout
+
+
+PEER = textwrap.dedent('''
+    import sys
+    from clutch_common import middleware
+    middleware.prepare()
+    import rclpy
+    from std_msgs.msg import String
+    rclpy.init()
+    node = rclpy.create_node(sys.argv[1])
+    if sys.argv[1] == 'talker':
+        publisher = node.create_publisher(String, 'restart_probe', 10)
+        node.create_timer(0.01, lambda: publisher.publish(String(data='hello')))
+    else:
+        heard = []
+        def callback(msg):
+            if not heard:
+                print('HEARD', flush=True)
+            heard.append(msg)
+        node.create_subscription(String, 'restart_probe', callback, 10)
+    print('READY', flush=True)
+    rclpy.spin(node)
+''')
+
+
+def shm_ports_mapped(pid):
+    """{fastrtps_port<N>: inodes of the segments of that name that process pid maps}."""
+    mapped = {}
+    with open(f'/proc/{pid}/maps') as maps:
+        for line in maps:
+            if '/dev/shm/fastrtps_port' in line:
+                fields = line.split()
+                name = fields[5].split('/dev/shm/')[1]
+                mapped.setdefault(name, set()).add(int(fields[4]))
+    return mapped
+
+
+@pytest.mark.ros
+def test_a_restarted_listener_never_takes_a_port_a_live_writer_still_pushes_into(processes):
+    """Issue 21: a node restarted after kill -9 took the dead one's shared-memory port numbers
+    (its user data and its graph reader's) on new segments, while the live writers still
+    pushed into the old ones, and heard nothing for a second or more (or, when the writer's
+    watchdog never judged the dead listener, never). The writer is stopped (SIGSTOP: its
+    watchdog cannot drop the old segment meanwhile); the restarted listener listens on no
+    port name whose old segment the writer maps, and hears the writer once it goes on. (A
+    process that removes dead ports' files meanwhile - `fastdds shm clean`, or this suite
+    before this change - makes the port look new, and the test fail.)"""
+    import signal
+
+    def start(role):
+        return processes.spawn(role, [sys.executable, '-c', PEER, role])
+
+    talker = start('talker')
+    first = start('listener')
+    processes.wait_for_output(first, 'HEARD')
+    os.kill(talker.pid, signal.SIGSTOP)
+    try:
+        first.kill()
+        first.wait()
+        second = start('listener')
+        processes.wait_for_output(second, 'READY')
+        talker_maps = shm_ports_mapped(talker.pid)
+        old_segments = {name for name, inodes in shm_ports_mapped(second.pid).items()
+                        if name in talker_maps and talker_maps[name] - inodes}
+        assert not old_segments, f'{old_segments}: the talker pushes into old segments of these'
+    finally:
+        os.kill(talker.pid, signal.SIGCONT)
+    processes.wait_for_output(second, 'HEARD', timeout_s=30.0)

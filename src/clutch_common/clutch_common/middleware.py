@@ -2,17 +2,27 @@
 
 rmw_fastrtps_cpp (Fast DDS 2.14, the PyPI and Jazzy default) carries the data of processes
 on one machine over shared memory: each reader listens on a port, a segment in /dev/shm
-named after its port number, that every writer to it opens by name and keeps open
-(SharedMemTransport::find_port). A participant restarted after kill -9 takes the dead one's
-port numbers, and a writer that opens a port judges the port's listeners by their activity
-within healthy_check_timeout_ms (1 s) and replaces the segment of a port that fails
-(SharedMemGlobal::open_port_internal) - a listener that got no CPU for that long fails. With
-shared memory a node restarted beside two CPU-bound processes sometimes stayed matched and
-deaf, or was never heard (measured: benchmarks/bench_restart.py, README Reliability;
-upstream reports of the same symptom: eProsima/Fast-DDS #5053, #2811, #5469); which of these
-paths loses the reader was not pinned down. Under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-rmw_fastrtps 8.4.3 adds the shared-memory transport itself (with its default settings), so a
-profile cannot remove the transport, only keep it unused.
+named after its port number (fastrtps_port<N>, with the lock file fastrtps_port<N>_el that
+the listening process holds), that every writer to it opens by name once and keeps mapped
+(SharedMemTransport::find_port). A participant takes the lowest port numbers that no live
+process holds: its user data port from its participant ID, and the port of its graph
+reader (ros_discovery_info, which rmw_fastrtps opens with unique network flows: the lowest
+free port from 7000). After kill -9 and a restart those are the dead participant's. The
+restarted one resets the dead segment (a "zombie": its lock file not held) and listens on a
+new segment of the same name, while the live writers go on pushing into the old one until
+their watchdog judges its listener dead (SharedMemGlobal::Port::WatchTask: a listener
+frozen for healthy_check_timeout_ms, 1 s, or never, when it died neither waiting nor
+processing). Meanwhile the restarted node hears nothing from them - its graph lacks their
+node names, so a start gate waiting for a named node waits too - measured in the restart
+benchmark as restarts heard 5 s late or never (benchmarks/bench_restart.py; upstream reports
+of the same symptom: eProsima/Fast-DDS #5053, #2811, #5469). So each process of the suite
+holds the lock of every dead reader's port that a live process still maps (`prepare`,
+`hold_dead_ports`) for its life: Fast DDS takes the port for busy and moves on to the next
+number, so no restarted participant listens where live writers still push into a dead
+segment; once no process maps it, the port is removed as stale. Under
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST rmw_fastrtps 8.4.3 adds the shared-memory transport
+itself (with its default settings), so a profile cannot remove the transport (or lengthen
+its watchdog), only keep it unused.
 
 User data over UDP instead (CLUTCH_USER_DATA_TRANSPORT=udp, or FAST_DDS_PROFILE named in
 FASTRTPS_DEFAULT_PROFILES_FILE by hand) took the deafness away in the restart benchmark,
@@ -29,14 +39,15 @@ So every process of the suite (`prepare`):
   CLUTCH_USER_DATA_TRANSPORT=udp and the environment names no Fast DDS profile of its own:
   then the participant's default unicast locators of FAST_DDS_PROFILE are UDPv4 only and
   every other participant sends to it over UDP;
+- holds the lock files of dead readers' ports that live writers still map (above);
 - removes what processes that died left in /dev/shm (`remove_stale`): Fast DDS's own
   segments and ports whose lock files no live process holds (what `fastdds shm clean`
-  removes), ports without a lock file and port mutexes that no live process has mapped,
-  and Python's multiprocessing semaphores that no live process has mapped (by inode: glibc's
-  sem_open maps a temporary file and links it to the semaphore's name, so a live
-  semaphore's name can be in no process's maps). Killed processes
-  leave them (about 900 files after a run of the tests); Fast DDS takes a dead one's port
-  over at the next start but never removes the rest.
+  removes; a port once no live process maps it either), ports without a lock file and
+  port mutexes that no live process has mapped, and Python's multiprocessing semaphores
+  that no live process has mapped (by inode: glibc's sem_open maps a temporary file and
+  links it to the semaphore's name, so a live semaphore's name can be in no process's
+  maps). Killed processes leave them (about 900 files after a run of the tests); Fast DDS
+  never removes them.
 """
 import fcntl
 import os
@@ -56,14 +67,42 @@ _PYTHON_SEMAPHORE = re.compile(r'sem\.mp-[\w-]+$')
 
 
 def prepare(environ=os.environ):
-    """Set up the middleware of this process (module doc) and remove the Fast DDS files whose
-    locks no process holds (the quick part of remove_stale: start-up time matters); call
-    before rclpy.init. Returns the names of the files removed."""
+    """Set up the middleware of this process (module doc): remove the Fast DDS files whose
+    locks no process holds (the quick part of remove_stale: start-up time matters) and hold
+    the ports that dead readers left to live writers; call before rclpy.init. Returns the
+    names of the files removed."""
     if (environ.get(TRANSPORT_VARIABLE, '') == 'udp'
             and environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') == 'rmw_fastrtps_cpp'
             and not any(environ.get(name) for name in PROFILE_VARIABLES)):
         environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(FAST_DDS_PROFILE)
-    return remove_stale(unmapped=False)
+    stale, _, dead_ports = _scan(SHM_DIR, unmapped=False, exiting=False)
+    hold_dead_ports(SHM_DIR, dead_ports)
+    return _remove(SHM_DIR, stale)
+
+
+#: the lock files of dead readers' ports this process holds (hold_dead_ports), open for its life
+_held_ports = {}
+
+
+def hold_dead_ports(shm_dir, ports):
+    """Take the exclusive lock of each of ports (a dead reader's port that a live writer still
+    maps, _scan) for the life of this process, so that its participant does not take the
+    port over (module doc). Returns the ports held."""
+    for port in ports:
+        lock = shm_dir / f'{port}_el'
+        if port in _held_ports or not lock.exists():
+            continue
+        try:
+            fd = os.open(lock, os.O_RDONLY)
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:        # taken meanwhile (a participant, or another process's hold)
+            os.close(fd)
+            continue
+        _held_ports[port] = fd
+    return [port for port in ports if port in _held_ports]
 
 
 def _is_locked(path):
@@ -107,35 +146,55 @@ def stale_files(shm_dir=SHM_DIR, unmapped=True, exiting=False):
 def _scan(shm_dir, unmapped, exiting):
     """The files of shm_dir that processes which died left (module doc), owned by this user:
     a Fast DDS segment or port with its lock files when none of them is held (Fast DDS holds
-    them while it lives), with its port mutex; and (unmapped, which reads every process's
+    them while it lives), with its port mutex - a port only once no process maps it (a dead
+    reader's port that a live writer maps stays, and is returned to be held); and (unmapped
+    or dead ports, which reads every process's
     /proc/<pid>/maps: about 0.2 s) when no process has them mapped, a segment or port without
     lock files (a writer creates the port of a reader not there yet, and locks nothing), a
     port mutex without its port, a Python multiprocessing semaphore. exiting: this process's
     own mappings do not count (its participants are shut down; rmw_fastrtps unmaps them only
     when the process ends, and the last process of a run would keep them for good).
-    Returns (sorted stale names, pids of the other processes that map a lock-less file)."""
+    Returns (sorted stale names, pids of the other processes that map a lock-less file or a
+    dead port, sorted dead ports that a live process maps)."""
+    inodes = {}
     try:
-        inodes = {entry.name: entry.inode() for entry in os.scandir(shm_dir)
-                  if entry.is_file(follow_symlinks=False) and entry.stat().st_uid == os.getuid()}
+        for entry in os.scandir(shm_dir):
+            try:
+                if entry.is_file(follow_symlinks=False) and entry.stat().st_uid == os.getuid():
+                    inodes[entry.name] = entry.inode()
+            except OSError:        # removed meanwhile (another process cleaning, a port closing)
+                continue
     except OSError:
-        return [], set()
+        return [], set(), []
     names = set(inodes)
     locks = {}                     # segment or port -> its lock files
     for name in names:
         if (match := _LOCK.match(name)):
             locks.setdefault(match.group(1), []).append(name)
     stale = set()
+    dead_ports = []                # a dead reader's port: stale once no live writer maps it
     for owner, owner_locks in locks.items():
         if not any(_is_locked(shm_dir / lock) for lock in owner_locks):
+            if owner in names and owner.startswith('fastrtps_port'):
+                dead_ports.append(owner)
+                continue
             stale.update(owner_locks)
             stale.update(name for name in (owner, f'sem.{owner}_mutex') if name in names)
     unguarded = [name for name in names - stale
                  if (_OWNER.match(name) and name not in locks) or _PYTHON_SEMAPHORE.match(name)
                  or ((match := _PORT_MUTEX.match(name)) and match.group(1) not in names)]
     holders = set()
-    if unmapped and unguarded:
+    mapped_dead_ports = []
+    if dead_ports or (unmapped and unguarded):
         mapped = _mapped_inodes(shm_dir, os.getpid() if exiting else None)
-        for name in unguarded:
+        for port in dead_ports:
+            if inodes[port] in mapped:     # kept whole, and held by the next process (prepare)
+                mapped_dead_ports.append(port)
+                holders.update(mapped[inodes[port]])
+            else:
+                stale.update(locks[port])
+                stale.update(name for name in (port, f'sem.{port}_mutex') if name in names)
+        for name in unguarded if unmapped else ():
             if inodes[name] not in mapped:
                 stale.add(name)
                 mutex = f'sem.{name}_mutex'
@@ -143,7 +202,18 @@ def _scan(shm_dir, unmapped, exiting):
                     stale.add(mutex)
             else:
                 holders.update(mapped[inodes[name]])
-    return sorted(stale), holders
+    return sorted(stale), holders, sorted(mapped_dead_ports)
+
+
+def _remove(shm_dir, names):
+    removed = []
+    for name in names:
+        try:
+            os.unlink(shm_dir / name)
+            removed.append(name)
+        except OSError:            # removed by another process meanwhile
+            pass
+    return removed
 
 
 def remove_stale(shm_dir=SHM_DIR, unmapped=True, exiting=False):
@@ -154,14 +224,8 @@ def remove_stale(shm_dir=SHM_DIR, unmapped=True, exiting=False):
     its writers' last messages to readers already gone create those readers' ports again
     (a writer opening a missing port creates it, without a lock), so the last process of a
     run leaves nothing behind."""
-    stale, holders = _scan(shm_dir, unmapped, exiting)
-    removed = []
-    for name in stale:
-        try:
-            os.unlink(shm_dir / name)
-            removed.append(name)
-        except OSError:            # removed by another process meanwhile
-            pass
+    stale, holders, _ = _scan(shm_dir, unmapped, exiting)
+    removed = _remove(shm_dir, stale)
     if exiting:
         holders.add(os.getpid())
         import subprocess
