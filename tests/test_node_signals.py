@@ -80,3 +80,28 @@ def test_signals_to_the_process_group_end_the_node_cleanly(processes, tmp_path, 
     assert not [bad for bad in BAD_OUTPUT if bad in output], output
     if name in ('recorder', 'composed_suite') and (tmp_path / 'bag').exists():
         assert (tmp_path / 'bag' / 'metadata.yaml').is_file(), 'the bag was finalized'
+
+
+HANGING_TEARDOWN = '''
+import sys, time
+import rclpy
+rclpy.try_shutdown = lambda *args, **kwargs: time.sleep(120)   # a peer that never lets go
+from clutch_bag.recorder import main
+sys.exit(main(['recorder', '--ros-args', '-p', f'output:={sys.argv[1]}']))
+'''
+
+
+def test_a_middleware_teardown_that_hangs_does_not_keep_a_finished_node_alive(processes, tmp_path):
+    """Issue 24: once a recorder had not ended 30 s after Ctrl-C (its bag was finalized, the
+    middleware's teardown waited on a peer). After the nodes finished, tearing rclpy down
+    may take EXIT_GRACE_S; then the process exits with its code and says so."""
+    import sys
+    from clutch_common.node_main import EXIT_GRACE_S
+    bag = tmp_path / 'bag'
+    proc = processes.spawn('recorder', [sys.executable, '-c', HANGING_TEARDOWN, str(bag)])
+    processes.wait_for_output(proc, 'recording to')
+    code = processes.interrupt(proc, timeout=EXIT_GRACE_S + 30.0)   # far below the 120 s hang
+    output = processes.output(proc)
+    assert code == 0, output
+    assert f'did not shut down within {EXIT_GRACE_S:g} s after the nodes finished' in output
+    assert (bag / 'metadata.yaml').is_file(), output          # finalized before the exit
