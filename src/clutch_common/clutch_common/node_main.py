@@ -26,7 +26,10 @@ What every node gets from it:
 - housekeeping (diagnostics, a bag flush, graph polling: `SuiteNode.create_housekeeping`)
   and the garbage collector run in the slack between deadlines, never in the last
   HOUSEKEEPING_SLACK_NS before the next, so half a millisecond of diagnostics does not make
-  a 1 kHz period late (a task is run anyway once it is a whole period of its own overdue);
+  a 1 kHz period late (a task is run anyway once it is a whole period of its own overdue).
+  A task due less than TASK_WAIT_NS before a deadline waits for that deadline's wake-up
+  and runs after the deadline's work: no wake-up of its own, and a task that could not
+  run (too close to the deadline) is never waited for in a loop of empty waits;
 - the middleware set up before rclpy.init (clutch_common.middleware: what dead processes
   left in /dev/shm removed, at the start and at the exit; user data over UDP on request);
 - exit codes: 0 done or stopped, 1 a node failed (named on stderr, with the traceback of
@@ -63,6 +66,7 @@ MAX_WAIT_S = 0.1            # the loop looks at the stop flag at least this ofte
 HOUSEKEEPING_SLACK_NS = 400_000   # housekeeping starts only this long or more before a deadline
 LOCAL_SLICE_NS = 2_000_000  # local messages are served in slices of this long at most [ns]
 COALESCE_NS = 100_000       # deadlines this close after the earliest share its wake-up [ns]
+TASK_WAIT_NS = 2_000_000    # a task due this long or less before a deadline runs in its wake-up [ns]
 GC_YOUNG_PERIOD_NS = 100_000_000  # collect the young generations this often [ns]
 GC_FULL_PERIOD_NS = 10_000_000_000   # and everything (what the run made) this often [ns]
 DRAIN_S = 0.3               # after the producers finished: their last messages reach the recorder [s]
@@ -301,7 +305,7 @@ def _spin(executor, nodes, stop):
         if any(queues):
             timeout_ns = 0
         else:
-            wake = min(now + max_wait_ns, _task_wake(next_task_ns, next_deadline),
+            wake = min(now + max_wait_ns, _task_wake(next_task_ns, next_deadline, now),
                        _coalesced(deadlines, now + max_wait_ns))
             timeout_ns = max(0, wake - now)
         # one DDS event (another process's message, a service, a timer), or the timeout:
@@ -310,12 +314,15 @@ def _spin(executor, nodes, stop):
         spin_once(timeout_sec=timeout_ns / NS_PER_S)
 
 
-def _task_wake(next_task_ns, next_deadline):
-    """When the next housekeeping task can run: at its due time, or, where that leaves less
-    than HOUSEKEEPING_SLACK_NS before the next deadline, right after that deadline (not in a
-    loop of empty waits until it has passed)."""
-    if next_deadline is None or next_deadline - next_task_ns >= HOUSEKEEPING_SLACK_NS:
-        return next_task_ns
+def _task_wake(next_task_ns, next_deadline, now_ns):
+    """When to wake for the next housekeeping task: at its due time (now, for a task
+    overdue) when the next deadline is more than TASK_WAIT_NS after it; else at that
+    deadline, after whose work the task runs in the same wake-up. (An overdue task that
+    could not run because the deadline was too close used to mean a wake-up now, again
+    and again until the deadline: spin_once with no timeout, 4 times a period in some runs.)"""
+    due = max(next_task_ns, now_ns)
+    if next_deadline is None or next_deadline - due > TASK_WAIT_NS:
+        return due
     return next_deadline
 
 
