@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from clutch_common.compiled import entry_point
+
 from . import kernel, stability
 from .friction import FrictionMode, effective_radius, load_lining
 from .parameters import DEFAULT_TOPOLOGY, data_path, load_parameters
@@ -22,6 +24,8 @@ from .topology import assemble, load_topology
 from .kernel_codegen import generated_integrator
 from .methods import tableau
 from .modes import proportional_shaft_damping
+
+_FLOAT64 = np.dtype(np.float64)
 
 #: the publish period the model's step divides unless told otherwise (1 kHz) [s]
 DEFAULT_PERIOD_S = 1e-3
@@ -166,6 +170,7 @@ class DrivelineSimulator:
         self.integrator = generated_integrator(self.model, method) if generated_step else kernel
         self._buf = np.empty((4, n))
         self._wbuf = np.empty((2, 4))
+        self._advance_record = None      # integrator.advance_record's compiled entry point
         self._driving = self.names.index(topology.clutch_driving)
         self._driven = self.names.index(topology.clutch_driven)
 
@@ -267,10 +272,19 @@ class DrivelineSimulator:
         self.clamp_load = float(clamp_load_N)
         self.lining_temperature = float(lining_temperature_C)
         t0, self.t = self.t, float(t_end)
-        return self.integrator.advance_record(
-            self.q, self.v, self.w, self.state, t0, self.t, self.step_s, self.clamp_load,
-            self.lining_temperature, demand, brake, self.model, self._work, self._buf,
-            self._wbuf, row)
+        advance = self._advance_record
+        if row.strides != (8,) or row.dtype is not _FLOAT64:
+            advance = self.integrator.advance_record      # another kind of row: the dispatcher
+        elif advance is None:
+            # the kernel's version for this simulator's arrays and a contiguous float64 row,
+            # called without the dispatcher from now on (clutch_common.compiled: 5 us a period)
+            advance = self._advance_record = entry_point(
+                self.integrator.advance_record, self.q, self.v, self.w, self.state, t0, self.t,
+                self.step_s, self.clamp_load, self.lining_temperature, demand, brake,
+                self.model, self._work, self._buf, self._wbuf, row)
+        return advance(self.q, self.v, self.w, self.state, t0, self.t, self.step_s,
+                       self.clamp_load, self.lining_temperature, demand, brake, self.model,
+                       self._work, self._buf, self._wbuf, row)
 
     def run(self, t_ends, clamp_loads_N, lining_temperatures_C, engine_torque_demands_Nm=None,
             brake_torques_Nm=None, out=None):

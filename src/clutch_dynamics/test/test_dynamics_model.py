@@ -497,3 +497,15 @@ def test_the_dynamics_nodes_help_names_the_model_step_it_takes():
     from clutch_dynamics.dynamics_node import PARAMETERS
     text = PARAMETERS['step_s'].default_text
     assert f'{DrivelineSimulator.from_config().step_s:.6g} s' in text and '1/6 ms' in text
+
+
+def test_advance_record_calls_the_kernel_without_its_dispatcher_and_any_row_gets_the_same_bits():
+    contiguous, strided = DrivelineSimulator.from_config(), DrivelineSimulator.from_config()
+    width = contiguous.record().size
+    rows, columns = np.empty((3, width)), np.empty((width, 3))
+    for k in range(3):
+        t_end = (k + 1) * 1e-3
+        assert contiguous.advance_record(t_end, 2000.0, 60.0, rows[k])
+        assert strided.advance_record(t_end, 2000.0, 60.0, columns[:, k])   # the dispatcher's
+    assert contiguous._advance_record is not None, 'the compiled entry point is kept'
+    assert rows.tobytes() == np.ascontiguousarray(columns.T).tobytes()

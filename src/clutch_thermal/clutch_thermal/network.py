@@ -38,6 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from clutch_common.compiled import entry_point
 from clutch_thermal import network_step as step
 from clutch_thermal.parameters import ThermalParameters, load_parameters
 
@@ -131,6 +132,9 @@ class ThermalNetwork:
         #: the stepped state (network_step.S_*): time, work consumed, temperatures, books
         self.state = np.zeros(step.N_STATE)
         self.state[[step.S_DISC, step.S_FLYWHEEL, step.S_PRESSURE_PLATE]] = p.initial_temperature_C
+        #: network_step.advance for these two arrays and floats, without numba's dispatcher
+        #: (clutch_common.compiled), made at the first advance
+        self._advance = None
 
     def _coefficients(self, p):
         """What the compiled step needs of the parameters, as network_step.C_* (the squares
@@ -213,8 +217,10 @@ class ThermalNetwork:
         Raises ValueError (network unchanged) when t_end is not after ``t``, the work is not
         finite or decreases, or a speed is not finite.
         """
-        code = step.advance(self.state, self.coefficients, float(t_end), float(friction_work_J),
-                            float(flywheel_speed_rad_s), float(disc_speed_rad_s))
+        if self._advance is None:
+            self._advance = entry_point(step.advance, self.state, self.coefficients, 0.0, 0.0, 0.0, 0.0)
+        code = self._advance(self.state, self.coefficients, float(t_end), float(friction_work_J),
+                             float(flywheel_speed_rad_s), float(disc_speed_rad_s))
         if code != step.OK:
             raise ValueError(self.step_problem(code, t_end, friction_work_J, flywheel_speed_rad_s,
                                                disc_speed_rad_s))

@@ -264,3 +264,13 @@ def test_a_stray_contact_is_rejected_and_the_session_goes_on():
                         'continued the session before it',
                         'the same stamp as the last contact; dropped']
     assert books.sessions == 1 and books.offset_J == 0.0
+
+
+def test_advance_calls_the_compiled_step_without_its_dispatcher_with_the_same_bits():
+    from clutch_thermal import network_step
+    network = ThermalNetwork.from_config(lining='new')
+    state = network.state.copy()
+    network.advance(1e-3, 5.0, 200.0, 150.0)
+    assert network._advance is not None, 'the compiled entry point is kept'
+    assert network_step.advance(state, network.coefficients, 1e-3, 5.0, 200.0, 150.0) == network_step.OK
+    assert network.state.tobytes() == state.tobytes()

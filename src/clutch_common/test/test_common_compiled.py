@@ -1,0 +1,19 @@
+"""clutch_common.compiled: a numba function's entry point computes what its dispatcher does."""
+import numpy as np
+from numba import njit
+
+from clutch_common.compiled import entry_point
+
+
+@njit(cache=False, _nrt=False)
+def scaled_sum(values, factor, out):
+    out[0] = values.sum() * factor
+    return out[0] > 0.0
+
+
+def test_the_entry_point_computes_what_the_dispatcher_computes():
+    values, out, expected = np.arange(5.0), np.zeros(1), np.zeros(1)
+    call = entry_point(scaled_sum, values, 2.5, out)
+    assert call is not scaled_sum
+    assert call(values, 2.5, out) == scaled_sum(values, 2.5, expected)
+    assert out.tobytes() == expected.tobytes()
