@@ -221,3 +221,13 @@ def test_timing_histogram_percentiles_are_within_one_bin_above_the_exact_ones(du
     assert histogram.max_ns == max(durations)
     histogram.reset()
     assert histogram.percentiles_ns([50]) == [] and histogram.count == 0
+
+
+def test_timing_histogram_adds_a_sample_without_a_python_call():
+    from clutch_common.timing_histogram import TimingHistogram
+    histogram = TimingHistogram()
+    assert type(histogram.add).__name__ == 'builtin_function_or_method'   # the 1 kHz paths' cost
+    histogram.add(25_000)
+    histogram.reset()
+    histogram.add(-5)                     # counts as 0: the first bin's upper edge, capped at the max
+    assert histogram.count == 1 and histogram.percentiles_ns([50]) == [-5] and histogram.max_ns == -5

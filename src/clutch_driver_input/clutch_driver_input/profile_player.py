@@ -121,8 +121,7 @@ class ProfilePlayer(SuiteNode):
         """Publish the profile's values for a grid stamp [ns] (the held ones while paused)."""
         t_s = self._playhead.profile_time_s(stamp_ns)
         profile = self._profile
-        self._publish(stamp_ns, profile.clamp_load(t_s), profile.pedal_position(t_s),
-                      *profile.driver_inputs(t_s))
+        self._publish(stamp_ns, *profile.command(t_s))
         if (self._on_end == 'exit' and t_s >= profile.duration
                 and self._playhead.state is PlayerState.PLAYING):
             self.publish_final('profile ended')

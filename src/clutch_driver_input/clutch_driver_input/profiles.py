@@ -79,18 +79,6 @@ class Profile:
             return self._signal_at(t_s)
         return np.full(np.shape(t_s), np.nan)
 
-    def _scalar_at(self, column, t_s):
-        """interpolate_scalar of a column ('signal' or a channel) at one time."""
-        if self._lists is None:          # the samples as Python floats, made on first use
-            lists = {name: values.tolist() for name, values in self.channels.items()}
-            lists['signal'], lists['time'] = self.values.tolist(), self.times_s.tolist()
-            object.__setattr__(self, '_lists', lists)
-        return interpolate_scalar(self._lists['time'], self._lists[column], float(t_s),
-                                  self.interpolation)
-
-    def _signal_at_scalar(self, t_s):
-        return self._scalar_at('signal', t_s)
-
     def driver_inputs_at(self, t_s):
         """(engine torque demand [N m], NaN = not commanded; brake torque [N m]) at profile
         times ``t_s`` (ndarray); without the channel: NaN and 0."""
@@ -100,24 +88,39 @@ class Profile:
                  if BRAKE_TORQUE in self.channels else np.zeros(np.shape(t_s)))
         return demand, np.where(np.isnan(brake), 0.0, brake)
 
+    def command(self, t_s):
+        """What the player publishes at profile time ``t_s`` [s] (float), in one call: (clamp
+        load [N], pedal position [1] or NaN for a clamp-load profile, engine torque demand
+        [N m] or None when not commanded, brake torque [N m]); the values of clamp_load_at,
+        pedal_position_at and driver_inputs_at at that time."""
+        lists = self._lists
+        if lists is None:                # the samples as Python floats, made on first use
+            lists = {name: values.tolist() for name, values in self.channels.items()}
+            lists['signal'], lists['time'] = self.values.tolist(), self.times_s.tolist()
+            object.__setattr__(self, '_lists', lists)
+        t_s, times, mode = float(t_s), lists['time'], self.interpolation
+        signal = interpolate_scalar(times, lists['signal'], t_s, mode)
+        if self.signal == CLAMP_LOAD:
+            load, pedal = signal, math.nan
+        else:
+            load, pedal = float(self.pedal_curve.clamp_load_at(signal)), signal
+        demand = (interpolate_scalar(times, lists[ENGINE_TORQUE_DEMAND], t_s, mode)
+                  if ENGINE_TORQUE_DEMAND in self.channels else math.nan)
+        brake = (interpolate_scalar(times, lists[BRAKE_TORQUE], t_s, mode)
+                 if BRAKE_TORQUE in self.channels else 0.0)
+        return load, pedal, (None if math.isnan(demand) else demand), (0.0 if math.isnan(brake) else brake)
+
     def driver_inputs(self, t_s):
         """driver_inputs_at at one time: (demand [N m] or None when not commanded, brake [N m])."""
-        demand = self._scalar_at(ENGINE_TORQUE_DEMAND, t_s) if ENGINE_TORQUE_DEMAND in self.channels \
-            else math.nan
-        brake = self._scalar_at(BRAKE_TORQUE, t_s) if BRAKE_TORQUE in self.channels else 0.0
-        return (None if math.isnan(demand) else demand), (0.0 if math.isnan(brake) else brake)
+        return self.command(t_s)[2:]
 
     def clamp_load(self, t_s):
         """Clamp load [N] at profile time ``t_s`` [s] (float); equal to clamp_load_at."""
-        if self.signal == CLAMP_LOAD:
-            return self._signal_at_scalar(t_s)
-        return float(self.pedal_curve.clamp_load_at(self._signal_at_scalar(t_s)))
+        return self.command(t_s)[0]
 
     def pedal_position(self, t_s):
         """Pedal position [1] at profile time ``t_s`` [s] (float, NaN when unknown)."""
-        if self.signal == PEDAL_POSITION:
-            return self._signal_at_scalar(t_s)
-        return math.nan
+        return self.command(t_s)[1]
 
 
 def load_profile(path, bag_source_id=''):
