@@ -19,7 +19,7 @@ No rclpy here.
 """
 import struct
 
-from clutch_common.stamps import join_ns
+from clutch_common.stamps import NS_PER_S
 
 _STAMP = struct.Struct('<iI')       # std_msgs/Header.stamp right after the CDR header
 
@@ -54,7 +54,7 @@ class StampGrid:
         except struct.error:
             self.on_grid = False
             return
-        stamp = join_ns(sec, nanosec)
+        stamp = sec * NS_PER_S + nanosec        # stamps.join_ns, without its call (4 a period)
         self.messages += 1
         if self.last_ns is None:
             self.first_ns = self.last_ns = stamp

@@ -272,7 +272,8 @@ class _Canonical:
         self.size = self._struct.size
 
     def read(self, data):
-        """(the fixed fields after the encapsulation, the closing string), or None."""
+        """(every field of the struct: the encapsulation, sec, nanosec, the frame_id length
+        1, the fixed fields, the string's length; the closing string), or None."""
         size = self.size
         if len(data) < size or data[1] != 1 or data[0] != 0 or data[self.FRAME_ID_NUL] != 0:
             return None
@@ -282,7 +283,7 @@ class _Canonical:
         if fields[3] != 1 or length < 1 or end > len(data) or data[end - 1] != 0:
             return None
         try:
-            return fields[1:-1], bytes(data[size:end - 1]).decode('utf-8')
+            return fields, str(data[size:end - 1], 'utf-8')
         except UnicodeDecodeError:
             return None
 
@@ -305,10 +306,9 @@ class ClampLoadCommand(NamedTuple):
 def read_clamp_load(data):
     """A ClampLoadCommand from clutch_msgs/ClampLoad bytes (CdrError if malformed)."""
     canonical = _CLAMP_LOAD.read(data)
-    if canonical is not None:
-        (sec, nanosec, _, load, pedal, commanded, demand, brake), source = canonical
-        return ClampLoadCommand(sec * NS_PER_S + nanosec, load, pedal, source,
-                                demand if commanded else None, brake)
+    if canonical is not None:         # (_, sec, nanosec, _, load, pedal, commanded, demand, brake, _)
+        f, source = canonical
+        return ClampLoadCommand(f[1] * NS_PER_S + f[2], f[4], f[5], source, f[7] if f[6] else None, f[8])
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     load, pedal = reader.float64s(2)
@@ -330,9 +330,9 @@ class ContactReading(NamedTuple):
 
 def read_clutch_contact(data):
     canonical = _CONTACT.read(data)
-    if canonical is not None:
-        (sec, nanosec, _, state, *values), lining = canonical
-        return ContactReading(sec * NS_PER_S + nanosec, state, tuple(values), lining)
+    if canonical is not None:         # (_, sec, nanosec, _, state, *values, _)
+        f, lining = canonical
+        return ContactReading(f[1] * NS_PER_S + f[2], f[4], f[5:-1], lining)
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     state = reader.uint8()
@@ -348,9 +348,9 @@ class TemperaturesReading(NamedTuple):
 
 def read_clutch_temperatures(data):
     canonical = _TEMPERATURES.read(data)
-    if canonical is not None:
-        (sec, nanosec, _, *values), lining = canonical
-        return TemperaturesReading(sec * NS_PER_S + nanosec, tuple(values), lining)
+    if canonical is not None:         # (_, sec, nanosec, _, *values, _)
+        f, lining = canonical
+        return TemperaturesReading(f[1] * NS_PER_S + f[2], f[4:-1], lining)
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     values = reader.float64s(len(TEMPERATURE_FIELDS))
