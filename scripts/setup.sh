@@ -41,15 +41,18 @@ colcon --log-base "$top/log" build --base-paths msg_defs src --symlink-install "
   || { tail -40 "$top/log/colcon-build.txt"; say "colcon build failed (full log: log/colcon-build.txt)"; exit 1; }
 say "workspace built: install/"
 
-# numba compiles the driveline kernel, the thermal network's step and the coupled loop on
-# first use and caches them on disk (the generic kernel beside its source, the step and
-# the coupled loop generated for the paper's driveline in ~/.cache/clutch_hil); do it here
-# once, so that the first node start or sweep worker does not wait
+# numba compiles the driveline kernel, the thermal network's step, the dynamics' message
+# writer and the coupled loop on first use and caches them on disk (the generic kernel and
+# the message writer beside their source, the step and the coupled loop generated for the
+# paper's driveline in ~/.cache/clutch_hil); do it here once, so that the first node start
+# or sweep worker does not wait
 say "compiling the driveline kernel and the coupled loop for the paper's driveline (about a minute the first time)"
 # shellcheck disable=SC1091
 source "$top/scripts/env.sh"
 python -c 'from clutch_bringup.coupled import simulate
+from clutch_dynamics.dynamics_messages import SampleWriters
 from clutch_dynamics.simulator import DrivelineSimulator as S
+SampleWriters(S.from_config())
 for generated in (False, True):
     simulate([500.0] * 20, coupling_periods=10, simulator=S.from_config(generated_step=generated))'
 

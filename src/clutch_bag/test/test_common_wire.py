@@ -231,3 +231,33 @@ def test_timing_histogram_adds_a_sample_without_a_python_call():
     histogram.reset()
     histogram.add(-5)                     # counts as 0: the first bin's upper edge, capped at the max
     assert histogram.count == 1 and histogram.percentiles_ns([50]) == [-5] and histogram.max_ns == -5
+
+
+def test_the_compiled_message_writer_gives_the_cdr_writers_bytes_for_any_row():
+    """SampleWriters writes both messages in one compiled call: the bytes of
+    cdr.DrivelineStateWriter / ClutchContactWriter for the row's numbers (the mapping
+    written out here), for any numbers, stamps and rows (a strided one too)."""
+    from clutch_dynamics import kernel as r
+    sim = DrivelineSimulator.from_config(lining='worn')
+    writers, n = SampleWriters(sim), len(sim.names)
+    state_writer, contact_writer = cdr.DrivelineStateWriter(sim.names), cdr.ClutchContactWriter('worn')
+    flywheel_at = r.R_SCALARS + n + sim.names.index(sim.topology.clutch_driving)
+    disc_at = r.R_SCALARS + n + sim.names.index(sim.topology.clutch_driven)
+    rng = np.random.default_rng(5)
+    rows = rng.normal(size=(200, r.record_width(n))) * 1e3
+    rows[:, r.R_MODE] = rng.integers(0, 3, 200)
+    rows[1, r.R_SCALARS], rows[2, flywheel_at], rows[3, r.R_MU] = math.nan, -0.0, math.inf
+    stamps = [0, 999_999_999, -5] + rng.integers(-2 ** 31 * 10 ** 9, 2 ** 31 * 10 ** 9, 197).tolist()
+    for row, given_row, stamp in zip(rows, np.asfortranarray(rows), stamps):
+        v = row.tolist()
+        q0, v0 = r.R_SCALARS, r.R_SCALARS + n
+        slip = v[flywheel_at] - v[disc_at]
+        expected = (
+            state_writer.write(stamp, v[q0:v0], v[v0:v0 + n], v[v0 + n:v0 + 2 * n],
+                               (v[r.R_ENGINE_TORQUE], v[r.R_ROAD_TORQUE], v[r.R_VEHICLE_SPEED])),
+            contact_writer.write(stamp, int(v[r.R_MODE]), (
+                v[r.R_FRICTION_TORQUE], v[flywheel_at], v[disc_at], slip,
+                abs(slip) * sim.params.sliding_speed_radius_m, v[r.R_MU], v[r.R_CLAMP],
+                v[r.R_TEMPERATURE], v[r.R_FRICTION_POWER], v[r.R_W_FRICTION])))
+        assert writers.messages(row, stamp) == expected
+        assert writers.messages(given_row, stamp) == expected       # strided: the dispatcher's

@@ -55,10 +55,13 @@ class _Layout:
             self.pos += pad
 
     def primitive(self, code, count=1):
+        """count values of struct code, aligned; returns their offset in the payload."""
         size = struct.calcsize('<' + code)
         self._align(size)
+        at = self.pos
         self.parts.append(f'{count}{code}' if count != 1 else code)
         self.pos += size * count
+        return at
 
     def fixed_string(self, encoded):
         self.primitive('I')
@@ -66,12 +69,14 @@ class _Layout:
         self.pos += len(encoded) + 1
 
     def header(self):
-        """std_msgs/Header with an empty frame_id: sec, nanosec (arguments), then '' ."""
-        self.primitive('i')
+        """std_msgs/Header with an empty frame_id: sec, nanosec (arguments), then '' ;
+        returns the offset of sec in the payload (nanosec follows it)."""
+        at = self.primitive('i')
         self.primitive('I')
         self.primitive('I')              # frame_id length 1 (argument)
         self.parts.append('x')           # its NUL
         self.pos += 1
+        return at
 
     def struct(self):
         """The format, with the trailing zeros up to a multiple of 4 bytes."""
@@ -89,9 +94,10 @@ class ClutchContactWriter:
     def __init__(self, lining):
         self.lining = _encoded(lining)
         layout = _Layout()
-        layout.header()
-        layout.primitive('B')
-        layout.primitive('d', len(CONTACT_FIELDS))
+        #: payload offsets of the header's sec, the state and the first of the values
+        self.stamp_at = layout.header()
+        self.state_at = layout.primitive('B')
+        self.values_at = layout.primitive('d', len(CONTACT_FIELDS))
         layout.fixed_string(self.lining)
         self._struct = layout.struct()
 
@@ -127,15 +133,17 @@ class DrivelineStateWriter:
         self.names = tuple(_encoded(name) for name in names)
         n = len(self.names)
         layout = _Layout()
-        layout.header()
+        #: payload offsets of the header's sec, the first number of each per-inertia array
+        #: (angle, angular_velocity, angular_acceleration) and of the STATE_SCALARS
+        self.stamp_at = layout.header()
         layout.primitive('I')                        # inertia_names count
         for name in self.names:
             layout.fixed_string(name)
+        self.arrays_at = []
         for _ in range(3):                           # angle, angular_velocity, angular_acceleration
             layout.primitive('I')
-            if n:
-                layout.primitive('d', n)
-        layout.primitive('d', len(STATE_SCALARS))
+            self.arrays_at.append(layout.primitive('d', n) if n else None)
+        self.scalars_at = layout.primitive('d', len(STATE_SCALARS))
         self._struct = layout.struct()
         self._names_args = [n]
         for name in self.names:

@@ -8,10 +8,75 @@ friction mode, torque, the two face speeds and their slip, the sliding speed at 
 Table 1 radius, mu, the clamp load and lining temperature in use, the frictional power
 and the cumulative friction work (the one quantity that couples dynamics and thermal).
 The numbers are those of DrivelineSimulator.sample_from_record, bit for bit (tested).
+
+The bytes are those of clutch_common.cdr's writers (tested), written by one compiled call
+into a copy of each message made once (its names, lengths and padding never change): the
+stamp, the mode and the numbers of the row go to their offsets, and a period costs that
+call and two copies of the bytes instead of a list of the row and two struct packs of
+fifty values (4.5 -> 1.5 us a row, measured warm).
 """
-from clutch_common.cdr import ClutchContactWriter, DrivelineStateWriter
+import numpy as np
+from numba import njit
+
+from clutch_common.cdr import CONTACT_FIELDS, STATE_SCALARS, ClutchContactWriter, DrivelineStateWriter
+from clutch_common.compiled import entry_point
+from clutch_common.stamps import split_ns
 
 from clutch_dynamics import kernel as r
+
+#: the row numbers ClutchContact carries as they are, by CONTACT_FIELDS name (the face
+#: speeds are the driving and driven coordinates' speeds; slip and sliding speed computed)
+_CONTACT_ROW = {'friction_torque': r.R_FRICTION_TORQUE, 'friction_coefficient': r.R_MU,
+                'clamp_load': r.R_CLAMP, 'lining_temperature': r.R_TEMPERATURE,
+                'friction_power': r.R_FRICTION_POWER, 'friction_work': r.R_W_FRICTION}
+_STATE_ROW = (r.R_ENGINE_TORQUE, r.R_ROAD_TORQUE, r.R_VEHICLE_SPEED)    # STATE_SCALARS
+assert len(_STATE_ROW) == len(STATE_SCALARS)
+_FLOAT64 = np.dtype(np.float64)
+
+
+class _Message:
+    """One message's bytes in float64 words, starting 4 bytes into the first: the payload
+    (after the 4-byte encapsulation) then starts on a word, so every float64 field, which
+    CDR aligns to 8 from the payload's start, is one word."""
+
+    def __init__(self, template):
+        self.words = np.zeros((len(template) + 4 + 7) // 8)
+        octets = self.words.view(np.uint8)
+        octets[4:4 + len(template)] = np.frombuffer(template, np.uint8)
+        self.octets, self.uint32s = octets, self.words.view(np.uint32)
+        self.view = memoryview(octets)[4:4 + len(template)]     # bytes(view): the message
+
+    @staticmethod
+    def word(payload_at):
+        return 1 + payload_at // 8
+
+    @staticmethod
+    def uint32(payload_at):
+        return 2 + payload_at // 4
+
+    @staticmethod
+    def octet(payload_at):
+        return 8 + payload_at
+
+
+@njit(cache=True, _nrt=False)
+def _write(row, sec, nanosec, state_words, state_uint32s, state_plan, contact_words,
+           contact_uint32s, contact_octets, contact_plan, at, sliding_radius_m):
+    """The stamp and the row's numbers into both messages (_Message buffers): plans are
+    (row index, word) pairs; at = (uint32 index of sec in the state, in the contact,
+    contact octet of the mode, words of flywheel speed, disc speed, slip, sliding speed)."""
+    state_uint32s[at[0]] = sec
+    state_uint32s[at[0] + 1] = nanosec
+    contact_uint32s[at[1]] = sec
+    contact_uint32s[at[1] + 1] = nanosec
+    for k in range(state_plan.shape[0]):
+        state_words[state_plan[k, 1]] = row[state_plan[k, 0]]
+    for k in range(contact_plan.shape[0]):
+        contact_words[contact_plan[k, 1]] = row[contact_plan[k, 0]]
+    contact_octets[at[2]] = int(row[r.R_MODE])
+    slip = contact_words[at[3]] - contact_words[at[4]]
+    contact_words[at[5]] = slip
+    contact_words[at[6]] = abs(slip) * sliding_radius_m
 
 
 class SampleWriters:
@@ -19,26 +84,44 @@ class SampleWriters:
 
     def __init__(self, simulator):
         n = len(simulator.names)
-        self.n = n
-        self._driving = simulator.names.index(simulator.topology.clutch_driving)
-        self._driven = simulator.names.index(simulator.topology.clutch_driven)
+        driving = simulator.names.index(simulator.topology.clutch_driving)
+        driven = simulator.names.index(simulator.topology.clutch_driven)
         self._sliding_radius_m = simulator.params.sliding_speed_radius_m
-        self._state = DrivelineStateWriter(simulator.names)
-        self._contact = ClutchContactWriter(simulator.lining.name)
+        state_writer = DrivelineStateWriter(simulator.names)
+        contact_writer = ClutchContactWriter(simulator.lining.name)
+        self._state = _Message(state_writer.write(0, [0.0] * n, [0.0] * n, [0.0] * n,
+                                                  (0.0,) * len(STATE_SCALARS)))
+        self._contact = _Message(contact_writer.write(0, 0, (0.0,) * len(CONTACT_FIELDS)))
+        word = _Message.word
+        v0 = r.R_SCALARS + n
+        state_plan = [(r.R_SCALARS + array * n + i, word(at) + i)
+                      for array, at in enumerate(state_writer.arrays_at) if at is not None
+                      for i in range(n)]
+        state_plan += [(row, word(state_writer.scalars_at) + i) for i, row in enumerate(_STATE_ROW)]
+        field = {name: word(contact_writer.values_at) + i for i, name in enumerate(CONTACT_FIELDS)}
+        contact_plan = [(row, field[name]) for name, row in _CONTACT_ROW.items()]
+        contact_plan += [(v0 + driving, field['flywheel_speed']), (v0 + driven, field['disc_speed'])]
+        self._plans = (np.array(state_plan, dtype=np.int64).reshape(-1, 2),
+                       np.array(contact_plan, dtype=np.int64).reshape(-1, 2))
+        self._at = np.array([_Message.uint32(state_writer.stamp_at),
+                             _Message.uint32(contact_writer.stamp_at),
+                             _Message.octet(contact_writer.state_at),
+                             field['flywheel_speed'], field['disc_speed'], field['slip_speed'],
+                             field['sliding_speed']], dtype=np.int64)
+        # _write's entry point (clutch_common.compiled) for contiguous float64 rows, made
+        # (compiled, or loaded from numba's cache) now and not at the first period
+        self._compiled = entry_point(_write, *self._arguments(np.zeros(r.record_width(n)), 0))
+
+    def _arguments(self, row, stamp_ns):
+        sec, nanosec = split_ns(stamp_ns)
+        state, contact, (state_plan, contact_plan) = self._state, self._contact, self._plans
+        return (row, sec, nanosec, state.words, state.uint32s, state_plan, contact.words,
+                contact.uint32s, contact.octets, contact_plan, self._at, self._sliding_radius_m)
 
     def messages(self, row, stamp_ns):
-        """(DrivelineState bytes, ClutchContact bytes) of one record row, from one list of
-        its numbers (a numpy access per field costs more than the packing)."""
-        values = row.tolist()
-        n, q0 = self.n, r.R_SCALARS
-        v0 = q0 + n
-        state = self._state.write(
-            stamp_ns, values[q0:v0], values[v0:v0 + n], values[v0 + n:v0 + 2 * n],
-            (values[r.R_ENGINE_TORQUE], values[r.R_ROAD_TORQUE], values[r.R_VEHICLE_SPEED]))
-        flywheel, disc = values[v0 + self._driving], values[v0 + self._driven]
-        slip = flywheel - disc
-        contact = self._contact.write(stamp_ns, int(values[r.R_MODE]), (
-            values[r.R_FRICTION_TORQUE], flywheel, disc, slip, abs(slip) * self._sliding_radius_m,
-            values[r.R_MU], values[r.R_CLAMP], values[r.R_TEMPERATURE],
-            values[r.R_FRICTION_POWER], values[r.R_W_FRICTION]))
-        return state, contact
+        """(DrivelineState bytes, ClutchContact bytes) of one record row."""
+        if row.strides != (8,) or row.dtype is not _FLOAT64:
+            _write(*self._arguments(row, stamp_ns))    # another kind of row: numba's dispatcher
+        else:
+            self._compiled(*self._arguments(row, stamp_ns))
+        return bytes(self._state.view), bytes(self._contact.view)
