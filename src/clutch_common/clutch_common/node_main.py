@@ -295,8 +295,8 @@ def _spin(executor, nodes, stop):
         next_deadline = min(deadlines) if deadlines else None
         if now >= next_task_ns:
             slack_ns = HOUSEKEEPING_SLACK_NS if next_deadline is None else next_deadline - now
-            for task in tasks:
-                if task.runnable(now, slack_ns):
+            for task in tasks:     # (the due time looked at here: most tasks are not due)
+                if task.due_ns <= now and task.runnable(now, slack_ns):
                     task.run(now)
                     serve_local()
                     now = clock()

@@ -108,20 +108,19 @@ class SampleWriters:
                              _Message.octet(contact_writer.state_at),
                              field['flywheel_speed'], field['disc_speed'], field['slip_speed'],
                              field['sliding_speed']], dtype=np.int64)
+        state, contact, (state_plan, contact_plan) = self._state, self._contact, self._plans
+        #: _write's arguments after row, sec and nanosec
+        self._buffers = (state.words, state.uint32s, state_plan, contact.words, contact.uint32s,
+                         contact.octets, contact_plan, self._at, self._sliding_radius_m)
         # _write's entry point (clutch_common.compiled) for contiguous float64 rows, made
         # (compiled, or loaded from numba's cache) now and not at the first period
-        self._compiled = entry_point(_write, *self._arguments(np.zeros(r.record_width(n)), 0))
-
-    def _arguments(self, row, stamp_ns):
-        sec, nanosec = split_ns(stamp_ns)
-        state, contact, (state_plan, contact_plan) = self._state, self._contact, self._plans
-        return (row, sec, nanosec, state.words, state.uint32s, state_plan, contact.words,
-                contact.uint32s, contact.octets, contact_plan, self._at, self._sliding_radius_m)
+        self._compiled = entry_point(_write, np.zeros(r.record_width(n)), 0, 0, *self._buffers)
 
     def messages(self, row, stamp_ns):
         """(DrivelineState bytes, ClutchContact bytes) of one record row."""
+        sec, nanosec = split_ns(stamp_ns)
         if row.strides != (8,) or row.dtype is not _FLOAT64:
-            _write(*self._arguments(row, stamp_ns))    # another kind of row: numba's dispatcher
+            _write(row, sec, nanosec, *self._buffers)    # another kind of row: numba's dispatcher
         else:
-            self._compiled(*self._arguments(row, stamp_ns))
+            self._compiled(row, sec, nanosec, *self._buffers)
         return bytes(self._state.view), bytes(self._contact.view)
