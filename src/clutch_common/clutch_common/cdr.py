@@ -55,10 +55,13 @@ class _Layout:
             self.pos += pad
 
     def primitive(self, code, count=1):
+        """count values of struct code, aligned; returns their offset in the payload."""
         size = struct.calcsize('<' + code)
         self._align(size)
+        at = self.pos
         self.parts.append(f'{count}{code}' if count != 1 else code)
         self.pos += size * count
+        return at
 
     def fixed_string(self, encoded):
         self.primitive('I')
@@ -66,12 +69,14 @@ class _Layout:
         self.pos += len(encoded) + 1
 
     def header(self):
-        """std_msgs/Header with an empty frame_id: sec, nanosec (arguments), then '' ."""
-        self.primitive('i')
+        """std_msgs/Header with an empty frame_id: sec, nanosec (arguments), then '' ;
+        returns the offset of sec in the payload (nanosec follows it)."""
+        at = self.primitive('i')
         self.primitive('I')
         self.primitive('I')              # frame_id length 1 (argument)
         self.parts.append('x')           # its NUL
         self.pos += 1
+        return at
 
     def struct(self):
         """The format, with the trailing zeros up to a multiple of 4 bytes."""
@@ -89,9 +94,10 @@ class ClutchContactWriter:
     def __init__(self, lining):
         self.lining = _encoded(lining)
         layout = _Layout()
-        layout.header()
-        layout.primitive('B')
-        layout.primitive('d', len(CONTACT_FIELDS))
+        #: payload offsets of the header's sec, the state and the first of the values
+        self.stamp_at = layout.header()
+        self.state_at = layout.primitive('B')
+        self.values_at = layout.primitive('d', len(CONTACT_FIELDS))
         layout.fixed_string(self.lining)
         self._struct = layout.struct()
 
@@ -127,15 +133,17 @@ class DrivelineStateWriter:
         self.names = tuple(_encoded(name) for name in names)
         n = len(self.names)
         layout = _Layout()
-        layout.header()
+        #: payload offsets of the header's sec, the first number of each per-inertia array
+        #: (angle, angular_velocity, angular_acceleration) and of the STATE_SCALARS
+        self.stamp_at = layout.header()
         layout.primitive('I')                        # inertia_names count
         for name in self.names:
             layout.fixed_string(name)
+        self.arrays_at = []
         for _ in range(3):                           # angle, angular_velocity, angular_acceleration
             layout.primitive('I')
-            if n:
-                layout.primitive('d', n)
-        layout.primitive('d', len(STATE_SCALARS))
+            self.arrays_at.append(layout.primitive('d', n) if n else None)
+        self.scalars_at = layout.primitive('d', len(STATE_SCALARS))
         self._struct = layout.struct()
         self._names_args = [n]
         for name in self.names:
@@ -272,7 +280,8 @@ class _Canonical:
         self.size = self._struct.size
 
     def read(self, data):
-        """(the fixed fields after the encapsulation, the closing string), or None."""
+        """(every field of the struct: the encapsulation, sec, nanosec, the frame_id length
+        1, the fixed fields, the string's length; the closing string), or None."""
         size = self.size
         if len(data) < size or data[1] != 1 or data[0] != 0 or data[self.FRAME_ID_NUL] != 0:
             return None
@@ -282,7 +291,7 @@ class _Canonical:
         if fields[3] != 1 or length < 1 or end > len(data) or data[end - 1] != 0:
             return None
         try:
-            return fields[1:-1], bytes(data[size:end - 1]).decode('utf-8')
+            return fields, str(data[size:end - 1], 'utf-8')
         except UnicodeDecodeError:
             return None
 
@@ -305,10 +314,9 @@ class ClampLoadCommand(NamedTuple):
 def read_clamp_load(data):
     """A ClampLoadCommand from clutch_msgs/ClampLoad bytes (CdrError if malformed)."""
     canonical = _CLAMP_LOAD.read(data)
-    if canonical is not None:
-        (sec, nanosec, _, load, pedal, commanded, demand, brake), source = canonical
-        return ClampLoadCommand(sec * NS_PER_S + nanosec, load, pedal, source,
-                                demand if commanded else None, brake)
+    if canonical is not None:         # (_, sec, nanosec, _, load, pedal, commanded, demand, brake, _)
+        f, source = canonical
+        return ClampLoadCommand(f[1] * NS_PER_S + f[2], f[4], f[5], source, f[7] if f[6] else None, f[8])
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     load, pedal = reader.float64s(2)
@@ -330,9 +338,9 @@ class ContactReading(NamedTuple):
 
 def read_clutch_contact(data):
     canonical = _CONTACT.read(data)
-    if canonical is not None:
-        (sec, nanosec, _, state, *values), lining = canonical
-        return ContactReading(sec * NS_PER_S + nanosec, state, tuple(values), lining)
+    if canonical is not None:         # (_, sec, nanosec, _, state, *values, _)
+        f, lining = canonical
+        return ContactReading(f[1] * NS_PER_S + f[2], f[4], f[5:-1], lining)
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     state = reader.uint8()
@@ -348,9 +356,9 @@ class TemperaturesReading(NamedTuple):
 
 def read_clutch_temperatures(data):
     canonical = _TEMPERATURES.read(data)
-    if canonical is not None:
-        (sec, nanosec, _, *values), lining = canonical
-        return TemperaturesReading(sec * NS_PER_S + nanosec, tuple(values), lining)
+    if canonical is not None:         # (_, sec, nanosec, _, *values, _)
+        f, lining = canonical
+        return TemperaturesReading(f[1] * NS_PER_S + f[2], f[4:-1], lining)
     reader = CdrReader(data)
     stamp = reader.header_stamp_ns()
     values = reader.float64s(len(TEMPERATURE_FIELDS))
