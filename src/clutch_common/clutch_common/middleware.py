@@ -89,12 +89,11 @@ def hold_dead_ports(shm_dir, ports):
     maps, _scan) for the life of this process, so that its participant does not take the
     port over (module doc). Returns the ports held."""
     for port in ports:
-        lock = shm_dir / f'{port}_el'
-        if port in _held_ports or not lock.exists():
+        if port in _held_ports:
             continue
         try:
-            fd = os.open(lock, os.O_RDONLY)
-        except OSError:
+            fd = os.open(shm_dir / f'{port}_el', os.O_RDONLY)
+        except OSError:        # no exclusive lock file (a shared port), or removed meanwhile
             continue
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -147,9 +146,9 @@ def _scan(shm_dir, unmapped, exiting):
     """The files of shm_dir that processes which died left (module doc), owned by this user:
     a Fast DDS segment or port with its lock files when none of them is held (Fast DDS holds
     them while it lives), with its port mutex - a port only once no process maps it (a dead
-    reader's port that a live writer maps stays, and is returned to be held); and (unmapped
-    or dead ports, which reads every process's
-    /proc/<pid>/maps: about 0.2 s) when no process has them mapped, a segment or port without
+    reader's port that a live writer maps stays, and is returned to be held); and (unmapped,
+    or dead ports found: this reads every process's /proc/<pid>/maps, about 1 ms for 70
+    processes here) when no process has them mapped, a segment or port without
     lock files (a writer creates the port of a reader not there yet, and locks nothing), a
     port mutex without its port, a Python multiprocessing semaphore. exiting: this process's
     own mappings do not count (its participants are shut down; rmw_fastrtps unmaps them only
@@ -172,14 +171,18 @@ def _scan(shm_dir, unmapped, exiting):
         if (match := _LOCK.match(name)):
             locks.setdefault(match.group(1), []).append(name)
     stale = set()
+
+    def owner_stale(owner):        # a segment or port, its lock files and its port mutex
+        stale.update(locks[owner])
+        stale.update(name for name in (owner, f'sem.{owner}_mutex') if name in names)
+
     dead_ports = []                # a dead reader's port: stale once no live writer maps it
     for owner, owner_locks in locks.items():
         if not any(_is_locked(shm_dir / lock) for lock in owner_locks):
             if owner in names and owner.startswith('fastrtps_port'):
                 dead_ports.append(owner)
-                continue
-            stale.update(owner_locks)
-            stale.update(name for name in (owner, f'sem.{owner}_mutex') if name in names)
+            else:
+                owner_stale(owner)
     unguarded = [name for name in names - stale
                  if (_OWNER.match(name) and name not in locks) or _PYTHON_SEMAPHORE.match(name)
                  or ((match := _PORT_MUTEX.match(name)) and match.group(1) not in names)]
@@ -192,8 +195,7 @@ def _scan(shm_dir, unmapped, exiting):
                 mapped_dead_ports.append(port)
                 holders.update(mapped[inodes[port]])
             else:
-                stale.update(locks[port])
-                stale.update(name for name in (port, f'sem.{port}_mutex') if name in names)
+                owner_stale(port)
         for name in unguarded if unmapped else ():
             if inodes[name] not in mapped:
                 stale.add(name)
