@@ -14,20 +14,20 @@ bag directory; a file closes (finalized, metadata.yaml rewritten) when the next 
 take it past a limit, in the writes of the housekeeping (bag_writer.py), so a kill -9 leaves
 every closed file complete and memory holds the open file's chunk index only.
 
-Accounting (on /diagnostics at 1 Hz and at exit, the last status in the bag too, never silent): ``received`` messages
-delivered to the callbacks, ``written`` messages in the bag, ``write_failed`` = received −
-written, ``missing`` messages that never arrived on topics stamped on a period grid
-(clutch_bag.stamp_gaps: the suite's periodic topics, named at exit), and ``dds_lost``
-samples the middleware reported as lost (message_lost event: a reliable writer that
-dropped samples before they were acknowledged; often the same samples as ``missing``, so
-the total lost counts the larger of the two). Not with rmw_fastrtps: its MESSAGE_LOST
-event deadlocks the take of the event against the receive thread that reports a loss (a
-lock-order inversion in rmw_fastrtps 8.4.3, fixed upstream by ros2/rmw_fastrtps#890; a
-flood of lost samples froze the recorder within seconds, tested), so there the event is
-not armed and ``dds_lost`` reads ``n/a``; ``missing`` still counts the periodic topics.
-Subscriptions keep every sample the middleware delivers (history keep-all unless
-queue_depth is set), so a recorder starved for a moment loses nothing that reached its
-process.
+Accounting (on /diagnostics at 1 Hz and at exit, the last status in the bag too, never
+silent): ``received`` messages delivered to the callbacks, ``written`` messages in the bag,
+``write_failed`` = received − written, ``missing`` messages that never arrived on topics
+stamped on a period grid (clutch_bag.stamp_gaps: the suite's periodic topics, named at
+exit), and ``dds_lost`` samples the middleware reported as lost (message_lost event: a
+reliable writer that dropped samples before they were acknowledged; often the same samples
+as ``missing``, so the total lost counts the larger of the two). Not with rmw_fastrtps: its
+MESSAGE_LOST event deadlocks the take of the event against the receive thread that reports
+a loss (a lock-order inversion in rmw_fastrtps 8.4.3, fixed upstream by
+ros2/rmw_fastrtps#890; a flood of lost samples froze the recorder within seconds, tested),
+so there the event is not armed and ``dds_lost`` reads ``n/a``; ``missing`` still counts
+the periodic topics. Subscriptions keep every sample the middleware delivers (history
+keep-all unless queue_depth is set), so a recorder starved for a moment loses nothing that
+reached its process.
 
 Another rig's messages (shared_topics own, the default in a namespace): /diagnostics,
 /rosout and /parameter_events carry every node of the domain; a namespaced recorder
@@ -107,7 +107,6 @@ class Recorder(SuiteNode):
         self.shared = {}            # channel id -> (topic, message class) filtered by rig
         self.other_rigs = {}        # topic -> messages of other rigs' nodes not recorded
         self.subscriptions_by_topic = {}
-        self.record_by_topic = {}   # topic -> the callback that records a message's bytes
         self.pending = []           # (channel id, CDR bytes, log time [ns]) not written yet
         self.written_at_last_flush = 0
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics',
@@ -169,7 +168,6 @@ class Recorder(SuiteNode):
         def message_lost_callback(status):
             self.dds_lost[topic] += status.total_count_change
 
-        self.record_by_topic[topic] = topic_callback
         qos = qos_ros.subscription_profile([p.qos_profile for p in publishers],
                                            self.queue_depth)
         events = (SubscriptionEventCallbacks(message_lost=message_lost_callback)
@@ -287,11 +285,11 @@ class Recorder(SuiteNode):
         """Record this recorder's last status in its own bag, as if it had come back over
         /diagnostics (a short run can end before the 1 Hz status is recorded; its copy over
         DDS would come after the bag closed); returns it for publishing after the close."""
-        record = self.record_by_topic.get('/diagnostics')
-        if record is None:          # /diagnostics not recorded (filtered, or not seen yet)
+        subscription = self.subscriptions_by_topic.get('/diagnostics')
+        if subscription is None:    # /diagnostics not recorded (filtered, or not seen yet)
             return None
         final_status = self.status()
-        record(serialize_message(final_status))
+        subscription.local_sink.callback(serialize_message(final_status))   # topic_callback
         return final_status
 
     def total_received(self):
