@@ -1,18 +1,20 @@
-"""The middleware set-up of every process of the suite (clutch_common.middleware): the Fast
-DDS profile of CLUTCH_USER_DATA_TRANSPORT=udp (user data over UDPv4, never a shared-memory
-port) and the removal of what dead processes left in /dev/shm, judged on a directory of the test's own (locks held by a file
-descriptor of this process or a child, mappings by mmap) and, for the profile, on a child
-process's own mappings."""
+"""The middleware set-up of every process of the suite (clutch_common.middleware): its Fast
+DDS profile at work (a listener stopped for seconds keeps its port; with
+CLUTCH_USER_DATA_TRANSPORT=udp user data never uses a shared-memory port) and the removal
+of what dead processes left in /dev/shm, judged on a directory of the test's own (locks
+held by a file descriptor of this process or a child, mappings by mmap) and, for the
+profile, on a child process's own mappings."""
 import fcntl
 import mmap
 import os
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
-from clutch_common import middleware
+from clutch_common import fast_dds_profile, middleware
 
 SEGMENT = 'fastrtps_0123456789abcdef'
 
@@ -27,22 +29,6 @@ def hold(path, operation=fcntl.LOCK_EX):
     fd = os.open(path, os.O_RDONLY)
     fcntl.flock(fd, operation | fcntl.LOCK_NB)
     return fd
-
-
-def test_prepare_names_the_udp_profile_only_when_asked_and_the_user_chose_none(tmp_path):
-    environ = {}
-    middleware.prepare(environ)
-    assert environ == {}                               # the default: rmw_fastrtps's own set-up
-    environ = {'CLUTCH_USER_DATA_TRANSPORT': 'udp'}
-    middleware.prepare(environ)
-    assert environ['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(middleware.FAST_DDS_PROFILE)
-    assert middleware.FAST_DDS_PROFILE.is_file()
-    own = {'CLUTCH_USER_DATA_TRANSPORT': 'udp', 'FASTDDS_DEFAULT_PROFILES_FILE': '/etc/my_profile.xml'}
-    middleware.prepare(own)
-    assert 'FASTRTPS_DEFAULT_PROFILES_FILE' not in own
-    cyclone = {'CLUTCH_USER_DATA_TRANSPORT': 'udp', 'RMW_IMPLEMENTATION': 'rmw_cyclonedds_cpp'}
-    middleware.prepare(cyclone)
-    assert 'FASTRTPS_DEFAULT_PROFILES_FILE' not in cyclone
 
 
 def test_files_whose_locks_no_process_holds_are_stale_with_their_port_mutex(tmp_path):
@@ -145,9 +131,7 @@ def test_with_user_data_over_udp_a_process_listens_on_no_shared_memory_port(tmp_
     """CLUTCH_USER_DATA_TRANSPORT=udp: a participant's user data listens on UDP only, the
     process maps no shared-memory port of its own (by default, the control, it maps one)."""
     env = dict(os.environ)
-    for name in middleware.PROFILE_VARIABLES:
-        env.pop(name, None)
-    env[middleware.TRANSPORT_VARIABLE] = 'udp' if profile == 'udp' else ''
+    env[fast_dds_profile.TRANSPORT_VARIABLE] = 'udp' if profile == 'udp' else ''
     result = subprocess.run([sys.executable, '-c', CHILD], env=env, capture_output=True, text=True,
                             timeout=60)
     assert result.returncode == 0, result.stderr
@@ -224,3 +208,61 @@ def test_a_restarted_listener_never_takes_a_port_a_live_writer_still_pushes_into
     finally:
         os.kill(talker.pid, signal.SIGCONT)
     processes.wait_for_output(second, 'HEARD', timeout_s=30.0)
+
+
+#: a listener that says when it hears the talker again after a pause of more than 2 s
+PAUSED_LISTENER = textwrap.dedent('''
+    import time
+    from clutch_common import middleware
+    middleware.prepare()
+    import rclpy
+    from std_msgs.msg import String
+    rclpy.init()
+    node = rclpy.create_node('paused_listener')
+    last = []
+    def callback(msg):
+        now = time.monotonic()
+        if not last:
+            print('HEARD', flush=True)
+        elif now - last[0] > 2.0:
+            print('AGAIN', flush=True)
+        last[:] = [now]
+    node.create_subscription(String, 'restart_probe', callback, 10)
+    rclpy.spin(node)
+''')
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('watchdog', ['suite', 'rmw default'])
+def test_a_listener_stopped_for_seconds_keeps_its_port_and_hears_again(processes, tmp_path,
+                                                                       watchdog):
+    """A node that gets no CPU for 5 s (SIGSTOP here; Ctrl-Z or a starved machine in a rig):
+    with Fast DDS's default shared-memory watchdog (1 s, rmw_fastrtps's own LOCALHOST set-up)
+    the talker takes the listener for dead and pushes into a new segment of the port's name,
+    the start of the race that left a recorder deaf to the thermal node for good
+    (clutch_common.fast_dds_profile); with the suite's profile the talker still pushes into
+    the very segment the listener listens on, and the listener hears it again."""
+    import signal
+    env = {}
+    if watchdog == 'rmw default':            # a profile of the user's own that sets nothing
+        env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'FASTRTPS_DEFAULT_PROFILES_FILE': str(
+            tmp_path / 'empty.xml')}
+        (tmp_path / 'empty.xml').write_text(
+            '<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"><profiles/></dds>')
+    talker = processes.spawn('talker', [sys.executable, '-c', PEER, 'talker'], env=env)
+    listener = processes.spawn('listener', [sys.executable, '-c', PAUSED_LISTENER], env=env)
+    processes.wait_for_output(listener, 'HEARD')
+    before = shm_ports_mapped(listener.pid)
+    os.kill(listener.pid, signal.SIGSTOP)
+    try:
+        time.sleep(5.0)
+        talker_maps = shm_ports_mapped(talker.pid)
+    finally:
+        os.kill(listener.pid, signal.SIGCONT)
+    moved = {name for name, inodes in talker_maps.items()
+             if name in before and inodes - before[name]}
+    if watchdog == 'suite':
+        assert not moved, f'{moved}: the talker pushes into new segments of these'
+        processes.wait_for_output(listener, 'AGAIN', timeout_s=10.0)
+    else:
+        assert moved, 'the default watchdog no longer takes a stopped listener for dead'

@@ -5,40 +5,38 @@ on one machine over shared memory: each reader listens on a port, a segment in /
 named after its port number (fastrtps_port<N>, with the lock file fastrtps_port<N>_el that
 the listening process holds), that every writer to it opens by name once and keeps mapped
 (SharedMemTransport::find_port). A participant takes the lowest port numbers that no live
-process holds: its user data port from its participant ID, and the port of its graph
-reader (ros_discovery_info, which rmw_fastrtps opens with unique network flows: the lowest
-free port from 7000). After kill -9 and a restart those are the dead participant's. The
-restarted one resets the dead segment (a "zombie": its lock file not held) and listens on a
-new segment of the same name, while the live writers go on pushing into the old one until
-their watchdog judges its listener dead (SharedMemGlobal::Port::WatchTask: a listener
-frozen for healthy_check_timeout_ms, 1 s, or never, when it died neither waiting nor
-processing). Meanwhile the restarted node hears nothing from them - its graph lacks their
-node names, so a start gate waiting for a named node waits too - measured in the restart
-benchmark as restarts heard 5 s late or never (benchmarks/bench_restart.py; upstream reports
-of the same symptom: eProsima/Fast-DDS #5053, #2811, #5469). So each process of the suite
-holds the lock of every dead reader's port that a live process still maps (`prepare`,
-`hold_dead_ports`) for its life: Fast DDS takes the port for busy and moves on to the next
-number, so no restarted participant listens where live writers still push into a dead
-segment; once no process maps it, the port is removed as stale. Under
-ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST rmw_fastrtps 8.4.3 adds the shared-memory transport
-itself (with its default settings), so a profile cannot remove the transport (or lengthen
-its watchdog), only keep it unused.
+process holds: its user data port from its participant ID, and the port of its graph reader
+(ros_discovery_info, which rmw_fastrtps opens with unique network flows: the lowest free
+port from 7000). After kill -9 and a restart those are the dead participant's. The restarted
+one resets the dead segment (a "zombie": its lock file not held) and listens on a new
+segment of the same name, while the live writers go on pushing into the old one until their
+watchdog judges its listener dead (SharedMemGlobal::Port::WatchTask: a listener frozen for
+healthy_check_timeout_ms, 1 s by default and 10 s in the suite's profile, or never, when it
+died neither waiting nor processing). Meanwhile the restarted node hears nothing from them -
+its graph lacks their node names, so a start gate waiting for a named node waits too -
+measured in the restart benchmark as restarts heard 5 s late or never
+(benchmarks/bench_restart.py; upstream reports of the same symptom: eProsima/Fast-DDS #5053,
+#2811, #5469). So each process of the suite holds the lock of every dead reader's port that
+a live process still maps (`prepare`, `hold_dead_ports`) for its life: Fast DDS takes the
+port for busy and moves on to the next number, so no restarted participant listens where
+live writers still push into a dead segment; once no process maps it, the port is removed as
+stale. The same watchdog also takes a live process that got no CPU for a second for dead,
+with worse consequences: the suite's Fast DDS profile lengthens it
+(clutch_common.fast_dds_profile).
 
-User data over UDP instead (CLUTCH_USER_DATA_TRANSPORT=udp, or FAST_DDS_PROFILE named in
-FASTRTPS_DEFAULT_PROFILES_FILE by hand) took the deafness away in the restart benchmark,
-but it is not the default: the realtime kill -9 test failed 3 of 3 runs with it (the
-surviving dynamics node's clamp_load arriving more than stale_timeout_s late, a restarted
-node's data not within 30 s) and passed with shared memory. The cause was not pinned down;
-a candidate: loopback UDP drops datagrams when a receiving process gets no CPU for a moment
-and its socket buffer (the OS default, 208 KiB; rmw_fastrtps's own UDP transport under
-LOCALHOST takes no size from a profile) overflows, and the reliable repair holds back every
-later sample of that writer.
+User data over UDP instead (CLUTCH_USER_DATA_TRANSPORT=udp) took the deafness away in the
+restart benchmark, but it is not the default: the realtime kill -9 test failed 3 of 3 runs
+with it (the surviving dynamics node's clamp_load arriving more than stale_timeout_s late, a
+restarted node's data not within 30 s) and passed with shared memory. The cause was not
+pinned down; a candidate: loopback UDP drops datagrams when a receiving process gets no CPU
+for a moment and its socket buffer (the OS default, 208 KiB; rmw_fastrtps's own UDP
+transport under LOCALHOST takes no size from a profile) overflows, and the reliable repair
+holds back every later sample of that writer.
 
 So every process of the suite (`prepare`):
-- carries its user data as rmw_fastrtps sets it up (shared memory on one machine), unless
-  CLUTCH_USER_DATA_TRANSPORT=udp and the environment names no Fast DDS profile of its own:
-  then the participant's default unicast locators of FAST_DDS_PROFILE are UDPv4 only and
-  every other participant sends to it over UDP;
+- names its Fast DDS profile (clutch_common.fast_dds_profile): on localhost, rmw_fastrtps's
+  set-up with a shared-memory watchdog that a stopped or starved process outlasts; with
+  CLUTCH_USER_DATA_TRANSPORT=udp, user data over UDPv4 only;
 - holds the lock files of dead readers' ports that live writers still map (above);
 - removes what processes that died left in /dev/shm (`remove_stale`): Fast DDS's own
   segments and ports whose lock files no live process holds (what `fastdds shm clean`
@@ -55,10 +53,6 @@ import re
 from pathlib import Path
 
 SHM_DIR = Path('/dev/shm')
-#: the Fast DDS profile of CLUTCH_USER_DATA_TRANSPORT=udp: user data over UDPv4 only (module doc)
-FAST_DDS_PROFILE = Path(__file__).with_name('fastdds_user_data_over_udp.xml')
-PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
-TRANSPORT_VARIABLE = 'CLUTCH_USER_DATA_TRANSPORT'
 
 _OWNER = re.compile(r'fastrtps_(?:[0-9a-f]{16}|port\d+)$')       # a segment or a port
 _LOCK = re.compile(r'(fastrtps_(?:[0-9a-f]{16}|port\d+))_[es]l$')
@@ -67,14 +61,12 @@ _PYTHON_SEMAPHORE = re.compile(r'sem\.mp-[\w-]+$')
 
 
 def prepare(environ=os.environ):
-    """Set up the middleware of this process (module doc): remove the Fast DDS files whose
-    locks no process holds (the quick part of remove_stale: start-up time matters) and hold
-    the ports that dead readers left to live writers; call before rclpy.init. Returns the
-    names of the files removed."""
-    if (environ.get(TRANSPORT_VARIABLE, '') == 'udp'
-            and environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') == 'rmw_fastrtps_cpp'
-            and not any(environ.get(name) for name in PROFILE_VARIABLES)):
-        environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(FAST_DDS_PROFILE)
+    """Set up the middleware of this process (module doc): name its Fast DDS profile, remove
+    the Fast DDS files whose locks no process holds (the quick part of remove_stale:
+    start-up time matters) and hold the ports that dead readers left to live writers; call
+    before rclpy.init. Returns the names of the files removed."""
+    from clutch_common import fast_dds_profile     # here: the cleaner runs this file alone
+    fast_dds_profile.apply(environ)
     stale, _, dead_ports = _scan(SHM_DIR, unmapped=False, exiting=False)
     hold_dead_ports(SHM_DIR, dead_ports)
     return _remove(SHM_DIR, stale)
