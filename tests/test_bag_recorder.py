@@ -353,9 +353,10 @@ def test_a_starved_recorder_counts_every_message_that_never_reached_it(node, pro
     grid-stamped messages (1 ms stamps) whose publisher keeps 1000 samples: what the publisher
     dropped meanwhile (about 600) never reaches the bag, and the recorder counts it: written +
     missing = published from the first message it received on, to the message. The stop
-    stays under a second: a Fast DDS writer judges a shared-memory listener that showed no
-    activity for 1 s as dead and replaces its port, and the stopped reader then hears nothing
-    again (the deafness of the restart benchmark, not what this test is about)."""
+    stays under a second: with rmw_fastrtps's own set-up a Fast DDS writer judges a
+    shared-memory listener that showed no activity for 1 s as dead and replaces its port,
+    which can leave the stopped reader deaf (clutch_common.fast_dds_profile; not what this
+    test is about)."""
     from clutch_bag.bag_reader import BagReader
     from clutch_common import cdr
     from clutch_common.qos import SUITE_QOS
@@ -470,3 +471,42 @@ def test_the_bag_ends_with_the_recorders_own_final_status(node, processes, tmp_p
     assert (values['received'], values['written'], values['write_failed']) == (str(before), str(before), '0'), values
     assert sum(m.channel.topic == '/short_run' for m in messages) == 5
     assert last.status[0].message == 'recording, no loss'
+
+
+def test_a_topic_that_stops_while_its_publisher_stays_is_reported_silent(node, processes, tmp_path):
+    """A bag lacked the last 13 s of clutch_temperatures while its recorder said "no loss"
+    (its shared-memory path from the thermal node had gone deaf; clutch_bag.silent_topics).
+    Two grid-stamped topics at 100 Hz, then one stops while its publisher stays: the
+    recorder's status turns WARN naming it (in the bag, on /diagnostics) and its exit line
+    says so; nothing is counted as lost, and the topic that went on is never named."""
+    from clutch_bag.bag_reader import BagReader, MessageDecoder
+    from clutch_common import cdr
+    from clutch_common.qos import SUITE_QOS
+    bag = tmp_path / 'silent'
+    recorder = start_recorder(processes, bag, 'include_regex:=/silence_.*|/diagnostics')
+    going_on = node.create_publisher(ClampLoad, 'silence_going_on', SUITE_QOS)
+    stopping = node.create_publisher(ClampLoad, 'silence_stopping', SUITE_QOS)
+    try:
+        for publisher in (going_on, stopping):
+            wait_for(lambda: publisher.get_subscription_count() > 0, what='the recorder')
+        start = time.monotonic()
+        for k in range(500):                                   # 5 s at 100 Hz
+            data = cdr.write_clamp_load(k * 10_000_000, 100.0, 0.0, 'grid_publisher')
+            going_on.publish(data)
+            if k < 150:                                        # 1.5 s, then silent
+                stopping.publish(data)
+            time.sleep(max(0.0, start + (k + 1) * 0.01 - time.monotonic()))
+        output = stop(processes, recorder)
+    finally:
+        node.destroy_publisher(going_on)
+        node.destroy_publisher(stopping)
+    summary = next(line for line in output.splitlines() if ' lost ' in line)
+    assert ' lost 0 ' in summary and 'silent while published: /silence_stopping for' in summary, summary
+    decoder = MessageDecoder()
+    statuses = [decoder.decode(m).status[0]
+                for m in BagReader(bag, progress=False).messages({'/diagnostics'})]
+    statuses = [s for s in statuses if s.name == '/recorder: bag recording']
+    silent = [s for s in statuses if 'silent while published' in s.message]
+    assert silent and all(s.level == 1 and '/silence_going_on' not in s.message for s in silent), \
+        [s.message for s in statuses]
+    assert statuses[0].message == 'recording, no loss'

@@ -52,6 +52,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from clutch_bag import qos_ros, qos_yaml, rig_nodes, schemas
 from clutch_bag.graph_topics import NewTopics, TopicFilter, compile_regex, own_topics_regex
+from clutch_bag.silent_topics import SilentTopics
 from clutch_bag.stamp_gaps import StampGrid, has_header_first
 from clutch_bag.bag_writer import BagWriteError, BagWriter
 from clutch_bag.recorder_parameters import PARAMETERS
@@ -101,6 +102,7 @@ class Recorder(SuiteNode):
         self.dds_lost = {}          # topic -> samples the middleware reported lost
         self.counts_dds_lost = rclpy.get_rmw_implementation_identifier() not in MESSAGE_LOST_DEADLOCKS
         self.grids = {}             # channel id -> (topic, StampGrid) of header-stamped topics
+        self.silent_topics = SilentTopics()     # of the header-stamped topics
         #: a namespaced recorder keeps its own rig's messages of the shared topics (rig_nodes)
         namespace = self.get_namespace().rstrip('/')
         self.own_rig = namespace if namespace and p['shared_topics'] == 'own' else None
@@ -188,10 +190,12 @@ class Recorder(SuiteNode):
             pending = [message for message in pending if message[0] not in shared
                        or self.own_rig_message(*shared[message[0]], message[1])]
         self.writer.write_many(pending)
-        for channel_id, data, _ in pending:
+        last_ns = self.silent_topics.last_ns
+        for channel_id, data, log_ns in pending:
             grid = grids.get(channel_id)
             if grid is not None:
                 grid[1].add(data)
+                last_ns[grid[0]] = log_ns
 
     def own_rig_message(self, topic, msg_type, data):
         """Whether a message of a shared topic belongs to this recorder's rig (counted if not)."""
@@ -229,15 +233,24 @@ class Recorder(SuiteNode):
         dds_lost = counts['dds_lost'] if isinstance(counts['dds_lost'], int) else 0
         return counts['write_failed'] + max(counts['missing'], dds_lost)
 
+    def silent(self):
+        """'topic for N s' of each topic silent while published (clutch_bag.silent_topics)."""
+        return ', '.join(f'{topic} for {seconds:.1f} s' for topic, seconds in
+                         self.silent_topics.silent(self.count_publishers).items())
+
     def status(self):
-        """This recorder's status for /diagnostics: its accounting so far."""
+        """This recorder's status for /diagnostics: its accounting so far, and the topics
+        silent while published."""
         counts = self.accounting()
         lost = self.lost(counts)
+        silent = self.silent()
+        message = f'{lost} messages lost' if lost else 'recording, no loss'
         status = DiagnosticStatus(
-            level=DiagnosticStatus.WARN if lost else DiagnosticStatus.OK,
+            level=DiagnosticStatus.WARN if lost or silent else DiagnosticStatus.OK,
             name=f'{self.get_fully_qualified_name()}: bag recording', hardware_id=str(self.writer.bag_dir),
-            message=f'{lost} messages lost' if lost else 'recording, no loss')
+            message=f'{message}; silent while published: {silent}' if silent else message)
         status.values = [KeyValue(key=k, value=str(v)) for k, v in counts.items()]
+        status.values.append(KeyValue(key='silent topics', value=silent or 'none'))
         status.values += [KeyValue(key='topics', value=str(len(self.subscriptions_by_topic))),
                           KeyValue(key='bag', value=str(self.writer.bag_dir)),
                           KeyValue(key='files', value=str(self.writer.file_count))]
@@ -311,13 +324,15 @@ class Recorder(SuiteNode):
         missing = ', '.join(f'{topic} {n}' for topic, n in self.missing_by_topic().items())
         other = ', '.join(f'{topic} {n}' for topic, n in self.other_rigs.items() if n)
         files = f' in {self.writer.file_count} files' if self.writer.file_count > 1 else ''
+        silent = self.silent()
         summary = (f'bag {self.writer.bag_dir}: {counts["written"]} messages on '
                    f'{len(self.subscriptions_by_topic)} topics{files}; received {counts["received"]},'
                    f' written {counts["written"]}, lost {lost} (write failures '
                    f'{counts["write_failed"]}, missing from the period grid {counts["missing"]}'
                    f'{f" ({missing})" if missing else ""}, middleware {counts["dds_lost"]})'
                    f'{f"; {self.drained} taken after the stop" if self.drained else ""}'
-                   f'{f"; {other} of other rigs not recorded" if other else ""}')
+                   f'{f"; {other} of other rigs not recorded" if other else ""}'
+                   f'{f"; silent while published: {silent}" if silent else ""}')
         print(summary, file=sys.stderr, flush=True)
         return lost == 0
 
