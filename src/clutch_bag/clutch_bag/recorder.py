@@ -27,7 +27,9 @@ ros2/rmw_fastrtps#890; a flood of lost samples froze the recorder within seconds
 so there the event is not armed and ``dds_lost`` reads ``n/a``; ``missing`` still counts
 the periodic topics. Subscriptions keep every sample the middleware delivers (history
 keep-all unless queue_depth is set), so a recorder starved for a moment loses nothing that
-reached its process.
+reached its process. A periodic topic that stops while its publisher stays in the graph
+(a hung node, a deaf middleware path) is named ``silent topics`` and turns the status WARN
+(clutch_bag.silent_topics); how much it lacks is unknown, so it is not counted as lost.
 
 Another rig's messages (shared_topics own, the default in a namespace): /diagnostics,
 /rosout and /parameter_events carry every node of the domain; a namespaced recorder
