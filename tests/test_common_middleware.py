@@ -234,12 +234,13 @@ PAUSED_LISTENER = textwrap.dedent('''
 
 @pytest.mark.ros
 def test_a_listener_stopped_for_seconds_keeps_its_port_and_hears_again(processes):
-    """A node that gets no CPU for 5 s (SIGSTOP here; Ctrl-Z or a starved machine in a rig)
-    under a 100 Hz talker: with the suite's Fast DDS profile the talker still pushes into the
-    very segment the listener listens on, and the listener hears it again. With rmw_fastrtps's
-    own LOCALHOST set-up (a 1 s watchdog) the talker had taken the listener for dead and
-    moved to a new segment of the port's name in 3 of 4 runs, the start of the race that left
-    a recorder deaf to the thermal node for good (clutch_common.fast_dds_profile)."""
+    """A node that gets no CPU for 2.5 s (SIGSTOP here; Ctrl-Z or a starved machine in a
+    rig) under a 100 Hz talker: with the suite's Fast DDS profile (a 3 s shared-memory
+    watchdog) the talker still pushes into the very segment the listener listens on, and the
+    listener hears it again. With rmw_fastrtps's own LOCALHOST set-up (a 1 s watchdog) the
+    talker takes the listener for dead and moves to a new segment of the port's name (3 of 4
+    runs with a 5 s stop), the start of the race that left a recorder deaf to the thermal
+    node for good (clutch_common.fast_dds_profile)."""
     import signal
     talker = processes.spawn('talker', [sys.executable, '-c', PEER, 'talker'])
     listener = processes.spawn('listener', [sys.executable, '-c', PAUSED_LISTENER])
@@ -247,7 +248,7 @@ def test_a_listener_stopped_for_seconds_keeps_its_port_and_hears_again(processes
     before = shm_ports_mapped(listener.pid)
     os.kill(listener.pid, signal.SIGSTOP)
     try:
-        time.sleep(5.0)
+        time.sleep(2.5)
         talker_maps = shm_ports_mapped(talker.pid)
     finally:
         os.kill(listener.pid, signal.SIGCONT)

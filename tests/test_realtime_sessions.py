@@ -315,9 +315,11 @@ try:
 except KeyboardInterrupt:
     pass
 '''
-STARVED_PERIOD_NS = 4_000_000       # 250 Hz: four times less CPU than the suite's 1 kHz
-STARVED_RUN_S = 14.0
-STOPPED_S = 5.0                     # 1250 periods: more than a history of 1000, less than 10 000
+STARVED_PERIOD_NS = 2_000_000       # 500 Hz: half the CPU of the suite's 1 kHz
+STARVED_RUN_S = 12.0
+#: 1250 periods: more than a history of 1000, less than 10 000; and less than the suite's
+#: shared-memory watchdog (clutch_common.fast_dds_profile), which a longer stop outlasts
+STOPPED_S = 2.5
 
 
 class CatchUpWatch(TestNode):
@@ -355,14 +357,17 @@ def grid_gaps(messages, topic, period_ns):
 
 def test_a_recorder_and_a_thermal_node_starved_for_seconds_lose_no_period(processes, tmp_path):
     """Issue 24: nodes started one by one (ros2 run), a CLI-like rclpy subscriber on
-    driveline_state, and the recorder and then the thermal node stopped (SIGSTOP) for 5 s
+    driveline_state, and the recorder and then the thermal node stopped (SIGSTOP) for 2.5 s
     each, longer than the publishers' history of 1000 periods: the recorder lost the
     periods of each output it was behind by (and counted none of clutch_contact), the
     thermal node lost contacts and answered them with no temperatures. The publishers now
     keep 10 000, the thermal node reads as deep, the recorder takes its backlog before it
     closes: the bag holds every period of every output from t = 0 to the end, the
-    recorder reports no loss, the thermal node no missed contact. 250 Hz, so that a
-    machine shared with other work keeps up with the catch-up."""
+    recorder reports no loss, the thermal node no missed contact. 500 Hz, so that a
+    machine shared with other work keeps up with the catch-up. With 5 s stops and
+    rmw_fastrtps's 1 s shared-memory watchdog the recorder got nothing from the thermal node
+    after the stops in 8 of 19 runs; the suite's watchdog is 3 s
+    (clutch_common.fast_dds_profile), and the stops stay below it."""
     import os
     import signal
     import sys

@@ -13,13 +13,21 @@ a port removes the segment *by name* (SharedMemGlobal::Port::~Port), which is no
 listener's live one. Writers that still map it go on delivering; every writer that opens
 the port again gets another segment nobody listens on. Seen in the tests: a recorder
 stopped for 5 s while the suite ran, then the thermal node stopped for 5 s, recorded none
-of the thermal node's messages after the stop in 2 to 4 of every 7 runs (its own segment
-unlinked, the thermal node mapping another one of the name: /proc/<pid>/maps, /proc/locks). The
+of the thermal node's messages after the stop in 8 of 19 runs (its own segment unlinked,
+the thermal node mapping another one of the name: /proc/<pid>/maps, /proc/locks). The
 window closes only where the watchdog does not fire, so the suite gives its shared-memory
 transport a watchdog of SHM_HEALTHY_CHECK_TIMEOUT_MS: a node stopped or starved for less
 than that is never taken for dead (a writer's push to its full port is dropped, and the
 reliable protocol repairs it when it runs again). A process killed outright is not helped
 by the watchdog either way: clutch_common.middleware holds its ports.
+
+Why 3 s and not more. The same timeout sets how long a writer may wait when it opens an
+existing port: Fast DDS checks the port's listeners first, and a listener idle since the
+watchdog's last pass shows life only at its next wake-up, every third of the timeout
+(SharedMemGlobal::Port::healthy_check). So the first send of a restarted node to a node
+that has been idle meanwhile waits up to a third of the timeout: 0.33 s with 1 s, 1 s here.
+With 10 s (3.3 s) the restart benchmark heard a restarted dynamics node within 5 s in 5
+and 6 of 10 restarts instead of 9 and 10 (two A/B pairs, both nodes, two CPU hogs).
 
 What it changes. rmw_fastrtps sets the transports itself under
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (shared memory with the default watchdog, UDPv4
@@ -47,7 +55,7 @@ RANGE_VARIABLE = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
 OWN_PROFILE_VARIABLE = 'CLUTCH_FAST_DDS_PROFILE'
 REPLACED_RANGE_VARIABLE = 'CLUTCH_REPLACED_DISCOVERY_RANGE'
 #: the shared-memory watchdog of the localhost profile (module doc); Fast DDS's default 1000
-SHM_HEALTHY_CHECK_TIMEOUT_MS = 10_000
+SHM_HEALTHY_CHECK_TIMEOUT_MS = 3_000
 #: rmw_fastrtps's number of localhost participants to announce to under LOCALHOST
 INITIAL_PEERS_RANGE = 32
 
