@@ -38,10 +38,14 @@ def gone(pid):
         return True
 
 
-@pytest.mark.parametrize('mode, killed', [('stop', False), ('ignore', True)])
-def test_stop_group_ends_the_whole_group_and_says_whether_it_had_to_kill(tmp_path, mode, killed):
+#: (mode, the wait before SIGKILL [s], killed): a child that ends on SIGINT is given long
+#: enough on a loaded machine (it was killed after 2 s once in CI) - stop_group returns at
+#: its exit -, one that ignores it is waited for 2 s
+@pytest.mark.parametrize('mode, timeout_s, killed', [('stop', 20.0, False), ('ignore', 2.0, True)])
+def test_stop_group_ends_the_whole_group_and_says_whether_it_had_to_kill(tmp_path, mode, timeout_s,
+                                                                         killed):
     proc, grandchild = started(tmp_path, mode)
-    code, was_killed = stop_group(proc, 2.0)
+    code, was_killed = stop_group(proc, timeout_s)
     assert was_killed is killed
     # Python ends on an unhandled SIGINT by the signal itself
     assert exit_description(code) == ('killed by SIGKILL' if killed else 'killed by SIGINT')
