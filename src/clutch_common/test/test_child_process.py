@@ -9,13 +9,17 @@ import pytest
 from clutch_common.child_process import (ExecutableNotFound, executable_path, exit_description,
                                          start_in_group, stop_group)
 
-#: a child that starts a grandchild in its group, says so, and then ignores SIGINT or not
+#: a child that starts a grandchild in its group, says so, and then ignores SIGINT or ends on
+#: it - both set, not inherited: a process started in the background of a non-interactive
+#: shell inherits SIGINT ignored (`make test &`: the stop case failed so), which the suite's
+#: executables override (clutch_common.entry sets their handlers) and a plain script does not
 CHILD = '''
 import signal, subprocess, sys, time
+signal.signal(signal.SIGINT, signal.SIG_DFL)        # what the grandchild inherits
 grandchild = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)'])
+ending = signal.SIG_IGN if sys.argv[1] == 'ignore' else signal.default_int_handler
+signal.signal(signal.SIGINT, ending)
 print(grandchild.pid, flush=True)
-if sys.argv[1] == 'ignore':
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 time.sleep(60)
 '''
 
@@ -38,14 +42,10 @@ def gone(pid):
         return True
 
 
-#: (mode, the wait before SIGKILL [s], killed): a child that ends on SIGINT is given long
-#: enough on a loaded machine (it was killed after 2 s once in CI) - stop_group returns at
-#: its exit -, one that ignores it is waited for 2 s
-@pytest.mark.parametrize('mode, timeout_s, killed', [('stop', 20.0, False), ('ignore', 2.0, True)])
-def test_stop_group_ends_the_whole_group_and_says_whether_it_had_to_kill(tmp_path, mode, timeout_s,
-                                                                         killed):
+@pytest.mark.parametrize('mode, killed', [('stop', False), ('ignore', True)])
+def test_stop_group_ends_the_whole_group_and_says_whether_it_had_to_kill(tmp_path, mode, killed):
     proc, grandchild = started(tmp_path, mode)
-    code, was_killed = stop_group(proc, timeout_s)
+    code, was_killed = stop_group(proc, 2.0)
     assert was_killed is killed
     # Python ends on an unhandled SIGINT by the signal itself
     assert exit_description(code) == ('killed by SIGKILL' if killed else 'killed by SIGINT')
