@@ -6,8 +6,12 @@ twenty arrays about 5 us a call, a third of the kernel's own time in a 1 kHz per
 compiled version's entry point converts the arguments for its own types without asking
 what they are. The 1 kHz paths (a period of the dynamics node, a thermal step) keep the
 entry point of the one version they use and call it with arguments of those types only:
-the arrays they own, floats, and nothing else.
+the arrays they own, floats, and nothing else; a caller's row array only when it is one
+(contiguous_float64), and otherwise through the dispatcher.
 """
+import numpy as np
+
+_FLOAT64 = np.dtype(np.float64)
 
 
 def entry_point(dispatcher, *args):
@@ -17,3 +21,9 @@ def entry_point(dispatcher, *args):
     if not hasattr(dispatcher, 'compile'):
         return dispatcher
     return dispatcher.compile(tuple(dispatcher.typeof_pyval(arg) for arg in args))
+
+
+def contiguous_float64(array):
+    """True for a 1-D contiguous float64 array: the row type an entry point of the 1 kHz
+    paths is made for (any other array goes through the dispatcher)."""
+    return array.strides == (8,) and array.dtype is _FLOAT64

@@ -11,7 +11,7 @@ port from 7000). After kill -9 and a restart those are the dead participant's. T
 one resets the dead segment (a "zombie": its lock file not held) and listens on a new
 segment of the same name, while the live writers go on pushing into the old one until their
 watchdog judges its listener dead (SharedMemGlobal::Port::WatchTask: a listener frozen for
-healthy_check_timeout_ms, 1 s by default and 10 s in the suite's profile, or never, when it
+healthy_check_timeout_ms, 1 s by default and 3 s in the suite's profile, or never, when it
 died neither waiting nor processing). Meanwhile the restarted node hears nothing from them -
 its graph lacks their node names, so a start gate waiting for a named node waits too -
 measured in the restart benchmark as restarts heard 5 s late or never

@@ -30,8 +30,9 @@ What every node gets from it:
   A task due less than TASK_WAIT_NS before a deadline waits for that deadline's wake-up
   and runs after the deadline's work: no wake-up of its own, and a task that could not
   run (too close to the deadline) is never waited for in a loop of empty waits;
-- the middleware set up before rclpy.init (clutch_common.middleware: what dead processes
-  left in /dev/shm removed, at the start and at the exit; user data over UDP on request);
+- the middleware set up before rclpy.init (clutch_common.middleware: the suite's Fast DDS
+  profile named, what dead processes left in /dev/shm removed, at the start and at the
+  exit);
 - exit codes: 0 done or stopped, 1 a node failed (named on stderr, with the traceback of
   the bug), 2 the node cannot start with these parameters (one line, no traceback).
 The process ends when any node is done (the dynamics node at duration_s) or on a signal.

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from clutch_common.cdr import CONTACT_FIELDS, STATE_SCALARS, ClutchContactWriter, DrivelineStateWriter
-from clutch_common.compiled import entry_point
+from clutch_common.compiled import contiguous_float64, entry_point
 from clutch_common.stamps import split_ns
 
 from clutch_dynamics import kernel as r
@@ -31,7 +31,6 @@ _CONTACT_ROW = {'friction_torque': r.R_FRICTION_TORQUE, 'friction_coefficient': 
                 'friction_power': r.R_FRICTION_POWER, 'friction_work': r.R_W_FRICTION}
 _STATE_ROW = (r.R_ENGINE_TORQUE, r.R_ROAD_TORQUE, r.R_VEHICLE_SPEED)    # STATE_SCALARS
 assert len(_STATE_ROW) == len(STATE_SCALARS)
-_FLOAT64 = np.dtype(np.float64)
 
 
 class _Message:
@@ -119,7 +118,7 @@ class SampleWriters:
     def messages(self, row, stamp_ns):
         """(DrivelineState bytes, ClutchContact bytes) of one record row."""
         sec, nanosec = split_ns(stamp_ns)
-        if row.strides != (8,) or row.dtype is not _FLOAT64:
+        if not contiguous_float64(row):
             _write(row, sec, nanosec, *self._buffers)    # another kind of row: numba's dispatcher
         else:
             self._compiled(row, sec, nanosec, *self._buffers)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from clutch_common.compiled import entry_point
+from clutch_common.compiled import contiguous_float64, entry_point
 
 from . import kernel, stability
 from .friction import FrictionMode, effective_radius, load_lining
@@ -24,8 +24,6 @@ from .topology import assemble, load_topology
 from .kernel_codegen import generated_integrator
 from .methods import tableau
 from .modes import proportional_shaft_damping
-
-_FLOAT64 = np.dtype(np.float64)
 
 #: the publish period the model's step divides unless told otherwise (1 kHz) [s]
 DEFAULT_PERIOD_S = 1e-3
@@ -273,7 +271,7 @@ class DrivelineSimulator:
         self.lining_temperature = float(lining_temperature_C)
         t0, self.t = self.t, float(t_end)
         advance = self._advance_record
-        if row.strides != (8,) or row.dtype is not _FLOAT64:
+        if not contiguous_float64(row):
             advance = self.integrator.advance_record      # another kind of row: the dispatcher
         elif advance is None:
             # the kernel's version for this simulator's arrays and a contiguous float64 row,
