@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from clutch_bringup import coupled
-from clutch_bringup.paper_scenarios import engagement_loads
+from clutch_bringup.paper_scenarios import PAPER_COUPLING_PERIODS, engagement_loads
 from clutch_driver_input.profiles import load_profile, shipped
 from clutch_dynamics.friction import FrictionMode
 from clutch_dynamics.period_protocol import Divergence
@@ -59,20 +59,21 @@ def test_a_clamp_load_dip_with_stick_slip_and_the_generic_kernel():
     assert_bit_identical(*runs)
 
 
-def test_the_fig8_series_with_engine_demand_and_brake_and_a_continued_run():
+@pytest.mark.parametrize('coupling_periods', [10, PAPER_COUPLING_PERIODS])   # the node's, paper_scenarios'
+def test_the_fig8_series_with_engine_demand_and_brake_and_a_continued_run(coupling_periods):
     profile = load_profile(shipped('gkinis2019_fig8_consecutive'))
     periods = 8000                                   # two cycles of 4 s
     loads = coupled.profile_loads(profile, periods + 1200)
     driver = coupled.profile_driver_inputs(profile, periods + 1200)
     first = {name: values[:periods] for name, values in driver.items()}
-    python, compiled = both(loads[:periods], coupling_periods=10, **first)
+    python, compiled = both(loads[:periods], coupling_periods=coupling_periods, **first)
     assert_bit_identical(python, compiled)
     assert np.nanmin(compiled.dynamics[:, 4]) < 0.0        # the closed throttle: a negative engine torque
     assert np.any(first['brake_torques_Nm'] > 0.0)
     # the next cycle continues the same models (first period != 0, blocks counted from there)
     rest = {name: values[periods:] for name, values in driver.items()}
     again = [coupled.simulate(loads[periods:], simulator=run.simulator, network=run.network,
-                              coupling_periods=10, compiled=compiled, **rest)
+                              coupling_periods=coupling_periods, compiled=compiled, **rest)
              for run, compiled in ((python, False), (compiled, True))]
     assert again[0].stamp_ns[0] == 8_000_000_000
     assert_bit_identical(*again)
