@@ -176,6 +176,7 @@ def constant_mu_rig(tmp_path, mu=0.4, **overrides):
 
 def test_two_inertia_rig_locks_at_the_closed_form_time(tmp_path):
     sim = constant_mu_rig(tmp_path)
+    assert sim.step_s == sim.model_step.step_s == PERIOD       # at the model's step: the period
     clamp, mu = 2000.0, 0.4
     tf = sim.model.fp[kernel.F_TORQUE_PER_MU_N] * mu * clamp
     i1, i2 = 0.3, 0.045
@@ -486,8 +487,8 @@ def test_the_model_step_of_the_paper_driveline_is_a_sixth_of_the_period():
 
 
 def test_the_model_step_of_the_two_inertia_rig_is_the_period():
-    """No stiff mode (its eigenvalues are of order -20 1/s): one step per period, and the
-    closed-form lock-up still holds at it."""
+    """No stiff mode (its eigenvalues are of order -20 1/s): one step per period, the
+    step the closed-form lock-up is tested at (test_two_inertia_rig_locks_at_the_closed_form_time)."""
     sim = DrivelineSimulator.from_config(data_path('two_inertia_rig.yaml'))
     assert sim.model_step.steps_per_period == 1 and sim.step_s == 1e-3
     assert sim.model_step.stability_limit_s > 0.1
