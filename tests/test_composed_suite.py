@@ -49,7 +49,8 @@ def test_a_failing_node_ends_the_process_naming_it_and_the_bag_is_finalized(proc
 
 def test_a_killed_process_leaves_a_recoverable_bag(processes, tmp_path):
     bag = tmp_path / 'bag'
-    proc = composed(processes, bag, 'duration_s:=30.0')
+    # the player holds its last value after the 1 s profile (as run_suite's): the run lasts
+    proc = composed(processes, bag, 'duration_s:=30.0', 'on_end:=hold')
     deadline = time.monotonic() + 60.0
     while 't = 0' not in processes.output(proc) and time.monotonic() < deadline:
         assert proc.poll() is None, processes.output(proc)

@@ -8,7 +8,11 @@ player (before its first message) hold back until
   publisher, has matched it;
 - every node they are told to wait for (`wait_for`: names in the node's own namespace,
   or fully qualified, `/rig1/recorder`) subscribes to one of those topics;
-and then, for the nodes that settle, until that has held for a settle time.
+and then, for the nodes that settle, until that has held for a settle time - where a
+subscriber outside the process has matched: a subscription of the same process (the
+composed suite's, served by clutch_common.local_delivery) matches within the participant and
+gets every message from the first, so a gate whose matched subscribers are all in-process
+opens at once.
 The policy around the gate (time-outs, what else a node waits for) stays the node's.
 """
 import time
@@ -56,11 +60,20 @@ class StartGate:
     def any_subscribed(self):
         return any(publisher.get_subscription_count() >= 1 for publisher in self.publishers)
 
+    def outside_matched(self):
+        """True when a subscriber outside this process has matched a publisher of the gate
+        (more matches than the local subscriptions a LocalPublisher serves, counted now)."""
+        return any(publisher.get_subscription_count() > len(getattr(publisher, 'sinks', ()))
+                   for publisher in self.publishers)
+
     def held(self, condition, settle_s):
-        """True once condition has held (call after call) for settle_s [s, steady clock]."""
+        """True once condition has held (call after call) for settle_s [s, steady clock],
+        or at once while no subscriber outside the process has matched (module doc)."""
         if not condition:
             self._since_ns = None
             return False
+        if not self.outside_matched():
+            return True
         now = time.monotonic_ns()
         if self._since_ns is None:
             self._since_ns = now

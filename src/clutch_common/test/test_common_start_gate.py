@@ -83,8 +83,8 @@ def test_a_waited_for_name_is_of_the_own_namespace_unless_fully_qualified():
 
 
 def test_the_gate_opens_once_its_condition_has_held_for_the_settle_time():
-    gate = StartGate(Graph(), [None])        # None: a publisher the node does not have
-    assert gate.publishers == []
+    gate = StartGate(Graph(), [Publisher('/driveline_state', matched=1), None])
+    assert len(gate.publishers) == 1         # None: a publisher the node does not have
     assert gate.held(True, 0.0)
     assert not gate.held(False, 0.0), 'a broken condition closes it'
     assert not gate.held(True, 0.05)
@@ -92,3 +92,15 @@ def test_the_gate_opens_once_its_condition_has_held_for_the_settle_time():
     assert gate.held(True, 0.05)
     gate.reset()
     assert not gate.held(True, 0.05), 'reset: the settle time starts again'
+
+
+def test_in_process_subscribers_alone_need_no_settle_time():
+    """A LocalPublisher's matches that its local subscriptions account for are in-process:
+    the gate opens at once; one more match is a subscriber outside, and the settle counts."""
+    publisher = Publisher('/driveline_state', matched=2)
+    publisher.sinks = ['thermal_node', 'recorder']
+    gate = StartGate(Graph(), [publisher])
+    assert not gate.outside_matched() and gate.held(True, 10.0)
+    publisher.matched = 3
+    assert gate.outside_matched() and not gate.held(True, 10.0)
+    assert not StartGate(Graph(), [Publisher('/clamp_load', matched=0)]).held(False, 0.0)

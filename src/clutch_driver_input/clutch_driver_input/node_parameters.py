@@ -33,5 +33,6 @@ PARAMETERS = ParameterTable(
               "nodes (comma-separated; names in this node's namespace, or /fully/qualified) "
               "subscribe to clamp_load and every known subscriber has matched; '' = no node"),
     Parameter('start_settle_s', 0.3, "after those subscribers have matched, wait this long [s] "
-              "before the first command (the subscriber's side of a DDS match lags)", 0.0, 10.0),
+              "before the first command where one is outside the process (the subscriber's "
+              'side of a DDS match lags; in-process subscribers need no wait)', 0.0, 10.0),
 )

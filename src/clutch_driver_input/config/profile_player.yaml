@@ -11,4 +11,4 @@ profile_player:
     on_end: exit    # when the profile has ended: 'exit' (publish the on_shutdown message at the next period, then exit 0) or 'hold' (keep publishing its last value until stopped)
     autostart: true    # start playing at once (otherwise wait for ~/start)
     wait_for_subscriber: dynamics_node    # the first command waits until these nodes (comma-separated; names in this node's namespace, or /fully/qualified) subscribe to clamp_load and every known subscriber has matched; '' = no node
-    start_settle_s: 0.3    # after those subscribers have matched, wait this long [s] before the first command (the subscriber's side of a DDS match lags)
+    start_settle_s: 0.3    # after those subscribers have matched, wait this long [s] before the first command where one is outside the process (the subscriber's side of a DDS match lags; in-process subscribers need no wait)

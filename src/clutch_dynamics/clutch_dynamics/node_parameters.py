@@ -69,9 +69,10 @@ PARAMETERS = ParameterTable(
     # fast_dds_profile) that a peer's first send may wait in the port's health check; with
     # 0.5 s a subscriber started with a lockstep node missed t = 0 once in 2 to 9 starts, with
     # 1.5 s in none of 39 (tests/test_dynamics_node.py's t = 0 start, repeated)
-    Parameter('start_settle_s', 1.5, 'once they have matched, wait this long more [s, wall]: the '
-              "subscriber's side of a DDS match lags the publisher's (up to a second on shared "
-              'memory), and what is sent meanwhile is lost to it', 0.0, 10.0),
+    Parameter('start_settle_s', 1.5, 'once they have matched, wait this long more [s, wall] where '
+              "a subscriber outside the process has: the subscriber's side of a DDS match lags "
+              "the publisher's (up to a second on shared memory), and what is sent meanwhile is "
+              'lost to it (in-process subscribers need no wait)', 0.0, 10.0),
     Parameter('wait_for_subscribers', '', 'comma-separated node names (e.g. recorder) that must '
               'subscribe to the outputs before t = 0, in both modes (bounded by start_wait_s / '
               "peer_timeout_s); '' = none"),

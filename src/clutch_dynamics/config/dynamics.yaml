@@ -15,7 +15,7 @@ dynamics_node:
     max_catch_up_periods: 10    # realtime: extra periods computed per tick when behind the wall clock
     peer_timeout_s: 30.0    # lockstep: wait this long [s, wall] for the clamp_load publisher (and the thermal node), and for every known output subscriber to match
     start_wait_s: 10.0    # realtime: wait at most this long [s, wall] before t = 0 until driveline_state and clutch_contact have subscribers and every one the graph knows of (and every node of wait_for_subscribers) has matched
-    start_settle_s: 1.5    # once they have matched, wait this long more [s, wall]: the subscriber's side of a DDS match lags the publisher's (up to a second on shared memory), and what is sent meanwhile is lost to it
+    start_settle_s: 1.5    # once they have matched, wait this long more [s, wall] where a subscriber outside the process has: the subscriber's side of a DDS match lags the publisher's (up to a second on shared memory), and what is sent meanwhile is lost to it (in-process subscribers need no wait)
     wait_for_subscribers: ''    # comma-separated node names (e.g. recorder) that must subscribe to the outputs before t = 0, in both modes (bounded by start_wait_s / peer_timeout_s); '' = none
     controller_wait_s: 10.0    # realtime: wait at most this long [s, wall] for the first clamp_load of accepted_source_id, whose stamp is t = 0; then start with the clutch open (WARN); 0 = start at once
     realtime_priority: 50    # realtime: SCHED_FIFO priority (1..98) of the node's thread (not the middleware's) and locked memory, where the process may have them (else one WARN and the normal scheduler); 0 = the normal scheduler
