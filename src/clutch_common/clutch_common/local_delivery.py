@@ -80,10 +80,15 @@ class LocalPublisher:
             else:
                 queue.append((sink.callback, data))
 
+    def matched_outside(self):
+        """True when a subscriber outside the process has matched, counted now: more DDS
+        matches than the local subscriptions served."""
+        return self.publisher.get_subscription_count() > len(self.sinks)
+
     def recount(self, _matched_status=None):
         """Whether someone outside the process listens: the publisher's matched event, or a
         local subscription that came or went."""
-        self.remote = self.publisher.get_subscription_count() > len(self.sinks)
+        self.remote = self.matched_outside()
 
     def __getattr__(self, name):
         return getattr(self.publisher, name)

@@ -17,6 +17,7 @@ The policy around the gate (time-outs, what else a node waits for) stays the nod
 """
 import time
 
+from clutch_common.local_delivery import LocalPublisher
 from clutch_common.qos import compatible
 from clutch_common.stamps import NS_PER_S
 
@@ -61,9 +62,10 @@ class StartGate:
         return any(publisher.get_subscription_count() >= 1 for publisher in self.publishers)
 
     def outside_matched(self):
-        """True when a subscriber outside this process has matched a publisher of the gate
-        (more matches than the local subscriptions a LocalPublisher serves, counted now)."""
-        return any(publisher.get_subscription_count() > len(getattr(publisher, 'sinks', ()))
+        """True when a subscriber outside this process has matched a publisher of the gate:
+        a LocalPublisher tells (matched_outside); every match of a plain rclpy publisher is."""
+        return any(publisher.matched_outside() if isinstance(publisher, LocalPublisher)
+                   else publisher.get_subscription_count() > 0
                    for publisher in self.publishers)
 
     def held(self, condition, settle_s):

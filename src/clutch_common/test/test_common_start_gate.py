@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from clutch_common.local_delivery import LocalDelivery
 from clutch_common.start_gate import StartGate, node_names
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -97,10 +98,13 @@ def test_the_gate_opens_once_its_condition_has_held_for_the_settle_time():
 def test_in_process_subscribers_alone_need_no_settle_time():
     """A LocalPublisher's matches that its local subscriptions account for are in-process:
     the gate opens at once; one more match is a subscriber outside, and the settle counts."""
-    publisher = Publisher('/driveline_state', matched=2)
-    publisher.sinks = ['thermal_node', 'recorder']
-    gate = StartGate(Graph(), [publisher])
+    delivery = LocalDelivery(lambda publisher_qos, subscription_qos: True)
+    for _ in ('thermal_node', 'recorder'):        # two in-process subscribers
+        delivery.subscribe('/driveline_state', bytes, RELIABLE, lambda data: None)
+    dds = Publisher('/driveline_state', matched=2)
+    dds.msg_type = bytes
+    gate = StartGate(Graph(), [delivery.publisher(lambda matched: dds)])
     assert not gate.outside_matched() and gate.held(True, 10.0)
-    publisher.matched = 3
+    dds.matched = 3
     assert gate.outside_matched() and not gate.held(True, 10.0)
     assert not StartGate(Graph(), [Publisher('/clamp_load', matched=0)]).held(False, 0.0)
