@@ -56,6 +56,9 @@ OWN_PROFILE_VARIABLE = 'CLUTCH_FAST_DDS_PROFILE'
 REPLACED_RANGE_VARIABLE = 'CLUTCH_REPLACED_DISCOVERY_RANGE'
 #: the shared-memory watchdog of the localhost profile (module doc); Fast DDS's default 1000
 SHM_HEALTHY_CHECK_TIMEOUT_MS = 3_000
+#: the longest a writer's first send to a port may wait for the port's idle listeners to
+#: show life, a third of the watchdog (SharedMemGlobal::Port::healthy_check) [s]
+SHM_FIRST_SEND_WAIT_S = SHM_HEALTHY_CHECK_TIMEOUT_MS / 3 / 1000
 #: rmw_fastrtps's number of localhost participants to announce to under LOCALHOST
 INITIAL_PEERS_RANGE = 32
 

@@ -3,6 +3,7 @@ the node declares it, and the scenario loader (clutch_bringup.scenario) checks a
 dynamics block against it and hands its physics to the offline simulation too.
 """
 from clutch_common import realtime
+from clutch_common.fast_dds_profile import SHM_FIRST_SEND_WAIT_S
 from clutch_common.parameters import Parameter, ParameterTable
 from clutch_common.time_base import THERMAL_COUPLING_PERIOD_S, TIME_MODES
 
@@ -65,11 +66,11 @@ PARAMETERS = ParameterTable(
     Parameter('start_wait_s', 10.0, 'realtime: wait at most this long [s, wall] before t = 0 until '
               'driveline_state and clutch_contact have subscribers and every one the graph knows '
               'of (and every node of wait_for_subscribers) has matched', 0.0, 600.0),
-    # 1.5 s: beyond the third of Fast DDS's shared-memory watchdog (3 s, clutch_common.
-    # fast_dds_profile) that a peer's first send may wait in the port's health check; with
-    # 0.5 s a subscriber started with a lockstep node missed t = 0 once in 2 to 9 starts, with
-    # 1.5 s in none of 39 (tests/test_dynamics_node.py's t = 0 start, repeated)
-    Parameter('start_settle_s', 1.5, 'once they have matched, wait this long more [s, wall] where '
+    # 1.5 s: half a second beyond the wait of a peer's first send in Fast DDS's port health
+    # check (clutch_common.fast_dds_profile); with 0.5 s a subscriber started with a lockstep
+    # node missed t = 0 once in 2 to 9 starts, with 1.5 s in none of 39
+    # (tests/test_dynamics_node.py's t = 0 start, repeated)
+    Parameter('start_settle_s', SHM_FIRST_SEND_WAIT_S + 0.5, 'once they have matched, wait this long more [s, wall] where '
               "a subscriber outside the process has: the subscriber's side of a DDS match lags "
               "the publisher's (up to a second on shared memory), and what is sent meanwhile is "
               'lost to it (in-process subscribers need no wait)', 0.0, 10.0),
